@@ -1,0 +1,12 @@
+# SPDX-License-Identifier: MIT
+# Google Benchmark programs. They are not tests: run them through scripts/bench.sh, which
+# prints the figures the docs quote.
+function(quatd_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  quatd_target_defaults(${name})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE QUATD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endfunction()
+
+quatd_benchmark(log_reader_bench SOURCES log_reader_bench.cpp LIBS quatd::recording)

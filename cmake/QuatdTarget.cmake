@@ -1,0 +1,37 @@
+# SPDX-License-Identifier: MIT
+# Per-target settings shared by every quatd target: the language level and the warnings are
+# set on targets, not globally, so that a parent project embedding quatd keeps its own.
+
+function(quatd_target_defaults target)
+  target_compile_features(${target} PUBLIC cxx_std_20)
+  set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                                           -Wno-sign-conversion)
+  if(QUATD_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(QUATD_SANITIZE)
+    target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
+                                            -fno-sanitize-recover=all)
+    target_link_options(${target} PUBLIC -fsanitize=address,undefined)
+  endif()
+  if(QUATD_TSAN)
+    target_compile_options(${target} PUBLIC -fsanitize=thread -fno-omit-frame-pointer)
+    target_link_options(${target} PUBLIC -fsanitize=thread)
+  endif()
+endfunction()
+
+# quatd_library(NAME SOURCES... [DEPS ...]) defines quatd_NAME with the alias quatd::NAME and
+# the public include directory NAME/include.
+function(quatd_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(quatd_${name} STATIC ${ARG_SOURCES})
+  add_library(quatd::${name} ALIAS quatd_${name})
+  quatd_target_defaults(quatd_${name})
+  set_target_properties(quatd_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON
+                                                 EXPORT_NAME ${name})
+  target_include_directories(quatd_${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(quatd_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+endfunction()

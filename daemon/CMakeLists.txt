@@ -1,0 +1,2 @@
+# SPDX-License-Identifier: MIT
+# quatd::daemon and the quatd executable.

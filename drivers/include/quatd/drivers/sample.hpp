@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: MIT
+// Sample: one reading of an IMU as every source delivers it, in SI units and the sensor frame.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "quatd/fusion/imu_sample.hpp"
+#include "quatd/fusion/vec3.hpp"
+
+namespace quatd::drivers {
+
+/// Bits of Sample::flags.
+enum SampleFlag : std::uint32_t {
+  kSampleSaturated = 1u << 0,      ///< a channel reached the end of its range
+  kSampleTimeEstimated = 1u << 1,  ///< the time was derived (no data-ready edge / device clock)
+  kSampleAfterGap = 1u << 2,       ///< samples were lost just before this one
+};
+
+struct Sample {
+  std::int64_t t_ns = 0;            ///< host CLOCK_MONOTONIC (or log time on a raw replay), ns
+  fusion::Vec3 gyro;                ///< rad/s
+  fusion::Vec3 accel;               ///< m/s², specific force
+  std::optional<fusion::Vec3> mag;  ///< µT
+  std::optional<double> temp_c;     ///< °C
+  std::uint32_t flags = 0;          ///< SampleFlag bits
+
+  [[nodiscard]] fusion::ImuSample imu() const noexcept { return {t_ns, gyro, accel, mag}; }
+};
+
+}  // namespace quatd::drivers

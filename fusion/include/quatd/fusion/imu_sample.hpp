@@ -1,0 +1,19 @@
+// SPDX-License-Identifier: MIT
+// ImuSample: what the filter consumes, one gyro/accelerometer (and maybe magnetometer) sample.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "quatd/fusion/vec3.hpp"
+
+namespace quatd::fusion {
+
+struct ImuSample {
+  std::int64_t t_ns = 0;    ///< sample time, monotonic clock, nanoseconds
+  Vec3 gyro;                ///< angular velocity in the sensor frame, rad/s
+  Vec3 accel;               ///< specific force in the sensor frame, m/s² (+9.81 up at rest)
+  std::optional<Vec3> mag;  ///< magnetic field in the sensor frame, µT, when measured
+};
+
+}  // namespace quatd::fusion

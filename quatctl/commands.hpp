@@ -1,0 +1,20 @@
+// SPDX-License-Identifier: MIT
+// Each quatctl subcommand lives in its own file and registers itself on the app through one
+// of these functions; main.cpp only lists them.
+#pragma once
+
+#include <stdexcept>
+
+#include <CLI/CLI.hpp>
+
+namespace quatd::quatctl {
+
+/// A failure the user caused (bad file content, bad option value): exit status 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+void add_fuse_command(CLI::App& app);
+
+}  // namespace quatd::quatctl

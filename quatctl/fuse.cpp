@@ -1,0 +1,105 @@
+// SPDX-License-Identifier: MIT
+// quatctl fuse IN.csv -o OUT.csv [--no-mag]: the daemon's filter over a log, one output row
+// per input row (DESIGN.md §2). Prints a one-screen summary on stderr, with the BROAD errors
+// when the log carries truth.
+#include <chrono>
+#include <memory>
+#include <numbers>
+#include <optional>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "quatd/fusion/error_metrics.hpp"
+#include "quatd/fusion/filter.hpp"
+#include "quatd/recording/imu_columns.hpp"
+#include "quatd/recording/reader.hpp"
+#include "quatd/recording/writer.hpp"
+
+namespace quatd::quatctl {
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+struct FuseOptions {
+  std::string input;
+  std::string output;
+  bool no_mag = false;
+  bool quiet = false;
+};
+
+void run_fuse(const FuseOptions& o) {
+  using namespace quatd::recording;
+  const auto start = std::chrono::steady_clock::now();
+  Reader reader(o.input);
+  const ImuColumns cols(reader.header(), reader.path());
+  fusion::Params params;
+  params.use_mag = !o.no_mag;
+  fusion::Filter filter(params);
+
+  Header out_header;
+  out_header.comments.push_back(
+      fmt::format("source=quatctl fuse {}{}", o.input, o.no_mag ? " --no-mag" : ""));
+  if (auto rate = reader.header().meta("rate_hz"))
+    out_header.comments.push_back("rate_hz=" + *rate);
+  out_header.columns = {"t", "qw", "qx", "qy", "qz"};
+  Writer writer(o.output, out_header);
+
+  const std::size_t t_col = *reader.header().index("t");
+  fusion::ErrorRms moving;
+  std::size_t rows = 0;
+  double first_t = 0.0, last_t = 0.0;
+  while (const Row* row = reader.next()) {
+    const ImuRecord r = cols.record(*row);
+    filter.update({seconds_to_ns(r.t_s), r.gyro, r.accel, r.mag});
+    const fusion::Quaternion q = filter.orientation();
+    writer.cell(row->text(t_col));
+    writer.cell(q.w);
+    writer.cell(q.x);
+    writer.cell(q.y);
+    writer.cell(q.z);
+    writer.end_row();
+    if (r.truth) {
+      const auto e = fusion::orientation_error(q, *r.truth);
+      if (r.movement.value_or(true)) moving.add(e);
+    }
+    if (rows++ == 0) first_t = r.t_s;
+    last_t = r.t_s;
+  }
+  writer.close();
+  if (o.quiet) return;
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const auto& d = filter.diagnostics();
+  fmt::print(stderr, "fused {} samples ({:.1f} s of data) in {:.3f} s -> {}\n", rows,
+             last_t - first_t, secs, o.output);
+  fmt::print(stderr, "mode: {}; rejected samples: {}; gyro bias [rad/s]: {:+.5f} {:+.5f} {:+.5f}\n",
+             d.mag_used ? "9D (magnetometer)" : "6D (no magnetometer)", d.rejected_samples,
+             d.gyro_bias.x, d.gyro_bias.y, d.gyro_bias.z);
+  const auto e = fusion::to_euler(filter.orientation());
+  fmt::print(stderr, "final orientation: yaw {:+.2f} deg, pitch {:+.2f} deg, roll {:+.2f} deg\n",
+             e.yaw * kDeg, e.pitch * kDeg, e.roll * kDeg);
+  if (moving.count()) {
+    fmt::print(stderr,
+               "error vs truth (RMS over {} {}rows): total {:.2f} deg, heading {:.2f} deg, "
+               "inclination {:.2f} deg\n",
+               moving.count(), cols.has_movement() ? "movement " : "", moving.total_deg(),
+               moving.heading_deg(), moving.inclination_deg());
+  }
+}
+
+}  // namespace
+
+void add_fuse_command(CLI::App& app) {
+  auto opts = std::make_shared<FuseOptions>();
+  auto* cmd = app.add_subcommand("fuse", "run the orientation filter over a recorded log");
+  cmd->add_option("input", opts->input, "input log (CSV, DESIGN.md §2; '-' for stdin)")->required();
+  cmd->add_option("-o,--output", opts->output, "output CSV t,qw,qx,qy,qz ('-' for stdout)")
+      ->required();
+  cmd->add_flag("--no-mag", opts->no_mag, "ignore magnetometer columns (6D fusion)");
+  cmd->add_flag("-q,--quiet", opts->quiet, "print no summary");
+  cmd->callback([opts] { run_fuse(*opts); });
+}
+
+}  // namespace quatd::quatctl

@@ -1,0 +1,41 @@
+// SPDX-License-Identifier: MIT
+// quatctl: offline tools (fuse, eval, simulate, …) and the client of a running quatd.
+// Exit status: 0 success, 2 bad usage or bad input, 1 runtime failure (DESIGN.md §3).
+#include <exception>
+#include <system_error>
+
+#include <fmt/format.h>
+#include <CLI/CLI.hpp>
+
+#include "commands.hpp"
+#include "quatd/drivers/source_uri.hpp"
+#include "quatd/recording/format_error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"quatctl: fuse, evaluate and simulate IMU logs; talk to a running quatd"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", QUATD_VERSION);
+  quatd::quatctl::add_fuse_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  } catch (const quatd::quatctl::UsageError& e) {
+    fmt::print(stderr, "quatctl: {}\n", e.what());
+    return 2;
+  } catch (const quatd::recording::FormatError& e) {
+    fmt::print(stderr, "quatctl: {}\n", e.what());
+    return 2;
+  } catch (const quatd::drivers::UriError& e) {
+    fmt::print(stderr, "quatctl: {}\n", e.what());
+    return 2;
+  } catch (const std::system_error& e) {
+    fmt::print(stderr, "quatctl: {}\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "quatctl: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# Configures and builds quatd into build/ (or $QUATD_BUILD_DIR) with every component.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build_dir=${QUATD_BUILD_DIR:-build}
+cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+cmake --build "$build_dir" -j"$(nproc)"

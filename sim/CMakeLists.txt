@@ -1,0 +1,2 @@
+# SPDX-License-Identifier: MIT
+# quatd::sim: replay, synthetic motion with truth, device emulation (pty, register models).

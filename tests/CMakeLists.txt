@@ -1,0 +1,16 @@
+# SPDX-License-Identifier: MIT
+include(GoogleTest)
+
+# quatd_test(NAME SOURCES... LIBS ...): one GoogleTest executable, its tests discovered by ctest.
+function(quatd_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  quatd_target_defaults(${name})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE QUATD_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
+                                             QUATD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(fusion)
+add_subdirectory(recording)

@@ -1,0 +1,4 @@
+# SPDX-License-Identifier: MIT
+quatd_test(fusion_math_test
+  SOURCES quaternion_test.cpp rotation_test.cpp lecture_note_errors_test.cpp error_metrics_test.cpp
+  LIBS quatd::fusion)

@@ -1,0 +1,2 @@
+# SPDX-License-Identifier: MIT
+quatd_test(recording_test SOURCES reader_test.cpp writer_test.cpp LIBS quatd::recording)

@@ -1,0 +1,215 @@
+// SPDX-License-Identifier: MIT
+#include "quatd/recording/reader.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "quatd/recording/imu_columns.hpp"
+#include "temp_file.hpp"
+
+namespace quatd::recording {
+namespace {
+
+using quatd::testing::TempDir;
+using ::testing::HasSubstr;
+
+constexpr const char* kSmall =
+    "# source=unit test\n"
+    "# rate_hz=100\n"
+    "# a plain comment\n"
+    "t,gx,gy,gz,ax,ay,az,mx,my,mz,note\n"
+    "0.00,0.1,0.2,0.3,0,0,9.81,20,0,-40,first\n"
+    "# a comment between rows\n"
+    "0.01,0.1,0.2,0.3,0,0,9.81,,,,\n"
+    "\n"
+    "0.02,+1e-3,-2.5E2,0,0,0,9.81,21,1,-39,x y\n";
+
+TEST(LogReader, ReadsHeaderMetadataCommentsAndRows) {
+  TempDir dir;
+  Reader r(dir.write("a.csv", kSmall));
+  EXPECT_EQ(r.header().columns.size(), 11u);
+  EXPECT_EQ(r.header().meta("rate_hz"), "100");
+  EXPECT_EQ(r.header().meta("source"), "unit test");
+  EXPECT_EQ(r.header().meta("missing"), std::nullopt);
+  EXPECT_EQ(r.header().comments.size(), 3u);
+  EXPECT_EQ(r.header().index("note"), 10u);
+
+  const Row* row = r.next();
+  ASSERT_NE(row, nullptr);
+  EXPECT_EQ(row->line(), 5u);
+  EXPECT_DOUBLE_EQ(row->value(1), 0.1);
+  EXPECT_EQ(row->text(10), "first");
+  row = r.next();
+  ASSERT_NE(row, nullptr);
+  EXPECT_EQ(row->line(), 7u);
+  EXPECT_FALSE(row->has(7));
+  EXPECT_TRUE(std::isnan(row->value(7)));
+  EXPECT_FALSE(row->has(10));
+  row = r.next();
+  ASSERT_NE(row, nullptr);
+  EXPECT_EQ(row->line(), 9u);
+  EXPECT_DOUBLE_EQ(row->value(1), 1e-3);
+  EXPECT_DOUBLE_EQ(row->value(2), -250.0);
+  EXPECT_EQ(row->text(10), "x y");
+  EXPECT_EQ(r.next(), nullptr);
+  EXPECT_EQ(r.next(), nullptr);
+}
+
+TEST(LogReader, AcceptsCrlfBomAndMissingFinalNewline) {
+  TempDir dir;
+  Reader r(dir.write("a.csv", "\xEF\xBB\xBFt,gx,gy,gz,ax,ay,az\r\n1,2,3,4,5,6,7\r\n2,2,3,4,5,6,8"));
+  const Row* row = r.next();
+  ASSERT_NE(row, nullptr);
+  EXPECT_DOUBLE_EQ(row->value(6), 7.0);
+  row = r.next();
+  ASSERT_NE(row, nullptr);
+  EXPECT_DOUBLE_EQ(row->value(6), 8.0);
+  EXPECT_EQ(r.next(), nullptr);
+}
+
+struct Malformed {
+  const char* name;
+  std::string content;
+  std::size_t line;
+  std::size_t column;
+  const char* message;
+};
+
+class LogReaderMalformed : public ::testing::TestWithParam<Malformed> {};
+
+TEST_P(LogReaderMalformed, ReportsFileLineAndColumn) {
+  TempDir dir;
+  const auto& m = GetParam();
+  const std::string path = dir.write("bad.csv", m.content);
+  try {
+    Reader r(path);
+    while (r.next()) {
+    }
+    FAIL() << "no error for " << m.name;
+  } catch (const FormatError& e) {
+    EXPECT_EQ(e.line(), m.line) << e.what();
+    EXPECT_EQ(e.column(), m.column) << e.what();
+    EXPECT_THAT(e.what(), HasSubstr(m.message));
+    EXPECT_THAT(e.what(), HasSubstr(path));
+  }
+}
+
+const std::string kHead = "t,gx,gy,gz,ax,ay,az\n";
+
+INSTANTIATE_TEST_SUITE_P(
+    Table, LogReaderMalformed,
+    ::testing::Values(
+        Malformed{"empty file", "", 0, 0, "no header"},
+        Malformed{"only comments", "# x=1\n# y\n", 2, 0, "no header"},
+        Malformed{"missing required column", "t,gx,gy,gz,ax,ay\n", 1, 0, "'az'"},
+        Malformed{"duplicate column", "t,gx,gx,gy,gz,ax,ay,az\n", 1, 3, "duplicate"},
+        Malformed{"empty column name", "t,gx,,gy,gz,ax,ay,az\n", 1, 3, "empty column name"},
+        Malformed{"not a number", kHead + "0,1,2,abc,4,5,6\n", 2, 4, "not a number: 'abc'"},
+        Malformed{"trailing junk", kHead + "0,1,2,3x,4,5,6\n", 2, 4, "not a number"},
+        Malformed{"too few cells", kHead + "0,1,2,3,4,5\n", 2, 0, "6 cells"},
+        Malformed{"too many cells", kHead + "0,1,2,3,4,5,6,7\n", 2, 0, "more cells"},
+        Malformed{"time backwards", kHead + "1,1,2,3,4,5,6\n0.5,1,2,3,4,5,6\n", 3, 1, "backwards"},
+        Malformed{"empty time", kHead + ",1,2,3,4,5,6\n", 2, 1, "empty sample time"},
+        Malformed{"infinite time", kHead + "inf,1,2,3,4,5,6\n", 2, 1, "not finite"},
+        Malformed{"binary garbage", kHead + std::string("\x01\x02\xff,1,2,3,4,5,6\n"), 2, 1,
+                  "not a number"}),
+    [](const ::testing::TestParamInfo<Malformed>& p) {
+      std::string n = p.param.name;
+      for (char& c : n)
+        c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+      return n;
+    });
+
+TEST(LogReader, MissingFileIsASystemError) {
+  EXPECT_THROW(Reader("/nonexistent/dir/x.csv"), std::system_error);
+}
+
+TEST(LogReader, LinesLongerThanTheBlockAreRead) {
+  TempDir dir;
+  std::string note(3 << 20, 'n');  // 3 MiB cell: larger than the 1 MiB block
+  Reader r(dir.write("long.csv",
+                     "t,gx,gy,gz,ax,ay,az,note\n0,1,2,3,4,5,6," + note + "\n1,1,2,3,4,5,6,x\n"));
+  const Row* row = r.next();
+  ASSERT_NE(row, nullptr);
+  EXPECT_EQ(row->text(7).size(), note.size());
+  row = r.next();
+  ASSERT_NE(row, nullptr);
+  EXPECT_EQ(row->text(7), "x");
+}
+
+TEST(LogReader, StreamsManyBlocksWithConstantRowStorage) {
+  TempDir dir;
+  std::string content = kHead;
+  const int n = 200000;  // ≈ 7 MB: several read blocks, rows cut at block edges
+  for (int i = 0; i < n; ++i)
+    content += std::to_string(i * 0.001) + ",0.1,0.2,0.3,0,0,9.81\n";
+  Reader r(dir.write("big.csv", content));
+  int count = 0;
+  double last = -1;
+  while (const Row* row = r.next()) {
+    EXPECT_GT(row->value(0), last);
+    last = row->value(0);
+    ++count;
+  }
+  EXPECT_EQ(count, n);
+}
+
+TEST(ImuColumns, TypedRecordWithOptionalGroups) {
+  TempDir dir;
+  Reader r(dir.write("a.csv",
+                     "t,gx,gy,gz,ax,ay,az,mx,my,mz,qw,qx,qy,qz,movement\n"
+                     "0.5,1,2,3,4,5,6,7,8,9,1,0,0,0,1\n"
+                     "0.6,1,2,3,4,5,6,,,,,,,,0\n"));
+  const ImuColumns cols(r.header(), r.path());
+  EXPECT_TRUE(cols.has_mag());
+  EXPECT_TRUE(cols.has_truth());
+  const ImuRecord a = cols.record(*r.next());
+  EXPECT_DOUBLE_EQ(a.t_s, 0.5);
+  EXPECT_EQ(a.gyro, (fusion::Vec3{1, 2, 3}));
+  EXPECT_EQ(a.accel, (fusion::Vec3{4, 5, 6}));
+  ASSERT_TRUE(a.mag);
+  EXPECT_EQ(*a.mag, (fusion::Vec3{7, 8, 9}));
+  ASSERT_TRUE(a.truth);
+  EXPECT_EQ(a.movement, true);
+  const ImuRecord b = cols.record(*r.next());
+  EXPECT_FALSE(b.mag);
+  EXPECT_FALSE(b.truth);
+  EXPECT_EQ(b.movement, false);
+}
+
+TEST(ImuColumns, PartialGroupsAndEmptyGyroAreErrors) {
+  TempDir dir;
+  {
+    Reader r(dir.write("a.csv", "t,gx,gy,gz,ax,ay,az,mx,my\n"));
+    EXPECT_THROW(ImuColumns(r.header(), r.path()), FormatError);
+  }
+  {
+    Reader r(dir.write("b.csv", "t,gx,gy,gz,ax,ay,az,mx,my,mz\n0,1,2,3,4,5,6,1,,3\n"));
+    const ImuColumns cols(r.header(), r.path());
+    try {
+      (void)cols.record(*r.next());
+      FAIL();
+    } catch (const FormatError& e) {
+      EXPECT_EQ(e.line(), 2u);
+      EXPECT_EQ(e.column(), 9u);
+    }
+  }
+  {
+    Reader r(dir.write("c.csv", "t,gx,gy,gz,ax,ay,az\n0,1,,3,4,5,6\n"));
+    const ImuColumns cols(r.header(), r.path());
+    EXPECT_THROW((void)cols.record(*r.next()), FormatError);
+  }
+}
+
+TEST(TimeConversion, SecondsToNanosecondsRounds) {
+  EXPECT_EQ(seconds_to_ns(0.0035), 3'500'000);
+  EXPECT_EQ(seconds_to_ns(1234.000000001), 1'234'000'000'001);
+  EXPECT_EQ(seconds_to_ns(-0.5), -500'000'000);
+  EXPECT_DOUBLE_EQ(ns_to_seconds(1'500'000'000), 1.5);
+}
+
+}  // namespace
+}  // namespace quatd::recording
