@@ -1,0 +1,2 @@
+# SPDX-License-Identifier: MIT
+quatd_test(sim_test SOURCES replay_source_test.cpp LIBS quatd::sim)
