@@ -1,2 +1,2 @@
 # SPDX-License-Identifier: MIT
-quatd_test(sim_test SOURCES replay_source_test.cpp LIBS quatd::sim)
+quatd_test(sim_test SOURCES replay_source_test.cpp generator_test.cpp LIBS quatd::sim)

@@ -1,0 +1,202 @@
+// SPDX-License-Identifier: MIT
+// One table from option name to setter, so the URI, the CLI and the docs share one list.
+#include "quatd/sim/sim_options.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace quatd::sim {
+namespace {
+
+[[noreturn]] void bad(std::string_view key, std::string_view value, std::string_view why) {
+  throw std::invalid_argument(fmt::format("option {}='{}': {}", key, value, why));
+}
+
+double number(std::string_view key, std::string_view text, std::string_view whole) {
+  double v = 0.0;
+  const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || p != text.data() + text.size() || !std::isfinite(v))
+    bad(key, whole, "not a number");
+  return v;
+}
+
+std::vector<double> numbers(std::string_view key, std::string_view text, std::size_t n) {
+  std::vector<double> out;
+  std::string_view rest = text;
+  while (true) {
+    const auto comma = rest.find(',');
+    out.push_back(number(key, rest.substr(0, comma), text));
+    if (comma == std::string_view::npos) break;
+    rest.remove_prefix(comma + 1);
+  }
+  if (out.size() != n) bad(key, text, fmt::format("expected {} comma-separated numbers", n));
+  return out;
+}
+
+fusion::Vec3 vec3(std::string_view key, std::string_view text) {
+  const auto v = numbers(key, text, 3);
+  return {v[0], v[1], v[2]};
+}
+
+using Setter = std::function<void(SimConfig&, std::string_view key, std::string_view value)>;
+
+template <typename T>
+Setter scalar(T SimConfig::*group, double T::*field) {
+  return [group, field](SimConfig& c, std::string_view k, std::string_view v) {
+    c.*group.*field = number(k, v, v);
+  };
+}
+Setter motion_scalar(double MotionParams::*field) {
+  return scalar(&SimConfig::motion_params, field);
+}
+Setter motion_vec(fusion::Vec3 MotionParams::*field) {
+  return [field](SimConfig& c, std::string_view k, std::string_view v) {
+    c.motion_params.*field = vec3(k, v);
+  };
+}
+
+const std::vector<std::pair<std::string_view, Setter>>& table() {
+  static const std::vector<std::pair<std::string_view, Setter>> t = {
+      {"motion",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         const auto m = parse_motion(v);
+         if (!m) bad(k, v, "expected static, rotation, sine, coning, random or vehicle");
+         c.motion = *m;
+       }},
+      {"rate",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         c.rate_hz = number(k, v, v);
+         if (!(c.rate_hz > 0.0 && c.rate_hz <= 1e6)) bad(k, v, "must be in (0, 1e6] Hz");
+       }},
+      {"duration",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         c.duration_s = number(k, v, v);
+         if (*c.duration_s < 0.0) bad(k, v, "must be >= 0 s");
+       }},
+      {"seed",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         std::uint64_t s = 0;
+         const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), s);
+         if (v.empty() || ec != std::errc() || p != v.data() + v.size())
+           bad(k, v, "not a non-negative integer");
+         c.seed = s;
+       }},
+      {"noise",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         if (v == "none") {
+           c.sensors = SensorModel::ideal();
+         } else if (v == "default") {
+           c.sensors = SensorModel::consumer_mems();
+         } else {
+           bad(k, v, "expected none or default");
+         }
+         c.noise_name = std::string(v);
+       }},
+      {"mag",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         if (v == "1" || v == "true" || v == "on") {
+           c.with_mag = true;
+         } else if (v == "0" || v == "false" || v == "off") {
+           c.with_mag = false;
+         } else {
+           bad(k, v, "expected 0 or 1");
+         }
+       }},
+      {"yaw_deg", motion_scalar(&MotionParams::yaw_deg)},
+      {"pitch_deg", motion_scalar(&MotionParams::pitch_deg)},
+      {"roll_deg", motion_scalar(&MotionParams::roll_deg)},
+      {"rate_dps", motion_scalar(&MotionParams::rate_dps)},
+      {"axis", motion_vec(&MotionParams::axis)},
+      {"amplitude_deg", motion_vec(&MotionParams::amplitude_deg)},
+      {"frequency_hz", motion_vec(&MotionParams::frequency_hz)},
+      {"cone_deg", motion_scalar(&MotionParams::cone_deg)},
+      {"cone_hz", motion_scalar(&MotionParams::cone_hz)},
+      {"rms_dps", motion_scalar(&MotionParams::rms_dps)},
+      {"bandwidth_hz", motion_scalar(&MotionParams::bandwidth_hz)},
+      {"size_m",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         const auto xy = numbers(k, v, 2);
+         c.motion_params.size_m = {xy[0], xy[1], 0.0};
+       }},
+      {"lap_s", motion_scalar(&MotionParams::lap_s)},
+      {"speed_mod", motion_scalar(&MotionParams::speed_mod)},
+      {"speed_mod_period_s", motion_scalar(&MotionParams::speed_mod_period_s)},
+      {"vibration_mps2", motion_scalar(&MotionParams::vibration_mps2)},
+      {"vibration_hz", motion_scalar(&MotionParams::vibration_hz)},
+      {"vibration_dps", motion_scalar(&MotionParams::vibration_dps)},
+      {"field_ut", scalar(&SimConfig::field, &FieldModel::magnitude_ut)},
+      {"inclination_deg", scalar(&SimConfig::field, &FieldModel::inclination_deg)},
+      {"declination_deg", scalar(&SimConfig::field, &FieldModel::declination_deg)},
+      {"jitter_s", scalar(&SimConfig::sensors, &SensorModel::jitter_s)},
+      {"drop_probability", scalar(&SimConfig::sensors, &SensorModel::drop_probability)},
+      // One disturbance: its field, its window (start,end; default the whole run), its frame.
+      {"disturbance_ut",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         c.field.disturbances.back().field_ut = vec3(k, v);
+       }},
+      {"disturbance_s",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         const auto w = numbers(k, v, 2);
+         if (!(w[0] <= w[1])) bad(k, v, "start must not be after end");
+         c.field.disturbances.back().start_s = w[0];
+         c.field.disturbances.back().end_s = w[1];
+       }},
+      {"disturbance_frame",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         if (v == "earth") {
+           c.field.disturbances.back().frame = FieldDisturbance::Frame::kEarth;
+         } else if (v == "sensor") {
+           c.field.disturbances.back().frame = FieldDisturbance::Frame::kSensor;
+         } else {
+           bad(k, v, "expected earth or sensor");
+         }
+       }},
+  };
+  return t;
+}
+
+}  // namespace
+
+const std::vector<std::string_view>& sim_option_names() {
+  static const std::vector<std::string_view> names = [] {
+    std::vector<std::string_view> n;
+    for (const auto& [k, s] : table())
+      n.push_back(k);
+    return n;
+  }();
+  return names;
+}
+
+void apply_sim_options(SimConfig& config,
+                       const std::vector<std::pair<std::string, std::string>>& options) {
+  const auto find = [](std::string_view key) -> const Setter* {
+    for (const auto& [k, s] : table())
+      if (k == key) return &s;
+    return nullptr;
+  };
+  bool disturbance = false;
+  for (const auto& [k, v] : options) {
+    if (!find(k)) {
+      std::string list;
+      for (const auto n : sim_option_names())
+        list += fmt::format("{}{}", list.empty() ? "" : ", ", n);
+      bad(k, v, fmt::format("unknown option (known: {})", list));
+    }
+    disturbance = disturbance || k.rfind("disturbance_", 0) == 0;
+  }
+  for (const auto& [k, v] : options)
+    if (k == "noise") (*find(k))(config, k, v);
+  if (disturbance) {
+    config.field.disturbances.push_back(
+        {0.0, std::numeric_limits<double>::infinity(), {}, FieldDisturbance::Frame::kEarth});
+  }
+  for (const auto& [k, v] : options)
+    if (k != "noise") (*find(k))(config, k, v);
+}
+
+}  // namespace quatd::sim
