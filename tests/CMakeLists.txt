@@ -12,5 +12,7 @@ function(quatd_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+add_subdirectory(support)
 add_subdirectory(fusion)
 add_subdirectory(recording)
+add_subdirectory(quatctl)

@@ -1,0 +1,204 @@
+// SPDX-License-Identifier: MIT
+// quatctl plot FILE -o OUT.svg: Euler angles over time of an orientation output (t,qw..qz) or
+// of a raw log fused on the fly, with the truth dashed and the BROAD errors in a fourth panel
+// when truth is available (the log's own q columns, or --truth LOG for an output file).
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <numbers>
+#include <optional>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "quatd/fusion/error_metrics.hpp"
+#include "quatd/fusion/filter.hpp"
+#include "quatd/recording/imu_columns.hpp"
+#include "quatd/recording/reader.hpp"
+#include "svg_plot.hpp"
+
+namespace quatd::quatctl {
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+struct PlotOptions {
+  std::string input;
+  std::string output;
+  std::string truth;
+  std::string title;
+  bool no_mag = false;
+};
+
+struct Track {
+  std::vector<double> t, yaw, pitch, roll;
+  void add(double time, const std::optional<fusion::Quaternion>& q) {
+    t.push_back(time);
+    if (!q) {
+      yaw.push_back(std::nan(""));
+      pitch.push_back(std::nan(""));
+      roll.push_back(std::nan(""));
+      return;
+    }
+    const auto e = fusion::to_euler(*q);
+    yaw.push_back(e.yaw * kDeg);
+    pitch.push_back(e.pitch * kDeg);
+    roll.push_back(e.roll * kDeg);
+  }
+};
+
+struct ErrorTrack {
+  std::vector<double> t, total, heading, inclination;
+  void add(double time, const std::optional<fusion::Quaternion>& est,
+           const std::optional<fusion::Quaternion>& truth) {
+    t.push_back(time);
+    if (!est || !truth) {
+      total.push_back(std::nan(""));
+      heading.push_back(std::nan(""));
+      inclination.push_back(std::nan(""));
+      return;
+    }
+    const auto e = fusion::orientation_error(*est, *truth);
+    total.push_back(e.total_rad * kDeg);
+    heading.push_back(e.heading_rad * kDeg);
+    inclination.push_back(e.inclination_rad * kDeg);
+  }
+};
+
+std::optional<fusion::Quaternion> quaternion_cells(const recording::Row& row,
+                                                   const std::array<std::size_t, 4>& c,
+                                                   const std::string& file) {
+  const int n = row.has(c[0]) + row.has(c[1]) + row.has(c[2]) + row.has(c[3]);
+  if (n == 0) return std::nullopt;
+  if (n != 4) throw recording::FormatError(file, row.line(), 0, "quaternion is partly empty");
+  return fusion::Quaternion{row.value(c[0]), row.value(c[1]), row.value(c[2]), row.value(c[3])};
+}
+
+std::optional<std::array<std::size_t, 4>> quaternion_columns(const recording::Header& h) {
+  const auto w = h.index("qw"), x = h.index("qx"), y = h.index("qy"), z = h.index("qz");
+  if (!w || !x || !y || !z) return std::nullopt;
+  return std::array<std::size_t, 4>{*w, *x, *y, *z};
+}
+
+bool is_raw_log(const recording::Header& h) {
+  for (const char* c : {"gx", "gy", "gz", "ax", "ay", "az"}) {
+    if (!h.index(c)) return false;
+  }
+  return true;
+}
+
+void run_plot(const PlotOptions& o) {
+  using recording::Reader;
+  using recording::ReaderOptions;
+  ReaderOptions ropt;
+  ropt.require_imu_columns = false;
+  Reader in(o.input, ropt);
+  if (!in.header().index("t")) throw UsageError(o.input + ": no 't' column");
+  const std::size_t t_col = *in.header().index("t");
+  const bool raw = is_raw_log(in.header());
+  const auto q_cols = quaternion_columns(in.header());
+  if (!raw && !q_cols) {
+    throw UsageError(o.input + ": neither a raw IMU log (gx..az) nor an orientation (qw..qz)");
+  }
+
+  std::optional<Reader> truth_reader;
+  std::optional<std::array<std::size_t, 4>> truth_cols;
+  if (!o.truth.empty()) {
+    truth_reader.emplace(o.truth, ropt);
+    truth_cols = quaternion_columns(truth_reader->header());
+    if (!truth_cols) throw UsageError(o.truth + ": no qw,qx,qy,qz truth columns");
+  }
+
+  std::optional<recording::ImuColumns> imu;
+  std::optional<fusion::Filter> filter;
+  if (raw) {
+    imu.emplace(in.header(), in.path());
+    fusion::Params p;
+    p.use_mag = !o.no_mag;
+    filter.emplace(p);
+  }
+  Track est, truth;
+  ErrorTrack err;
+  bool have_truth = false;
+  while (const recording::Row* row = in.next()) {
+    const double t = row->value(t_col);
+    std::optional<fusion::Quaternion> q, q_truth;
+    if (raw) {
+      const auto r = imu->record(*row);
+      filter->update({recording::seconds_to_ns(r.t_s), r.gyro, r.accel, r.mag});
+      q = filter->orientation();
+      if (!truth_reader) q_truth = r.truth;
+    } else {
+      q = quaternion_cells(*row, *q_cols, in.path());
+    }
+    if (truth_reader) {
+      const recording::Row* tr = truth_reader->next();
+      if (!tr) {
+        throw UsageError(
+            fmt::format("{} has more rows than {} (line {})", o.input, o.truth, row->line()));
+      }
+      const double tt = tr->value(*truth_reader->header().index("t"));
+      if (std::abs(tt - t) > 1e-6) {
+        throw UsageError(fmt::format("{}:{}: t={} but {}:{} has t={}: not the same samples",
+                                     o.input, row->line(), t, o.truth, tr->line(), tt));
+      }
+      q_truth = quaternion_cells(*tr, *truth_cols, o.truth);
+    }
+    have_truth = have_truth || q_truth.has_value();
+    est.add(t, q);
+    truth.add(t, q_truth);
+    err.add(t, q, q_truth);
+  }
+
+  const std::string what = raw ? "quatd filter" : "estimate";
+  std::vector<Panel> panels;
+  const auto angle_panel = [&](const char* name, const std::vector<double>& e,
+                               const std::vector<double>& tr, double wrap, double range) {
+    Panel p{name, "deg", {}, -range, range};
+    p.series.push_back({what, "#1f77b4", false, est.t, e, wrap});
+    if (have_truth) p.series.push_back({"truth", "#d62728", true, truth.t, tr, wrap});
+    panels.push_back(std::move(p));
+  };
+  angle_panel("Yaw (about up)", est.yaw, truth.yaw, 180.0, 180.0);
+  angle_panel("Pitch", est.pitch, truth.pitch, 0.0, 90.0);
+  angle_panel("Roll", est.roll, truth.roll, 180.0, 180.0);
+  if (have_truth) {
+    panels.push_back({"Error vs truth",
+                      "deg",
+                      {{"total", "#222222", false, err.t, err.total, 0.0},
+                       {"heading", "#ff7f0e", false, err.t, err.heading, 0.0},
+                       {"inclination", "#2ca02c", false, err.t, err.inclination, 0.0}},
+                      0.0,
+                      0.0});
+  }
+  const std::string title = o.title.empty() ? o.input : o.title;
+  const std::string svg = render_svg(title, panels);
+  std::FILE* f = std::fopen(o.output.c_str(), "wb");
+  if (!f) throw std::system_error(errno, std::generic_category(), "cannot create " + o.output);
+  const bool ok = std::fwrite(svg.data(), 1, svg.size(), f) == svg.size();
+  if (std::fclose(f) != 0 || !ok) {
+    throw std::system_error(errno, std::generic_category(), "cannot write " + o.output);
+  }
+}
+
+}  // namespace
+
+void add_plot_command(CLI::App& app) {
+  auto opts = std::make_shared<PlotOptions>();
+  auto* cmd = app.add_subcommand(
+      "plot", "draw a log or an orientation output as an SVG: Euler angles, and errors vs truth");
+  cmd->add_option("input", opts->input, "raw IMU log (fused on the fly) or t,qw,qx,qy,qz output")
+      ->required();
+  cmd->add_option("-o,--output", opts->output, "SVG file to write")->required();
+  cmd->add_option("--truth", opts->truth, "log whose qw..qz columns are the truth (same rows)");
+  cmd->add_option("--title", opts->title, "title (default: the input path)");
+  cmd->add_flag("--no-mag", opts->no_mag, "when fusing a raw log, ignore the magnetometer");
+  cmd->callback([opts] { run_plot(*opts); });
+}
+
+}  // namespace quatd::quatctl

@@ -1,0 +1,9 @@
+# SPDX-License-Identifier: MIT
+quatd_test(quatctl_cli_test SOURCES fuse_cli_test.cpp plot_cli_test.cpp
+           LIBS quatd::recording quatd_test_support)
+target_compile_definitions(quatctl_cli_test PRIVATE QUATCTL_PATH="$<TARGET_FILE:quatctl>")
+add_dependencies(quatctl_cli_test quatctl)
+
+quatd_test(svg_plot_test SOURCES svg_plot_test.cpp ${CMAKE_SOURCE_DIR}/quatctl/svg_plot.cpp
+           LIBS fmt::fmt)
+target_include_directories(svg_plot_test PRIVATE ${CMAKE_SOURCE_DIR}/quatctl)

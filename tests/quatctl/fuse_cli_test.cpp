@@ -1,0 +1,79 @@
+// SPDX-License-Identifier: MIT
+// quatctl fuse through the real binary: output shape, exit codes and error messages.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cli.hpp"
+#include "quatd/recording/reader.hpp"
+#include "temp_file.hpp"
+
+namespace quatd::testing {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(QuatctlFuse, WritesOneUnitQuaternionRowPerInputRow) {
+  TempDir dir;
+  const std::string out = dir.file("out.csv");
+  const auto r = quatctl({"fuse", kExcerpt, "-o", out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("fused 8571 samples"));
+  EXPECT_THAT(r.err, HasSubstr("error vs truth"));
+
+  recording::ReaderOptions opt;
+  opt.require_imu_columns = false;
+  recording::Reader in(kExcerpt), res(out, opt);
+  EXPECT_EQ(res.header().columns, (std::vector<std::string>{"t", "qw", "qx", "qy", "qz"}));
+  std::size_t n = 0;
+  while (const auto* row = in.next()) {
+    const double t_in = row->value(0);
+    const auto* o = res.next();
+    ASSERT_NE(o, nullptr) << "output ends early at input line " << row->line();
+    EXPECT_EQ(o->value(0), t_in);
+    const double nq = std::sqrt(o->value(1) * o->value(1) + o->value(2) * o->value(2) +
+                                o->value(3) * o->value(3) + o->value(4) * o->value(4));
+    EXPECT_NEAR(nq, 1.0, 1e-12);
+    ++n;
+  }
+  EXPECT_EQ(res.next(), nullptr);
+  EXPECT_EQ(n, 8571u);
+}
+
+TEST(QuatctlFuse, NoMagIsReportedAs6D) {
+  TempDir dir;
+  const auto r = quatctl({"fuse", kExcerpt, "-o", dir.file("o.csv"), "--no-mag"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("6D"));
+}
+
+TEST(QuatctlFuse, MalformedLogExitsTwoNamingTheLine) {
+  TempDir dir;
+  const std::string bad =
+      dir.write("bad.csv", "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0.01,0,x,0,0,0,9.8\n");
+  const auto r = quatctl({"fuse", bad, "-o", dir.file("o.csv")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("bad.csv:3: column 3"));
+}
+
+TEST(QuatctlFuse, MissingInputExitsOne) {
+  TempDir dir;
+  const auto r = quatctl({"fuse", dir.file("nope.csv"), "-o", dir.file("o.csv")});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err, HasSubstr("nope.csv"));
+}
+
+TEST(QuatctlFuse, MissingOutputOptionIsAUsageError) {
+  const auto r = quatctl({"fuse", kExcerpt});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--output"));
+}
+
+TEST(Quatctl, UnknownSubcommandIsAUsageError) {
+  const auto r = quatctl({"frobnicate"});
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+}  // namespace
+}  // namespace quatd::testing
