@@ -14,6 +14,11 @@ function(quatd_target_defaults target)
     target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
                                             -fno-sanitize-recover=all)
     target_link_options(${target} PUBLIC -fsanitize=address,undefined)
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+      # clang's vptr check misreads libstdc++'s std::error_category objects (built without
+      # the sanitizer) as invalid; every other UB check stays on.
+      target_compile_options(${target} PUBLIC -fno-sanitize=vptr)
+    endif()
   endif()
   if(QUATD_TSAN)
     target_compile_options(${target} PUBLIC -fsanitize=thread -fno-omit-frame-pointer)

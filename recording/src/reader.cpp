@@ -80,36 +80,15 @@ Reader::Reader(const std::string& path, ReaderOptions options)
       buf_(new char[kBlock]),
       capacity_(kBlock) {
   if (path == "-") {
-    fd_ = STDIN_FILENO;
+    fd_ = UniqueFd(STDIN_FILENO, false);
   } else {
-    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd_ < 0) throw std::system_error(errno, std::generic_category(), "cannot open " + path);
-    owns_fd_ = true;
+    fd_ = UniqueFd(::open(path.c_str(), O_RDONLY | O_CLOEXEC), true);
+    if (fd_.get() < 0) {
+      throw std::system_error(errno, std::generic_category(), "cannot open " + path);
+    }
   }
   parse_header();
 }
-
-Reader::~Reader() {
-  if (owns_fd_ && fd_ >= 0) ::close(fd_);
-}
-
-Reader::Reader(Reader&& o) noexcept
-    : path_(std::move(o.path_)),
-      options_(o.options_),
-      fd_(std::exchange(o.fd_, -1)),
-      owns_fd_(std::exchange(o.owns_fd_, false)),
-      eof_(o.eof_),
-      buf_(std::move(o.buf_)),
-      capacity_(o.capacity_),
-      begin_(o.begin_),
-      end_(o.end_),
-      line_no_(o.line_no_),
-      header_(std::move(o.header_)),
-      numeric_(std::move(o.numeric_)),
-      t_col_(o.t_col_),
-      last_t_(o.last_t_),
-      have_last_t_(o.have_last_t_),
-      row_(std::move(o.row_)) {}
 
 void Reader::fail(std::size_t column, const std::string& what) const {
   throw FormatError(path_, line_no_, column, what);
@@ -149,7 +128,7 @@ bool Reader::read_line(std::string_view& line) {
       buf_ = std::move(bigger);
       capacity_ *= 2;
     }
-    const ssize_t n = ::read(fd_, buf_.get() + end_, capacity_ - end_);
+    const ssize_t n = ::read(fd_.get(), buf_.get() + end_, capacity_ - end_);
     if (n < 0) {
       if (errno == EINTR) continue;
       throw std::system_error(errno, std::generic_category(), "cannot read " + path_);

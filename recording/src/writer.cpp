@@ -21,11 +21,12 @@ Writer::Writer(const std::string& path, const Header& header)
     : path_(path == "-" ? "<stdout>" : path), columns_(header.columns.size()) {
   if (columns_ == 0) throw std::invalid_argument("a log needs at least one column");
   if (path == "-") {
-    fd_ = STDOUT_FILENO;
+    fd_ = UniqueFd(STDOUT_FILENO, false);
   } else {
-    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd_ < 0) throw std::system_error(errno, std::generic_category(), "cannot create " + path);
-    owns_fd_ = true;
+    fd_ = UniqueFd(::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644), true);
+    if (fd_.get() < 0) {
+      throw std::system_error(errno, std::generic_category(), "cannot create " + path);
+    }
   }
   buf_.reserve(kFlushAt + 4096);
   auto out = std::back_inserter(buf_);
@@ -75,7 +76,7 @@ void Writer::end_row() {
 
 void Writer::write_all(const char* data, std::size_t size) {
   while (size > 0) {
-    const ssize_t n = ::write(fd_, data, size);
+    const ssize_t n = ::write(fd_.get(), data, size);
     if (n < 0) {
       if (errno == EINTR) continue;
       throw std::system_error(errno, std::generic_category(), "cannot write " + path_);
@@ -86,7 +87,7 @@ void Writer::write_all(const char* data, std::size_t size) {
 }
 
 void Writer::flush() {
-  if (fd_ < 0 || buf_.empty()) return;
+  if (fd_.get() < 0 || buf_.empty()) return;
   // Clear first: after a failed write the rows are reported lost, not written twice.
   std::vector<char> pending;
   pending.swap(buf_);
@@ -95,13 +96,17 @@ void Writer::flush() {
 }
 
 void Writer::close() {
-  if (fd_ < 0) return;
-  flush();
-  if (owns_fd_ && ::close(fd_) != 0) {
-    fd_ = -1;
+  if (fd_.get() < 0) return;
+  try {
+    flush();
+  } catch (...) {
+    fd_.reset();
+    throw;
+  }
+  // close() reports delayed write errors (NFS, some disks): they are errors of this file.
+  if (fd_.reset() != 0) {
     throw std::system_error(errno, std::generic_category(), "cannot close " + path_);
   }
-  fd_ = -1;
 }
 
 }  // namespace quatd::recording

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "quatd/recording/imu_columns.hpp"
@@ -122,6 +123,23 @@ INSTANTIATE_TEST_SUITE_P(
         c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
       return n;
     });
+
+std::size_t open_descriptors() {
+  std::size_t n = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator("/proc/self/fd"))
+    ++n;
+  return n;
+}
+
+TEST(LogReader, AConstructorThatThrowsClosesItsFile) {
+  // Found by fuzzing: a header error used to leak the descriptor until open() hit EMFILE.
+  TempDir dir;
+  const std::string bad = dir.write("bad.csv", "t,gx\n");
+  const std::size_t before = open_descriptors();
+  for (int i = 0; i < 100; ++i)
+    EXPECT_THROW(Reader{bad}, FormatError);
+  EXPECT_EQ(open_descriptors(), before);
+}
 
 TEST(LogReader, MissingFileIsASystemError) {
   EXPECT_THROW(Reader("/nonexistent/dir/x.csv"), std::system_error);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "quatd/recording/format_error.hpp"
+#include "quatd/recording/unique_fd.hpp"
 
 namespace quatd::recording {
 
@@ -65,8 +66,7 @@ struct ReaderOptions {
 class Reader {
  public:
   explicit Reader(const std::string& path, ReaderOptions options = {});
-  ~Reader();
-  Reader(Reader&&) noexcept;
+  Reader(Reader&&) noexcept = default;
   Reader& operator=(Reader&&) = delete;
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
@@ -85,8 +85,7 @@ class Reader {
 
   std::string path_;
   ReaderOptions options_;
-  int fd_ = -1;
-  bool owns_fd_ = false;
+  UniqueFd fd_;  // an RAII member, so that a constructor that throws still closes it
   bool eof_ = false;
   std::unique_ptr<char[]> buf_;
   std::size_t capacity_ = 0;

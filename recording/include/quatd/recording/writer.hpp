@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "quatd/recording/reader.hpp"
+#include "quatd/recording/unique_fd.hpp"
 
 namespace quatd::recording {
 
@@ -36,8 +37,7 @@ class Writer {
   void write_all(const char* data, std::size_t size);
 
   std::string path_;
-  int fd_ = -1;
-  bool owns_fd_ = false;
+  UniqueFd fd_;
   std::size_t columns_ = 0;
   std::size_t cells_in_row_ = 0;
   std::vector<char> buf_;
