@@ -50,5 +50,15 @@ if(QUATD_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
-install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+include(CMakePackageConfigHelpers)
+set(QUATD_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/quatd)
+install(EXPORT quatdTargets NAMESPACE quatd:: DESTINATION ${QUATD_CMAKE_DIR})
+configure_package_config_file(cmake/quatdConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/quatdConfig.cmake INSTALL_DESTINATION ${QUATD_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/quatdConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/quatdConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/quatdConfigVersion.cmake DESTINATION ${QUATD_CMAKE_DIR})
+
+install(FILES README.md LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md")

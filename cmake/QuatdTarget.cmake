@@ -26,10 +26,11 @@ function(quatd_target_defaults target)
   endif()
 endfunction()
 
-# quatd_library(NAME SOURCES... [DEPS ...]) defines quatd_NAME with the alias quatd::NAME and
-# the public include directory NAME/include.
+# quatd_library(NAME [INSTALL] SOURCES... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...]) defines
+# quatd_NAME with the alias quatd::NAME and the public include directory NAME/include.
+# INSTALL adds it and its headers to the exported CMake package (find_package(quatd)).
 function(quatd_library name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "INSTALL" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(quatd_${name} STATIC ${ARG_SOURCES})
   add_library(quatd::${name} ALIAS quatd_${name})
   quatd_target_defaults(quatd_${name})
@@ -39,4 +40,10 @@ function(quatd_library name)
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(quatd_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  if(ARG_INSTALL)
+    install(TARGETS quatd_${name} EXPORT quatdTargets
+            ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+            INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+    install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  endif()
 endfunction()
