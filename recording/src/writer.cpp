@@ -14,7 +14,7 @@
 
 namespace quatd::recording {
 namespace {
-constexpr std::size_t kFlushAt = 256 * 1024;
+constexpr std::size_t kFlushAt = std::size_t{256} * 1024;
 }
 
 Writer::Writer(const std::string& path, const Header& header)
