@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-quatd_test(quatctl_cli_test SOURCES fuse_cli_test.cpp plot_cli_test.cpp
+quatd_test(quatctl_cli_test SOURCES fuse_cli_test.cpp plot_cli_test.cpp simulate_cli_test.cpp
            LIBS quatd::recording quatd_test_support)
 target_compile_definitions(quatctl_cli_test PRIVATE QUATCTL_PATH="$<TARGET_FILE:quatctl>")
 add_dependencies(quatctl_cli_test quatctl)
