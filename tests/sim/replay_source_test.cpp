@@ -16,6 +16,7 @@
 #include "quatd/fusion/filter.hpp"
 #include "quatd/recording/imu_columns.hpp"
 #include "quatd/recording/reader.hpp"
+#include "source_checks.hpp"
 
 namespace quatd::sim {
 namespace {
@@ -45,13 +46,6 @@ std::string rows(int n, double rate_hz, bool with_rate_meta) {
   for (int i = 0; i < n; ++i)
     s += fmt::format("{},{},0,0,0,0,9.81\n", 2.0 + i / rate_hz, i);
   return s;
-}
-
-std::uint64_t counter(const drivers::Source& src, std::string_view name) {
-  for (const auto& c : src.counters())
-    if (c.name == name) return c.value;
-  ADD_FAILURE() << "no counter " << name;
-  return 0;
 }
 
 TEST(ReplaySource, ReleasesEachSampleExactlyWhenDueAtSpeedOne) {
@@ -271,12 +265,7 @@ TEST(ReplaySourceUri, RejectsBadOptionsNamingTheKey) {
   ManualClock clock;
   const std::string path = dir.write("a.csv", kIrregular);
   const auto message = [&](const std::string& query) {
-    try {
-      make_replay_source(drivers::SourceUri::parse("replay:" + path + query), clock);
-    } catch (const drivers::UriError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return uri_error(make_replay_source, "replay:" + path + query);
   };
   EXPECT_THAT(message("?speed=-1"), HasSubstr("speed"));
   EXPECT_THAT(message("?speed=fast"), HasSubstr("speed"));

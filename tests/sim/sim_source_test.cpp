@@ -10,6 +10,7 @@
 
 #include "quatd/drivers/clock.hpp"
 #include "quatd/sim/generator.hpp"
+#include "source_checks.hpp"
 
 namespace quatd::sim {
 namespace {
@@ -22,13 +23,6 @@ using ::testing::HasSubstr;
 
 constexpr std::int64_t kStart = 7'000'000'000;
 constexpr std::int64_t kMs = 1'000'000;
-
-std::uint64_t counter(const drivers::Source& src, std::string_view name) {
-  for (const auto& c : src.counters())
-    if (c.name == name) return c.value;
-  ADD_FAILURE() << "no counter " << name;
-  return 0;
-}
 
 TEST(SimSource, ReleasesOneSampleEachPeriodInRealTimeAndEnds) {
   ManualClock clock(kStart);
@@ -102,15 +96,7 @@ TEST(SimSource, LoopsAFiniteRunWithIncreasingTimes) {
 }
 
 TEST(SimSourceUri, RejectsBadOptionsNamingTheKey) {
-  ManualClock clock;
-  const auto message = [&](const std::string& uri) {
-    try {
-      make_sim_source(SourceUri::parse(uri), clock);
-    } catch (const drivers::UriError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  const auto message = [](const std::string& uri) { return uri_error(make_sim_source, uri); };
   EXPECT_THAT(message("sim:?motion=wobble"), HasSubstr("motion"));
   EXPECT_THAT(message("sim:?rate=-5"), HasSubstr("rate"));
   EXPECT_THAT(message("sim:?duration=x"), HasSubstr("duration"));
