@@ -97,7 +97,7 @@ void PacedSource::fetch() {
     if (!first_t_ns_) first_t_ns_ = t;
     pending_due_ns_ = due_ns(t);
     s->t_ns = options_.time == TimeBase::kHost ? t + (start_ns_ - *first_t_ns_) : t;
-    pending_ = std::move(s);
+    pending_ = s;
   } catch (const recording::FormatError& e) {
     fail(bad_rows_, e.what());
   } catch (const std::exception& e) {

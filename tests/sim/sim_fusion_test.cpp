@@ -42,7 +42,7 @@ std::string write(const testing::TempDir& dir, Motion motion, bool mag, bool noi
   c.duration_s = 60.0;
   c.with_mag = mag;
   Generator g(c);
-  const std::string path = dir.file(std::string(to_string(motion)) + ".csv");
+  std::string path = dir.file(std::string(to_string(motion)) + ".csv");
   write_sim_log(g, path, "sim_fusion_test");
   return path;
 }

@@ -29,7 +29,7 @@ TEST(SimSource, ReleasesOneSampleEachPeriodInRealTimeAndEnds) {
   auto src = make_sim_source(SourceUri::parse("sim:?rate=100&duration=1&noise=none"), clock);
   std::vector<Sample> out;
   for (int k = 0; k < 100; ++k) {
-    const std::int64_t now = kStart + k * 10 * kMs;
+    const std::int64_t now = kStart + std::int64_t{k} * 10 * kMs;
     const auto next = src->step(now, out);
     ASSERT_EQ(out.size(), static_cast<std::size_t>(k + 1)) << k;
     ASSERT_EQ(out.back().t_ns, now);  // time=host: the first at the start, then the log's steps
