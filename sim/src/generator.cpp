@@ -39,6 +39,7 @@ Generator::Generator(const SimConfig& config)
     }
     slots_ = static_cast<std::uint64_t>(std::llround(*config_.duration_s * config_.rate_hz));
   }
+  if (config_.mag_every == 0) throw std::invalid_argument("mag_every 0: must be >= 1");
   const double p = config_.sensors.drop_probability;
   if (!(p >= 0.0 && p < 1.0)) {
     throw std::invalid_argument(fmt::format("drop probability {}: must be in [0, 1)", p));
@@ -98,8 +99,11 @@ std::optional<SimSample> Generator::next() {
     s.sample.gyro = gyro_.read(s.omega_true, dt_s, config_.rate_hz, rng_, saturated);
     s.sample.accel = accel_.read(specific_force, dt_s, config_.rate_hz, rng_, saturated);
     if (config_.with_mag) {
-      s.sample.mag =
+      // Read (and draw noise) every sample, keep every mag_every-th: the random numbers, and so
+      // the other channels, do not depend on mag_every.
+      const fusion::Vec3 m =
           mag_.read(config_.field.sensor_field(t_s, q_), dt_s, config_.rate_hz, rng_, saturated);
+      if (k % config_.mag_every == 0) s.sample.mag = m;
     }
     if (saturated) s.sample.flags |= drivers::kSampleSaturated;
     if (config_.sensors.drop_probability > 0.0 &&
@@ -122,6 +126,9 @@ std::vector<std::string> Generator::metadata() const {
   m.push_back(fmt::format("noise={}", config_.noise_name));
   if (config_.duration_s) m.push_back(fmt::format("duration_s={}", *config_.duration_s));
   if (config_.with_mag) {
+    if (config_.mag_every > 1) {
+      m.push_back(fmt::format("mag_rate_hz={}", config_.rate_hz / config_.mag_every));
+    }
     m.push_back(fmt::format("field_ut={}", config_.field.magnitude_ut));
     m.push_back(fmt::format("inclination_deg={}", config_.field.inclination_deg));
     m.push_back(fmt::format("declination_deg={}", config_.field.declination_deg));

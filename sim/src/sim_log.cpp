@@ -31,7 +31,12 @@ std::uint64_t write_sim_log(Generator& generator, const std::string& path,
     writer.cell(static_cast<double>(s->sample.t_ns) / 1e9);
     vec(s->sample.gyro);
     vec(s->sample.accel);
-    if (mag) vec(*s->sample.mag);
+    if (mag && s->sample.mag) {
+      vec(*s->sample.mag);
+    } else if (mag) {
+      for (int i = 0; i < 3; ++i)
+        writer.empty_cell();
+    }
     writer.cell(s->truth.w);
     vec(s->truth.vec());
     writer.end_row();

@@ -60,8 +60,49 @@ Setter motion_vec(fusion::Vec3 MotionParams::*field) {
   };
 }
 
-const std::vector<std::pair<std::string_view, Setter>>& table() {
-  static const std::vector<std::pair<std::string_view, Setter>> t = {
+// gyro_noise_density, accel_bias, mag_lsb, …: every field of every channel, by name.
+void add_channel_keys(std::vector<std::pair<std::string_view, Setter>>& t) {
+  using Channel = ChannelModel SensorModel::*;
+  struct Named {
+    Channel channel;
+    std::string_view keys[7];
+  };
+  static const Named channels[] = {
+      {&SensorModel::gyro,
+       {"gyro_noise_density", "gyro_bias", "gyro_bias_walk", "gyro_scale_error",
+        "gyro_misalignment_rad", "gyro_lsb", "gyro_range"}},
+      {&SensorModel::accel,
+       {"accel_noise_density", "accel_bias", "accel_bias_walk", "accel_scale_error",
+        "accel_misalignment_rad", "accel_lsb", "accel_range"}},
+      {&SensorModel::mag,
+       {"mag_noise_density", "mag_bias", "mag_bias_walk", "mag_scale_error", "mag_misalignment_rad",
+        "mag_lsb", "mag_range"}},
+  };
+  for (const auto& [ch, keys] : channels) {
+    const auto scalar_field = [ch = ch](double ChannelModel::*f, bool positive) -> Setter {
+      return [ch, f, positive](SimConfig& c, std::string_view k, std::string_view v) {
+        const double x = number(k, v, v);
+        if (positive && x < 0.0) bad(k, v, "must be >= 0");
+        c.sensors.*ch.*f = x;
+      };
+    };
+    const auto vec_field = [ch = ch](fusion::Vec3 ChannelModel::*f) -> Setter {
+      return [ch, f](SimConfig& c, std::string_view k, std::string_view v) {
+        c.sensors.*ch.*f = vec3(k, v);
+      };
+    };
+    t.emplace_back(keys[0], scalar_field(&ChannelModel::noise_density, true));
+    t.emplace_back(keys[1], vec_field(&ChannelModel::bias));
+    t.emplace_back(keys[2], scalar_field(&ChannelModel::bias_walk, true));
+    t.emplace_back(keys[3], vec_field(&ChannelModel::scale_error));
+    t.emplace_back(keys[4], vec_field(&ChannelModel::misalignment_rad));
+    t.emplace_back(keys[5], scalar_field(&ChannelModel::lsb, true));
+    t.emplace_back(keys[6], scalar_field(&ChannelModel::range, true));
+  }
+}
+
+std::vector<std::pair<std::string_view, Setter>> make_table() {
+  std::vector<std::pair<std::string_view, Setter>> t = {
       {"motion",
        [](SimConfig& c, std::string_view k, std::string_view v) {
          const auto m = parse_motion(v);
@@ -156,7 +197,19 @@ const std::vector<std::pair<std::string_view, Setter>>& table() {
            bad(k, v, "expected earth or sensor");
          }
        }},
+      {"mag_every",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         const double n = number(k, v, v);
+         if (!(n >= 1.0 && n <= 1e6 && n == std::floor(n))) bad(k, v, "must be an integer >= 1");
+         c.mag_every = static_cast<unsigned>(n);
+       }},
   };
+  add_channel_keys(t);
+  return t;
+}
+
+const std::vector<std::pair<std::string_view, Setter>>& table() {
+  static const std::vector<std::pair<std::string_view, Setter>> t = make_table();
   return t;
 }
 

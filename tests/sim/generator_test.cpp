@@ -318,6 +318,49 @@ TEST(SensorModel, TheSeedFixesEveryNumber) {
   EXPECT_NE(run(c)[100].truth, a[100].truth);  // the random motion itself changes too
 }
 
+TEST(Generator, ASlowerMagnetometerLeavesEmptyCellsBetweenReadings) {
+  testing::TempDir dir;
+  SimConfig c = ideal(Motion::kSine, 1.0);
+  c.mag_every = 4;
+  Generator g(c);
+  const std::string path = dir.file("m.csv");
+  write_sim_log(g, path, "test");
+  recording::Reader reader(path);
+  EXPECT_EQ(reader.header().meta("mag_rate_hz"), "25");
+  const recording::ImuColumns cols(reader.header(), reader.path());
+  std::size_t n = 0, with_mag = 0;
+  while (const auto* row = reader.next()) {
+    const auto r = cols.record(*row);
+    EXPECT_EQ(r.mag.has_value(), n % 4 == 0) << n;
+    with_mag += r.mag ? 1 : 0;
+    ++n;
+  }
+  EXPECT_EQ(n, 100u);
+  EXPECT_EQ(with_mag, 25u);
+}
+
+TEST(SimOptions, SetEveryFieldOfASensorChannelByName) {
+  SimConfig c;
+  apply_sim_options(c, {{"noise", "none"},
+                        {"gyro_noise_density", "0.001"},
+                        {"accel_bias", "0.1,0.2,0.3"},
+                        {"mag_lsb", "0.3"},
+                        {"gyro_range", "10"},
+                        {"accel_misalignment_rad", "0.001,0,0"},
+                        {"mag_every", "5"}});
+  EXPECT_DOUBLE_EQ(c.sensors.gyro.noise_density, 0.001);
+  EXPECT_EQ(c.sensors.accel.bias, (Vec3{0.1, 0.2, 0.3}));
+  EXPECT_DOUBLE_EQ(c.sensors.mag.lsb, 0.3);
+  EXPECT_DOUBLE_EQ(c.sensors.gyro.range, 10.0);
+  EXPECT_DOUBLE_EQ(c.sensors.accel.misalignment_rad.x, 0.001);
+  EXPECT_EQ(c.mag_every, 5u);
+  EXPECT_DOUBLE_EQ(c.sensors.accel.noise_density, 0.0);  // untouched by the others
+  SimConfig d;
+  EXPECT_THROW(apply_sim_options(d, {{"gyro_noise_density", "-1"}}), std::invalid_argument);
+  EXPECT_THROW(apply_sim_options(d, {{"mag_every", "0"}}), std::invalid_argument);
+  EXPECT_THROW(apply_sim_options(d, {{"mag_every", "2.5"}}), std::invalid_argument);
+}
+
 TEST(SimOptions, SetTheConfigAndNameBadKeysAndValues) {
   SimConfig c;
   apply_sim_options(c, {{"jitter_s", "0.001"},

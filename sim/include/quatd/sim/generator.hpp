@@ -41,6 +41,9 @@ struct SimConfig {
   std::string noise_name = "default";  ///< how `sensors` was chosen, for the log's metadata
   FieldModel field;
   bool with_mag = true;  ///< false: no magnetometer readings (6D)
+  /// A magnetometer reading on every mag_every-th sample only (k % mag_every == 0), as with a
+  /// magnetometer slower than the gyro; the others have none (empty cells in a log). ≥ 1.
+  unsigned mag_every = 1;
 };
 
 /// One generated sample and the truth behind it.
