@@ -10,6 +10,7 @@
 
 #include "quatd/drivers/clock.hpp"
 #include "quatd/sim/generator.hpp"
+#include "quatd/sim/sources.hpp"
 #include "source_checks.hpp"
 
 namespace quatd::sim {
@@ -105,6 +106,19 @@ TEST(SimSourceUri, RejectsBadOptionsNamingTheKey) {
   EXPECT_THAT(message("sim:?cone_hz=1,2"), HasSubstr("cone_hz"));
   EXPECT_THAT(message("sim:somewhere?motion=sine"), HasSubstr("no path"));
   EXPECT_EQ(message("sim:?motion=vehicle&rate=200&seed=3&mag=0&vibration_hz=20"), "no error");
+}
+
+TEST(SimSources, MakeSourceServesReplayAndSimAndLeavesOtherSchemes) {
+  ManualClock clock;
+  const std::string log = QUATD_SOURCE_DIR "/data/broad_21_fast_combined_30-60s.csv";
+  const auto replay = make_source(SourceUri::parse("replay:" + log + "?speed=2"), clock);
+  ASSERT_NE(replay, nullptr);
+  EXPECT_THAT(replay->describe(), HasSubstr("replay:"));
+  const auto sim = make_source(SourceUri::parse("sim:?motion=static"), clock);
+  ASSERT_NE(sim, nullptr);
+  EXPECT_THAT(sim->describe(), HasSubstr("sim:"));
+  EXPECT_EQ(make_source(SourceUri::parse("serial:/dev/ttyUSB0"), clock), nullptr);
+  EXPECT_THROW(make_source(SourceUri::parse("sim:?motion=wobble"), clock), drivers::UriError);
 }
 
 }  // namespace
