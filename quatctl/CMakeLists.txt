@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: MIT
 # quatctl: one file per subcommand.
-add_executable(quatctl main.cpp fuse.cpp)
+add_executable(quatctl main.cpp fuse.cpp eval.cpp)
 quatd_target_defaults(quatctl)
 target_compile_definitions(quatctl PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
-target_link_libraries(quatctl PRIVATE quatd::fusion quatd::recording quatd::drivers CLI11::CLI11
+target_link_libraries(quatctl PRIVATE quatd::fusion quatd::recording quatd::drivers CLI11::CLI11 nlohmann_json::nlohmann_json
                                       fmt::fmt)
 install(TARGETS quatctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

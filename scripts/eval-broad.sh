@@ -1,0 +1,32 @@
+#!/bin/sh
+# SPDX-License-Identifier: MIT
+# eval-broad.sh [DIR]: fuse every BROAD trial in DIR (6D with --no-mag, and 9D) with the
+# filter's default parameters and print per-trial and mean BROAD errors in degrees.
+# 6D headline: inclination RMSE; 9D headline: total RMSE. Needs a built quatctl
+# ($QUATCTL, else build/quatctl/quatctl).
+set -eu
+root=$(cd "$(dirname "$0")/.." && pwd)
+dir=${1:-$root/../shared/data/broad}
+quatctl=${QUATCTL:-$root/build/quatctl/quatctl}
+[ -x "$quatctl" ] || { echo "eval-broad.sh: no quatctl at $quatctl (build it first)" >&2; exit 2; }
+ls "$dir"/*.csv >/dev/null 2>&1 || { echo "eval-broad.sh: no trials (*.csv) in $dir" >&2; exit 2; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT INT TERM
+
+printf '%-44s %9s | %9s %9s %9s\n' trial 6D_incl 9D_total 9D_head 9D_incl
+for log in "$dir"/*.csv; do
+  name=$(basename "$log" .csv)
+  "$quatctl" fuse "$log" -o "$tmp/6d.csv" --no-mag -q
+  "$quatctl" fuse "$log" -o "$tmp/9d.csv" -q
+  six=$("$quatctl" eval "$tmp/6d.csv" "$log" --json)
+  nine=$("$quatctl" eval "$tmp/9d.csv" "$log" --json)
+  python3 - "$name" "$six" "$nine" <<'PY'
+import json, sys
+s, n = json.loads(sys.argv[2]), json.loads(sys.argv[3])
+print(f"{sys.argv[1]:<44} {s['inclination_deg']:9.3f} | {n['total_deg']:9.3f} "
+      f"{n['heading_deg']:9.3f} {n['inclination_deg']:9.3f}")
+PY
+done | tee "$tmp/table"
+awk '{ a += $2; b += $4; c += $5; d += $6; n++ }
+     END { printf "%-44s %9.3f | %9.3f %9.3f %9.3f\n", "mean (" n " trials)", a/n, b/n, c/n, d/n }' \
+  "$tmp/table"
