@@ -1,3 +1,4 @@
 # SPDX-License-Identifier: MIT
 # quatd::fusion: maths value types and the orientation filter. Depends on nothing.
-quatd_library(fusion SOURCES src/quaternion.cpp src/filter.cpp src/error_metrics.cpp)
+quatd_library(fusion SOURCES src/quaternion.cpp src/filter.cpp src/low_pass.cpp src/rest_detector.cpp
+                             src/mag_reference.cpp src/error_metrics.cpp)

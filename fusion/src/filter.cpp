@@ -1,42 +1,220 @@
 // SPDX-License-Identifier: MIT
-// First version of the complementary filter: exact gyro step, then a tilt correction that
-// turns the estimate part of the way toward the attitude the accelerometer implies. Heading
-// from the magnetometer is a rotation about the vertical only.
+// The orientation filter, in the structure of Laidig & Seel 2023 (VQF): the gyro alone is
+// strapdown-integrated into q_gyro (sensor → an almost-inertial frame I); every accelerometer
+// sample is rotated into I and low-passed there, where gravity is constant and linear
+// accelerations average out; q_corr (I → earth) is then the rotation that puts the low-passed
+// vector on the vertical, and the heading correction is a rotation of q_corr about the
+// vertical only. Output q = q_corr ⊗ q_gyro.
+//
+// Per-sample cost is kept near that of the bare gyro step: no trig outside the gyro step and
+// one atan2 per magnetometer sample, corrections as first-order quaternions (they are tiny),
+// one normalisation of q_corr, coefficients computed only when the period changes.
 #include "quatd/fusion/filter.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace quatd::fusion {
 namespace {
 
 constexpr Vec3 kUp{0.0, 0.0, 1.0};
+constexpr double kDeg = std::numbers::pi / 180.0;
+// Weight of the period tracker: ~100 samples, so one odd Δt barely moves it.
+constexpr double kPeriodAlpha = 0.01;
 
 bool sample_finite(const ImuSample& s) {
   return is_finite(s.gyro) && is_finite(s.accel) && (!s.mag || is_finite(*s.mag));
 }
 
-// Yaw (about earth z) of the horizontal part of an earth-frame field vector, measured so that
-// a field pointing north (+y in ENU) gives 0 correction.
-double heading_error(const Vec3& field_earth) {
-  return std::atan2(field_earth.x, field_earth.y);
+double clamp_abs(double v, double m) {
+  return std::clamp(v, -m, m);
 }
 
 }  // namespace
 
-Filter::Filter(const Params& params) : params_(params) {}
+Coefficients make_coefficients(const Params& p, double period_s) noexcept {
+  Coefficients c;
+  c.period_s = period_s;
+  c.accel_lp = butterworth_coefficients(p.tau_acc_s, period_s);
+  c.rest.alpha = exponential_gain(p.rest_filter_tau_s, period_s);
+  c.rest.gyro_dev_sq = std::pow(p.rest_gyro_deg_s * kDeg, 2);
+  c.rest.accel_dev_sq = p.rest_accel_m_s2 * p.rest_accel_m_s2;
+  // |bias| ≤ √3 · per-component bound, plus the allowed deviation.
+  c.rest.gyro_lp_max_sq = 3.0 * std::pow((p.bias_max_deg_s + p.rest_gyro_deg_s) * kDeg, 2);
+  c.rest.min_duration_s = p.rest_min_s;
+  c.mag.norm_tolerance = p.mag_norm_tolerance;
+  c.mag.cos_dip_tolerance = std::cos(p.mag_dip_tolerance_deg * kDeg);
+  c.mag.ref_tau_s = p.mag_ref_tau_s;
+  c.mag.new_ref_s = p.mag_new_ref_s;
+  c.mag.new_ref_min_gyro_sq = std::pow(p.mag_new_ref_min_gyro_deg_s * kDeg, 2);
+  c.mag.recovery_max_s = p.mag_recovery_max_s;
+  c.bias_rest_alpha = exponential_gain(p.tau_bias_rest_s, period_s);
+  c.bias_motion_gain = p.tau_bias_motion_s > 0.0 ? 1.0 / p.tau_bias_motion_s : 0.0;
+  c.bias_max_rad_s = p.bias_max_deg_s * kDeg;
+  c.accel_weight_inv_sq =
+      p.accel_weight_scale_m_s2 > 0.0 ? 1.0 / (p.accel_weight_scale_m_s2 * p.accel_weight_scale_m_s2)
+                                      : 0.0;
+  c.inv_tau_mag = p.tau_mag_s > 0.0 ? 1.0 / p.tau_mag_s : 0.0;
+  c.inv_tau_mag_recovery = p.tau_mag_recovery_s > 0.0 ? 1.0 / p.tau_mag_recovery_s : 0.0;
+  return c;
+}
+
+Filter::Filter(const Params& params) : params_(params), coeffs_(make_coefficients(params, 0.0)) {}
+
+void Filter::restore(const State& state) noexcept {
+  state_ = state;
+  coeffs_ = make_coefficients(params_, state_.period_s);
+  diag_.gyro_bias = state_.gyro_bias;
+}
+
+void Filter::set_params(const Params& params) noexcept {
+  params_ = params;
+  coeffs_ = make_coefficients(params_, state_.period_s);
+}
+
+void Filter::set_gyro_bias(const Vec3& bias_rad_s) noexcept {
+  state_.gyro_bias = bias_rad_s;
+  diag_.gyro_bias = bias_rad_s;
+}
 
 void Filter::reset() noexcept {
-  const Vec3 bias = state_.gyro_bias;
-  state_ = State{};
-  state_.gyro_bias = bias;
+  State fresh;
+  fresh.gyro_bias = state_.gyro_bias;
+  fresh.mag_ref = state_.mag_ref;
+  fresh.mag_ref.candidate_known = false;
+  fresh.mag_ref.disturbed_for_s = 0.0;
+  fresh.mag_ref.recovery_left_s = 0.0;
+  fresh.period_s = state_.period_s;
+  state_ = fresh;
   diag_.initialising = true;
+  diag_.mag_used = false;
   ++diag_.reinitialisations;
 }
 
 void Filter::set_heading(double yaw_rad) noexcept {
   const EulerZYX e = to_euler(state_.q);
-  state_.q = normalized(from_rotation_vector({0.0, 0.0, yaw_rad - e.yaw}) * state_.q);
+  state_.q_corr = normalized(from_rotation_vector({0.0, 0.0, yaw_rad - e.yaw}) * state_.q_corr);
+  state_.q = state_.q_corr * state_.q_gyro;
+}
+
+void Filter::track_period(double dt_s) noexcept {
+  if (state_.period_s == 0.0) {
+    state_.period_s = dt_s;
+  } else {
+    state_.period_s += kPeriodAlpha * (dt_s - state_.period_s);
+  }
+  if (std::fabs(state_.period_s - coeffs_.period_s) >
+      params_.period_tolerance * coeffs_.period_s) {
+    coeffs_ = make_coefficients(params_, state_.period_s);
+  }
+}
+
+void Filter::initialise(const ImuSample& s) noexcept {
+  state_.q_gyro = Quaternion::identity();
+  state_.q_corr = from_two_vectors(s.accel, kUp);
+  state_.q = state_.q_corr;
+  state_.accel_mean = s.accel;
+  state_.accel_mean_n = 1;
+  state_.rest = RestDetector{};
+  state_.tilt_initialised = true;
+  state_.time_since_init_s = 0.0;
+  diag_.initialising = true;
+  diag_.accel_weight = 1.0;
+}
+
+void Filter::correct_tilt(const Vec3& accel, double dt_s) noexcept {
+  const Vec3 accel_i = rotate(state_.q_gyro, accel);
+  const double dev = norm(accel) - params_.gravity_m_s2;
+  const double weight = 1.0 / (1.0 + dev * dev * coeffs_.accel_weight_inv_sq);
+  diag_.accel_weight = weight;
+  diag_.accel_rejected = weight < 0.5;
+
+  Vec3 filtered;
+  const bool fast = state_.time_since_init_s < params_.init_duration_s || coeffs_.period_s == 0.0;
+  diag_.initialising = fast;
+  if (fast) {
+    ++state_.accel_mean_n;
+    state_.accel_mean +=
+        (weight / static_cast<double>(state_.accel_mean_n)) * (accel_i - state_.accel_mean);
+    filtered = state_.accel_mean;
+    if (state_.time_since_init_s + dt_s >= params_.init_duration_s && coeffs_.period_s > 0.0)
+      state_.accel_lp.settle(coeffs_.accel_lp, state_.accel_mean);
+  } else {
+    // Blend toward the current gravity estimate rather than skipping: the low-pass keeps its
+    // rhythm and a rejected sample is simply "no news".
+    filtered = state_.accel_lp.step(coeffs_.accel_lp, accel_i);
+  }
+
+  const Vec3 a = rotate(state_.q_corr, filtered);
+  const double n = norm(a);
+  if (!(n > 0.0)) return;
+  const Vec3 u = a * (1.0 / n);
+  // The shortest rotation taking u to the vertical, exact for any angle:
+  // cos(θ/2) = √((1 + u_z)/2), axis ∝ u × z = (u_y, −u_x, 0).
+  Quaternion corr{1.0, 0.0, 0.0, 0.0};
+  const double cw2 = 0.5 * (1.0 + u.z);
+  if (cw2 > 1e-12) {
+    const double cw = std::sqrt(cw2);
+    const double h = 0.5 / cw;
+    corr = {cw, u.y * h, -u.x * h, 0.0};
+  } else {
+    corr = {0.0, 1.0, 0.0, 0.0};  // upside down: any horizontal half turn
+  }
+
+  if (!fast && !state_.rest.rest && coeffs_.bias_motion_gain > 0.0) {
+    // A bias error β makes the corrections average −R β dt (horizontal part); mapped back to
+    // the sensor frame they are −β dt, so the bias moves toward the truth with τ_bias_motion.
+    const Vec3 c_earth{2.0 * corr.x, 2.0 * corr.y, 0.0};
+    const Vec3 c_sensor = rotate(conjugate(state_.q_corr * state_.q_gyro), c_earth);
+    state_.gyro_bias -= coeffs_.bias_motion_gain * c_sensor;
+  }
+  if (!fast) {
+    corr.x *= weight;
+    corr.y *= weight;
+  }
+  state_.q_corr = corr * state_.q_corr;
+}
+
+void Filter::correct_heading(const ImuSample& s, const Vec3& mag) noexcept {
+  const double dt_m =
+      state_.last_mag_t_ns
+          ? std::min(static_cast<double>(s.t_ns - *state_.last_mag_t_ns) * 1e-9, params_.max_gap_s)
+          : 0.0;
+  state_.last_mag_t_ns = s.t_ns;
+  const Vec3 m = rotate(state_.q_corr * state_.q_gyro, mag);
+  const Vec3 w = s.gyro - state_.gyro_bias;
+  const MagVerdict v =
+      state_.mag_ref.update(coeffs_.mag, m, dt_m, squared_norm(w) > coeffs_.mag.new_ref_min_gyro_sq);
+  diag_.mag_rejected = v.rejected;
+  diag_.mag_recovering = v.recovering;
+  if (!state_.heading_initialised) {
+    // The very first field fixes the heading exactly, whatever the reference said: there is
+    // nothing else to go by yet.
+    if (m.x == 0.0 && m.y == 0.0) return;
+    state_.q_corr = from_rotation_vector({0.0, 0.0, std::atan2(m.x, m.y)}) * state_.q_corr;
+    state_.heading_initialised = true;
+    state_.time_since_heading_init_s = 0.0;
+    state_.heading_samples = 1;
+    diag_.mag_used = true;
+    diag_.mag_rejected = false;
+    return;
+  }
+  if (!v.use) return;
+  state_.time_since_heading_init_s += dt_m;
+  double k = dt_m * (v.recovering ? coeffs_.inv_tau_mag_recovery : coeffs_.inv_tau_mag);
+  if (state_.time_since_heading_init_s < params_.tau_mag_s) {
+    // Fast initial heading: a running mean of the heading error over the first τ_mag.
+    ++state_.heading_samples;
+    k = std::max(k, 1.0 / static_cast<double>(state_.heading_samples));
+  }
+  k = std::min(k, 1.0);
+  // The heading error is the angle of the horizontal field from north (+y, ENU); the first-
+  // order quaternion of the (small) fraction k of it is exact enough after normalisation.
+  const double half = 0.5 * k * std::atan2(m.x, m.y);
+  const Quaternion qz{1.0, 0.0, 0.0, half};
+  state_.q_corr = qz * state_.q_corr;
+  diag_.mag_used = true;
 }
 
 void Filter::update(const ImuSample& s) noexcept {
@@ -50,50 +228,48 @@ void Filter::update(const ImuSample& s) noexcept {
     if (dt > params_.max_gap_s) {
       reset();
       dt = 0.0;
+    } else {
+      track_period(dt);
     }
   }
   state_.last_t_ns = s.t_ns;
   ++diag_.samples;
-
   const bool have_mag = params_.use_mag && s.mag && squared_norm(*s.mag) > 0.0;
-  const double acc_norm = norm(s.accel);
+
   if (!state_.tilt_initialised) {
-    if (acc_norm <= 0.0) return;
-    state_.q = from_two_vectors(s.accel, kUp);
-    state_.tilt_initialised = true;
-    state_.time_since_init_s = 0.0;
-  } else {
-    state_.q = integrate(state_.q, s.gyro - state_.gyro_bias, dt);
-    state_.time_since_init_s += dt;
+    diag_.accel_rejected = !(squared_norm(s.accel) > 0.0);
+    if (diag_.accel_rejected) return;
+    initialise(s);
+    if (have_mag) correct_heading(s, *s.mag);
+    state_.q = state_.q_corr;
+    diag_.rest = false;
+    diag_.gyro_bias = state_.gyro_bias;
+    return;
   }
 
-  const bool fast = state_.time_since_init_s < params_.init_duration_s;
-  diag_.initialising = fast;
-  const double tau_acc = fast ? 0.2 : params_.tau_acc_s;
-  const double k_acc = dt > 0.0 ? std::min(1.0, dt / tau_acc) : 1.0;
+  state_.q_gyro = integrate(state_.q_gyro, s.gyro - state_.gyro_bias, dt);
+  state_.time_since_init_s += dt;
 
-  diag_.accel_rejected = acc_norm <= 0.0;
-  if (!diag_.accel_rejected) {
-    const Vec3 up_est = rotate(state_.q, s.accel);
-    const Quaternion corr = from_two_vectors(up_est, kUp);
-    state_.q = normalized(slerp(Quaternion::identity(), corr, k_acc) * state_.q);
-  }
+  const bool rest = state_.rest.update(coeffs_.rest, s.gyro, s.accel, dt);
+  diag_.rest = rest;
+  if (rest) state_.gyro_bias += coeffs_.bias_rest_alpha * (state_.rest.gyro_lp - state_.gyro_bias);
 
-  diag_.mag_used = false;
-  diag_.mag_rejected = false;
+  correct_tilt(s.accel, dt);
+  const double bmax = coeffs_.bias_max_rad_s;
+  state_.gyro_bias = {clamp_abs(state_.gyro_bias.x, bmax), clamp_abs(state_.gyro_bias.y, bmax),
+                      clamp_abs(state_.gyro_bias.z, bmax)};
+
   if (have_mag) {
-    const Vec3 m_earth = rotate(state_.q, *s.mag);
-    if (m_earth.x * m_earth.x + m_earth.y * m_earth.y > 0.0) {
-      const double err = heading_error(m_earth);
-      const double k_mag = !state_.heading_initialised
-                               ? 1.0
-                               : (dt > 0.0 ? std::min(1.0, dt / params_.tau_mag_s) : 0.0);
-      state_.q = normalized(from_rotation_vector({0.0, 0.0, err * k_mag}) * state_.q);
-      state_.heading_initialised = true;
-      diag_.mag_used = true;
-    }
+    correct_heading(s, *s.mag);
+  } else {
+    diag_.mag_rejected = false;
+    diag_.mag_recovering = false;
+    if (!params_.use_mag) diag_.mag_used = false;
   }
+  state_.q_corr = normalized(state_.q_corr);
+  state_.q = state_.q_corr * state_.q_gyro;
   diag_.gyro_bias = state_.gyro_bias;
+  diag_.period_s = state_.period_s;
 }
 
 }  // namespace quatd::fusion

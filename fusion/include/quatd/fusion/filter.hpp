@@ -1,34 +1,113 @@
 // SPDX-License-Identifier: MIT
-// The orientation filter: exact gyro integration corrected toward gravity (and magnetic north)
-// by slerping part of the way, as Params (what the user sets) / Coefficients (derived once
-// from Params) / State (a plain value that can be saved, restored, compared).
+// The orientation filter: exact gyro strapdown integration, corrected toward gravity from an
+// accelerometer low-passed in an almost-inertial frame, toward magnetic north by rotations
+// about the vertical only, with gyro-bias estimation at rest and during motion.
+// Params (what the user sets) / Coefficients (derived from Params and the sample period) /
+// State (a plain value that can be saved, restored, compared).
 #pragma once
 
 #include <cstdint>
 #include <optional>
 
 #include "quatd/fusion/imu_sample.hpp"
+#include "quatd/fusion/low_pass.hpp"
+#include "quatd/fusion/mag_reference.hpp"
 #include "quatd/fusion/quaternion.hpp"
+#include "quatd/fusion/rest_detector.hpp"
 
 namespace quatd::fusion {
 
-/// What the user tunes. Defaults are the single parameter set used for every benchmark trial.
+/// What the user tunes. Defaults are the single parameter set used for every benchmark trial
+/// (docs/accuracy.md); times in seconds, so behaviour does not depend on the sample rate.
 struct Params {
-  double tau_acc_s = 3.0;        ///< tilt-correction time constant, s
-  double tau_mag_s = 9.0;        ///< heading-correction time constant, s
-  bool use_mag = true;           ///< use magnetometer samples when they come
-  double max_gap_s = 0.5;        ///< a larger gap between samples re-initialises the filter, s
-  double init_duration_s = 1.0;  ///< fast-convergence phase after (re)initialisation, s
+  /// Tilt-correction time constant: of the second-order low-pass applied to the accelerometer
+  /// in the almost-inertial frame (linear accelerations average out there), s. Default 3.
+  double tau_acc_s = 3.0;
+  /// Heading-correction time constant (magnetometer), s. Default 9.
+  double tau_mag_s = 9.0;
+  /// Use magnetometer samples when they come (9D); false gives 6D with a free heading.
+  bool use_mag = true;
+  /// A larger gap between samples re-initialises the filter, s. Default 0.5.
+  double max_gap_s = 0.5;
+  /// Fast-convergence phase after (re)initialisation: tilt follows the running mean of the
+  /// accelerometer instead of the low-pass, s. Default 1.
+  double init_duration_s = 1.0;
+
+  /// Gravity, the accelerometer norm of a body not accelerating, m/s². Default 9.81.
+  double gravity_m_s2 = 9.81;
+  /// Adaptive accelerometer gain: a sample whose norm is off gravity by this much gets half
+  /// weight (weight 1 / (1 + (Δ/this)²)); the rest of its weight goes to the current gravity
+  /// estimate, so a strongly accelerating body cannot tilt the estimate, m/s². Default 2.
+  double accel_weight_scale_m_s2 = 2.0;
+
+  /// Rest detection: gyro deviation from its low-pass below this, deg/s. Default 2.
+  double rest_gyro_deg_s = 2.0;
+  /// Rest detection: accelerometer deviation from its low-pass below this, m/s². Default 0.5.
+  double rest_accel_m_s2 = 0.5;
+  /// Rest detection: both conditions must hold this long, s. Default 1.5.
+  double rest_min_s = 1.5;
+  /// Rest detection: time constant of the low-passes the deviations are taken from, s.
+  /// Default 0.5.
+  double rest_filter_tau_s = 0.5;
+
+  /// Gyro bias at rest follows the low-passed gyro with this time constant, s. Default 3.
+  double tau_bias_rest_s = 3.0;
+  /// Gyro bias during motion follows the inclination corrections with this time constant, s;
+  /// 0 disables motion bias estimation. Default 100.
+  double tau_bias_motion_s = 100.0;
+  /// Bound on each bias component (estimation and rest detection), deg/s. Default 2.
+  double bias_max_deg_s = 2.0;
+
+  /// Magnetometer rejection: norm deviation from the reference, fraction. Default 0.1.
+  double mag_norm_tolerance = 0.1;
+  /// Magnetometer rejection: dip-angle deviation from the reference, deg. Default 10.
+  double mag_dip_tolerance_deg = 10.0;
+  /// Time constant with which the reference follows accepted samples, s. Default 20.
+  double mag_ref_tau_s = 20.0;
+  /// A different but consistent field becomes the new reference after this much motion, s.
+  /// Default 20.
+  double mag_new_ref_s = 20.0;
+  /// Only turning faster than this counts toward mag_new_ref_s, deg/s. Default 20.
+  double mag_new_ref_min_gyro_deg_s = 20.0;
+  /// Heading time constant right after a disturbance ends, s. Default 1.5.
+  double tau_mag_recovery_s = 1.5;
+  /// Longest fast-recovery phase (it lasts as long as the disturbance did, up to this), s.
+  /// Default 10.
+  double mag_recovery_max_s = 10.0;
+
+  /// The sample period is tracked by a slow average; coefficients are recomputed when it moves
+  /// by more than this fraction from the period they were made for. Default 0.1.
+  double period_tolerance = 0.1;
 };
 
-/// What update() decided about one sample; flags a controller checks before trusting it.
+/// Everything derived from Params and the sample period, computed once, not per sample.
+struct Coefficients {
+  double period_s = 0.0;  ///< the period these are for, s (0: not known yet)
+  ButterworthCoefficients accel_lp;
+  RestCoefficients rest;
+  MagCoefficients mag;
+  double bias_rest_alpha = 0.0;   ///< per-sample gain toward the low-passed gyro at rest
+  double bias_motion_gain = 0.0;  ///< bias change per rad of inclination correction, rad/s
+  double bias_max_rad_s = 0.0;
+  double accel_weight_inv_sq = 0.0;  ///< 1 / accel_weight_scale², s⁴/m²
+  double inv_tau_mag = 0.0;           ///< 1/s
+  double inv_tau_mag_recovery = 0.0;  ///< 1/s
+};
+
+/// Coefficients for `params` at sample period `period_s` (s).
+Coefficients make_coefficients(const Params& params, double period_s) noexcept;
+
+/// What update() decided about the latest sample; flags a controller checks before trusting it.
 struct Diagnostics {
   Vec3 gyro_bias;                       ///< current estimate, rad/s, sensor frame
   bool initialising = true;             ///< no tilt yet, or still in the fast-convergence phase
   bool rest = false;                    ///< the sensor is judged still
-  bool accel_rejected = false;          ///< this accel sample was not used (body accelerating)
+  bool accel_rejected = false;          ///< this accel sample got less than half weight
+  double accel_weight = 0.0;            ///< weight of this accel sample in [0, 1]
   bool mag_rejected = false;            ///< this mag sample was judged disturbed and not used
   bool mag_used = false;                ///< heading is currently tied to magnetic north
+  bool mag_recovering = false;          ///< fast heading gain after a disturbance
+  double period_s = 0.0;                ///< tracked sample period, s
   std::uint64_t samples = 0;            ///< accepted samples
   std::uint64_t rejected_samples = 0;   ///< NaN/inf, or time not increasing
   std::uint64_t reinitialisations = 0;  ///< gaps longer than max_gap_s, or reset()
@@ -36,12 +115,23 @@ struct Diagnostics {
 
 /// The filter's whole dynamic state; a State copied out and restored gives bit-identical output.
 struct State {
-  Quaternion q;    ///< sensor → earth (ENU)
-  Vec3 gyro_bias;  ///< rad/s
+  Quaternion q;          ///< output, sensor → earth (ENU), = q_corr ⊗ q_gyro
+  Quaternion q_gyro;     ///< gyro-only strapdown orientation, sensor → almost-inertial frame
+  Quaternion q_corr;     ///< accumulated corrections, almost-inertial frame → earth
+  Vec3 gyro_bias;        ///< rad/s, sensor frame
+  Butterworth3 accel_lp;  ///< accelerometer low-pass in the almost-inertial frame, m/s²
+  Vec3 accel_mean;        ///< running mean during the fast-convergence phase, m/s²
+  std::uint64_t accel_mean_n = 0;
+  RestDetector rest;
+  MagReference mag_ref;
   std::optional<std::int64_t> last_t_ns;
+  std::optional<std::int64_t> last_mag_t_ns;
+  double period_s = 0.0;  ///< tracked sample period, s (0: not known yet)
   bool tilt_initialised = false;
   bool heading_initialised = false;
   double time_since_init_s = 0.0;
+  double time_since_heading_init_s = 0.0;
+  std::uint64_t heading_samples = 0;  ///< mag samples used since the heading was initialised
   friend bool operator==(const State&, const State&) = default;
 };
 
@@ -53,23 +143,33 @@ class Filter {
   /// values or a time not after the previous one are rejected (counted) and change nothing.
   void update(const ImuSample& sample) noexcept;
 
-  /// Sensor → earth (ENU; z up). In 6D (no magnetometer) heading starts at 0 and drifts freely.
+  /// Sensor → earth (ENU; z up). In 6D (no magnetometer) heading starts near 0 and drifts.
   [[nodiscard]] Quaternion orientation() const noexcept { return state_.q; }
   [[nodiscard]] const Diagnostics& diagnostics() const noexcept { return diag_; }
   [[nodiscard]] const State& state() const noexcept { return state_; }
   [[nodiscard]] const Params& params() const noexcept { return params_; }
+  [[nodiscard]] const Coefficients& coefficients() const noexcept { return coeffs_; }
 
-  void restore(const State& state) noexcept { state_ = state; }
-  /// Forget the orientation (not the gyro bias) and initialise again from the next samples.
+  /// Continue from a saved State (coefficients are re-derived from its period).
+  void restore(const State& state) noexcept;
+  /// Forget the orientation (not the gyro bias, not the magnetic reference) and initialise
+  /// again from the next samples.
   void reset() noexcept;
   /// Rotate about the vertical so that the current heading becomes `yaw_rad` (ENU, from east).
   void set_heading(double yaw_rad) noexcept;
-  void set_gyro_bias(const Vec3& bias_rad_s) noexcept { state_.gyro_bias = bias_rad_s; }
+  /// Set the gyro bias estimate, rad/s (e.g. one persisted from an earlier run).
+  void set_gyro_bias(const Vec3& bias_rad_s) noexcept;
   /// Change the parameters without losing the state (SIGHUP reload).
-  void set_params(const Params& params) noexcept { params_ = params; }
+  void set_params(const Params& params) noexcept;
 
  private:
+  void initialise(const ImuSample& s) noexcept;
+  void track_period(double dt_s) noexcept;
+  void correct_tilt(const Vec3& accel, double dt_s) noexcept;
+  void correct_heading(const ImuSample& s, const Vec3& mag) noexcept;
+
   Params params_;
+  Coefficients coeffs_;
   State state_;
   Diagnostics diag_;
 };
