@@ -10,3 +10,4 @@ function(quatd_benchmark name)
 endfunction()
 
 quatd_benchmark(log_reader_bench SOURCES log_reader_bench.cpp LIBS quatd::recording)
+quatd_benchmark(fusion_bench SOURCES fusion_bench.cpp LIBS quatd::fusion quatd::recording)

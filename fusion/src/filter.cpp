@@ -27,8 +27,20 @@ bool sample_finite(const ImuSample& s) {
   return is_finite(s.gyro) && is_finite(s.accel) && (!s.mag || is_finite(*s.mag));
 }
 
+// Above this tilt (tan² of ~5.7°) the tilt correction takes the exact path.
+constexpr double kFirstOrderTiltSq = 0.01;
+
 double clamp_abs(double v, double m) {
   return std::clamp(v, -m, m);
+}
+
+// One Newton step toward |q| = 1, q · (3 − |q|²)/2, for a q already within ~1e-6 of unit
+// (products of first-order corrections); a full normalisation otherwise. No root, no division
+// in the usual case.
+Quaternion renormalized(const Quaternion& q) {
+  const double n2 = squared_norm(q);
+  if (std::fabs(n2 - 1.0) < 1e-6) return q * (1.5 - 0.5 * n2);
+  return normalized(q);
 }
 
 }  // namespace
@@ -52,6 +64,12 @@ Coefficients make_coefficients(const Params& p, double period_s) noexcept {
   c.bias_rest_alpha = exponential_gain(p.tau_bias_rest_s, period_s);
   c.bias_motion_gain = p.tau_bias_motion_s > 0.0 ? 1.0 / p.tau_bias_motion_s : 0.0;
   c.bias_max_rad_s = p.bias_max_deg_s * kDeg;
+  c.gravity_sq = p.gravity_m_s2 * p.gravity_m_s2;
+  c.half_inv_gravity = p.gravity_m_s2 > 0.0 ? 0.5 / p.gravity_m_s2 : 0.0;
+  c.accel_rate_weight_inv_sq =
+      p.accel_rate_weight_scale_m_s2 > 0.0
+          ? 1.0 / (p.accel_rate_weight_scale_m_s2 * p.accel_rate_weight_scale_m_s2)
+          : 0.0;
   c.accel_weight_inv_sq =
       p.accel_weight_scale_m_s2 > 0.0 ? 1.0 / (p.accel_weight_scale_m_s2 * p.accel_weight_scale_m_s2)
                                       : 0.0;
@@ -125,8 +143,10 @@ void Filter::initialise(const ImuSample& s) noexcept {
 
 void Filter::correct_tilt(const Vec3& accel, double dt_s) noexcept {
   const Vec3 accel_i = rotate(state_.q_gyro, accel);
-  const double dev = norm(accel) - params_.gravity_m_s2;
-  const double weight = 1.0 / (1.0 + dev * dev * coeffs_.accel_weight_inv_sq);
+  // (|a|² − g²) / 2g is the norm deviation |a| − g to first order, without a square root.
+  const double dev = (squared_norm(accel) - coeffs_.gravity_sq) * coeffs_.half_inv_gravity;
+  const double weight = 1.0 / (1.0 + dev * dev * coeffs_.accel_weight_inv_sq +
+                               state_.rest.accel_dev_sq * coeffs_.accel_rate_weight_inv_sq);
   diag_.accel_weight = weight;
   diag_.accel_rejected = weight < 0.5;
 
@@ -135,45 +155,53 @@ void Filter::correct_tilt(const Vec3& accel, double dt_s) noexcept {
   diag_.initialising = fast;
   if (fast) {
     ++state_.accel_mean_n;
-    state_.accel_mean +=
-        (weight / static_cast<double>(state_.accel_mean_n)) * (accel_i - state_.accel_mean);
+    state_.accel_mean += (1.0 / static_cast<double>(state_.accel_mean_n)) * (accel_i - state_.accel_mean);
     filtered = state_.accel_mean;
     if (state_.time_since_init_s + dt_s >= params_.init_duration_s && coeffs_.period_s > 0.0)
       state_.accel_lp.settle(coeffs_.accel_lp, state_.accel_mean);
   } else {
-    // Blend toward the current gravity estimate rather than skipping: the low-pass keeps its
-    // rhythm and a rejected sample is simply "no news".
+    // Every sample goes into the low-pass, accelerating or not: in the almost-inertial frame
+    // the integral of a linear acceleration over a movement that ends at rest is zero, and
+    // leaving some samples out would break that.
     filtered = state_.accel_lp.step(coeffs_.accel_lp, accel_i);
   }
 
   const Vec3 a = rotate(state_.q_corr, filtered);
-  const double n = norm(a);
-  if (!(n > 0.0)) return;
-  const Vec3 u = a * (1.0 / n);
-  // The shortest rotation taking u to the vertical, exact for any angle:
-  // cos(θ/2) = √((1 + u_z)/2), axis ∝ u × z = (u_y, −u_x, 0).
   Quaternion corr{1.0, 0.0, 0.0, 0.0};
-  const double cw2 = 0.5 * (1.0 + u.z);
-  if (cw2 > 1e-12) {
-    const double cw = std::sqrt(cw2);
-    const double h = 0.5 / cw;
-    corr = {cw, u.y * h, -u.x * h, 0.0};
+  const double h_sq = a.x * a.x + a.y * a.y;
+  if (a.z > 0.0 && h_sq < kFirstOrderTiltSq * a.z * a.z) {
+    // The usual case, a small remaining tilt: the first-order quaternion of the rotation that
+    // takes a to the vertical (axis ∝ a × z). What it leaves undone (a third-order amount) is
+    // seen and corrected by the next sample.
+    const double s = 0.5 / a.z;
+    corr = {1.0, a.y * s, -a.x * s, 0.0};
   } else {
-    corr = {0.0, 1.0, 0.0, 0.0};  // upside down: any horizontal half turn
+    // Exact for any angle: cos(θ/2) = √((1 + u_z)/2), u = a/|a|.
+    const double n = std::sqrt(h_sq + a.z * a.z);
+    if (!(n > 0.0)) return;
+    const double cw2 = 0.5 * (1.0 + a.z / n);
+    if (cw2 > 1e-12) {
+      const double cw = std::sqrt(cw2);
+      const double s = 0.5 / (cw * n);
+      corr = {cw, a.y * s, -a.x * s, 0.0};
+    } else {
+      corr = {0.0, 1.0, 0.0, 0.0};  // upside down: any horizontal half turn
+    }
   }
+
+  // The adaptive gain: while the body accelerates, apply only part of the correction. The
+  // low-pass above still sees every sample, so what is held back now is applied later.
+  corr.x *= weight;
+  corr.y *= weight;
 
   if (!fast && !state_.rest.rest && coeffs_.bias_motion_gain > 0.0) {
     // A bias error β makes the corrections average −R β dt (horizontal part); mapped back to
-    // the sensor frame they are −β dt, so the bias moves toward the truth with τ_bias_motion.
+    // the sensor frame (with the previous output, one sample old) they are −β dt, so the bias
+    // moves toward the truth with time constant τ_bias_motion.
     const Vec3 c_earth{2.0 * corr.x, 2.0 * corr.y, 0.0};
-    const Vec3 c_sensor = rotate(conjugate(state_.q_corr * state_.q_gyro), c_earth);
-    state_.gyro_bias -= coeffs_.bias_motion_gain * c_sensor;
+    state_.gyro_bias -= coeffs_.bias_motion_gain * rotate(conjugate(state_.q), c_earth);
   }
-  if (!fast) {
-    corr.x *= weight;
-    corr.y *= weight;
-  }
-  state_.q_corr = corr * state_.q_corr;
+  state_.q_corr = renormalized(corr * state_.q_corr);
 }
 
 void Filter::correct_heading(const ImuSample& s, const Vec3& mag) noexcept {
@@ -182,17 +210,26 @@ void Filter::correct_heading(const ImuSample& s, const Vec3& mag) noexcept {
           ? std::min(static_cast<double>(s.t_ns - *state_.last_mag_t_ns) * 1e-9, params_.max_gap_s)
           : 0.0;
   state_.last_mag_t_ns = s.t_ns;
-  const Vec3 m = rotate(state_.q_corr * state_.q_gyro, mag);
+  const Vec3 m = rotate(state_.q, mag);
+  const double h = std::sqrt(m.x * m.x + m.y * m.y);
+  if (!(h > 0.0)) {
+    diag_.mag_rejected = true;
+    return;
+  }
+  const double n = std::sqrt(h * h + m.z * m.z);
+  const double inv_n = 1.0 / n;
+  const FieldShape f{n, m.z * inv_n, h * inv_n};
   const Vec3 w = s.gyro - state_.gyro_bias;
   const MagVerdict v =
-      state_.mag_ref.update(coeffs_.mag, m, dt_m, squared_norm(w) > coeffs_.mag.new_ref_min_gyro_sq);
+      state_.mag_ref.update(coeffs_.mag, f, dt_m, squared_norm(w) > coeffs_.mag.new_ref_min_gyro_sq);
   diag_.mag_rejected = v.rejected;
   diag_.mag_recovering = v.recovering;
   if (!state_.heading_initialised) {
     // The very first field fixes the heading exactly, whatever the reference said: there is
     // nothing else to go by yet.
-    if (m.x == 0.0 && m.y == 0.0) return;
-    state_.q_corr = from_rotation_vector({0.0, 0.0, std::atan2(m.x, m.y)}) * state_.q_corr;
+    const Quaternion qz = from_rotation_vector({0.0, 0.0, std::atan2(m.x, m.y)});
+    state_.q_corr = normalized(qz * state_.q_corr);
+    state_.q = normalized(qz * state_.q);
     state_.heading_initialised = true;
     state_.time_since_heading_init_s = 0.0;
     state_.heading_samples = 1;
@@ -203,17 +240,27 @@ void Filter::correct_heading(const ImuSample& s, const Vec3& mag) noexcept {
   if (!v.use) return;
   state_.time_since_heading_init_s += dt_m;
   double k = dt_m * (v.recovering ? coeffs_.inv_tau_mag_recovery : coeffs_.inv_tau_mag);
+  double error = 0.0;
   if (state_.time_since_heading_init_s < params_.tau_mag_s) {
-    // Fast initial heading: a running mean of the heading error over the first τ_mag.
+    // Fast initial heading: a running mean of the heading error over the first τ_mag; it
+    // needs the exact angle.
     ++state_.heading_samples;
     k = std::max(k, 1.0 / static_cast<double>(state_.heading_samples));
+    error = std::atan2(m.x, m.y);
+  } else {
+    // The heading error is the angle of the horizontal field from north (+y, ENU). Its sine
+    // x/h has the same sign and the same small-angle value, and the loop only ever applies a
+    // small fraction of it, so the sine serves as long as the field points north-ish.
+    error = m.y > 0.0 ? m.x / h : std::atan2(m.x, m.y);
   }
   k = std::min(k, 1.0);
-  // The heading error is the angle of the horizontal field from north (+y, ENU); the first-
-  // order quaternion of the (small) fraction k of it is exact enough after normalisation.
-  const double half = 0.5 * k * std::atan2(m.x, m.y);
-  const Quaternion qz{1.0, 0.0, 0.0, half};
+  const double half = 0.5 * k * error;
+  // (1, 0, 0, half) normalised; 1/√(1 + h²) to second order when h is tiny, as it is here.
+  const double half_sq = half * half;
+  const double c = half_sq < 1e-6 ? 1.0 - 0.5 * half_sq : 1.0 / std::sqrt(1.0 + half_sq);
+  const Quaternion qz{c, 0.0, 0.0, half * c};
   state_.q_corr = qz * state_.q_corr;
+  state_.q = qz * state_.q;
   diag_.mag_used = true;
 }
 
@@ -241,7 +288,6 @@ void Filter::update(const ImuSample& s) noexcept {
     if (diag_.accel_rejected) return;
     initialise(s);
     if (have_mag) correct_heading(s, *s.mag);
-    state_.q = state_.q_corr;
     diag_.rest = false;
     diag_.gyro_bias = state_.gyro_bias;
     return;
@@ -258,6 +304,7 @@ void Filter::update(const ImuSample& s) noexcept {
   const double bmax = coeffs_.bias_max_rad_s;
   state_.gyro_bias = {clamp_abs(state_.gyro_bias.x, bmax), clamp_abs(state_.gyro_bias.y, bmax),
                       clamp_abs(state_.gyro_bias.z, bmax)};
+  state_.q = state_.q_corr * state_.q_gyro;
 
   if (have_mag) {
     correct_heading(s, *s.mag);
@@ -266,8 +313,6 @@ void Filter::update(const ImuSample& s) noexcept {
     diag_.mag_recovering = false;
     if (!params_.use_mag) diag_.mag_used = false;
   }
-  state_.q_corr = normalized(state_.q_corr);
-  state_.q = state_.q_corr * state_.q_gyro;
   diag_.gyro_bias = state_.gyro_bias;
   diag_.period_s = state_.period_s;
 }

@@ -12,10 +12,6 @@
 namespace quatd::fusion {
 namespace {
 
-struct FieldShape {
-  double norm, sin_dip, cos_dip;
-};
-
 // cos(dip − ref) = cos dip cos ref + sin dip sin ref: an exact angle test without asin.
 bool close_to(const MagCoefficients& c, const FieldShape& f, double norm, double sin_dip,
               double cos_dip) {
@@ -27,20 +23,17 @@ void blend(double alpha, const FieldShape& f, double& norm, double& sin_dip, dou
   norm += alpha * (f.norm - norm);
   sin_dip += alpha * (f.sin_dip - sin_dip);
   cos_dip += alpha * (f.cos_dip - cos_dip);
-  const double n = std::sqrt(sin_dip * sin_dip + cos_dip * cos_dip);
-  sin_dip /= n;
-  cos_dip /= n;
+  // A blend of two unit vectors with a small alpha is unit to O(α²): one Newton step for
+  // 1/√ restores it without a root or a division.
+  const double s = 1.5 - 0.5 * (sin_dip * sin_dip + cos_dip * cos_dip);
+  sin_dip *= s;
+  cos_dip *= s;
 }
 
 }  // namespace
 
-MagVerdict MagReference::update(const MagCoefficients& c, const Vec3& field_earth, double dt_s,
-                                bool moving) noexcept {
-  const double h = std::sqrt(field_earth.x * field_earth.x + field_earth.y * field_earth.y);
-  const double n = std::sqrt(h * h + field_earth.z * field_earth.z);
-  if (!(h > 0.0)) return {false, true, false};
-  const FieldShape f{n, field_earth.z / n, h / n};
-  if (!known) {
+MagVerdict MagReference::update(const MagCoefficients& c, const FieldShape& f, double dt_s,
+                                bool moving) noexcept {  if (!known) {
     known = true;
     norm = f.norm;
     sin_dip = f.sin_dip;

@@ -35,10 +35,14 @@ struct Params {
 
   /// Gravity, the accelerometer norm of a body not accelerating, m/s². Default 9.81.
   double gravity_m_s2 = 9.81;
-  /// Adaptive accelerometer gain: a sample whose norm is off gravity by this much gets half
-  /// weight (weight 1 / (1 + (Δ/this)²)); the rest of its weight goes to the current gravity
-  /// estimate, so a strongly accelerating body cannot tilt the estimate, m/s². Default 2.
-  double accel_weight_scale_m_s2 = 2.0;
+  /// Adaptive accelerometer gain: the tilt correction of a sample whose norm is off gravity by
+  /// this much is halved (weight 1 / (1 + (Δ/this)²)), so a burst of strong acceleration is
+  /// not followed until the low-pass has averaged it out, m/s²; 0 disables it. Default 15.
+  double accel_weight_scale_m_s2 = 15.0;
+  /// Adaptive accelerometer gain, rate-of-change part: a sample this far from the short
+  /// low-pass of the rest detector (the accelerometer changing fast) gets half weight, m/s²;
+  /// 0 disables it. Default 10.
+  double accel_rate_weight_scale_m_s2 = 10.0;
 
   /// Rest detection: gyro deviation from its low-pass below this, deg/s. Default 2.
   double rest_gyro_deg_s = 2.0;
@@ -89,7 +93,10 @@ struct Coefficients {
   double bias_rest_alpha = 0.0;   ///< per-sample gain toward the low-passed gyro at rest
   double bias_motion_gain = 0.0;  ///< bias change per rad of inclination correction, rad/s
   double bias_max_rad_s = 0.0;
-  double accel_weight_inv_sq = 0.0;  ///< 1 / accel_weight_scale², s⁴/m²
+  double accel_weight_inv_sq = 0.0;       ///< 1 / accel_weight_scale², s⁴/m²
+  double accel_rate_weight_inv_sq = 0.0;  ///< 1 / accel_rate_weight_scale², s⁴/m²
+  double gravity_sq = 0.0;                ///< g², m²/s⁴
+  double half_inv_gravity = 0.0;          ///< 1 / 2g, s²/m
   double inv_tau_mag = 0.0;           ///< 1/s
   double inv_tau_mag_recovery = 0.0;  ///< 1/s
 };

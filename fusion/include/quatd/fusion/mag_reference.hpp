@@ -17,6 +17,13 @@ struct MagCoefficients {
   double recovery_max_s = 10.0;    ///< s, longest fast-recovery phase after a disturbance
 };
 
+/// A field sample reduced to what the reference compares: norm and dip angle (as sin, cos).
+struct FieldShape {
+  double norm = 0.0;     ///< |field|, > 0
+  double sin_dip = 0.0;  ///< vertical component / norm (ENU: negative dip points down)
+  double cos_dip = 1.0;  ///< horizontal component / norm, > 0
+};
+
 /// What one magnetometer sample may do.
 struct MagVerdict {
   bool use = false;         ///< correct the heading with it
@@ -38,10 +45,10 @@ struct MagReference {
   double disturbed_for_s = 0.0;  ///< s since the current disturbance began
   double recovery_left_s = 0.0;  ///< s of fast recovery still to go
 
-  /// Judges one sample given in the earth frame (`field_earth`), `dt_s` after the previous
-  /// magnetometer sample; `moving` says whether the body turns fast enough for the candidate
-  /// test (a field that stays consistent while the sensor turns is fixed to the earth).
-  MagVerdict update(const MagCoefficients& c, const Vec3& field_earth, double dt_s,
+  /// Judges one sample, seen in the earth frame, `dt_s` after the previous magnetometer
+  /// sample; `moving` says whether the body turns fast enough for the candidate test (a field
+  /// that stays consistent while the sensor turns is fixed to the earth).
+  MagVerdict update(const MagCoefficients& c, const FieldShape& f, double dt_s,
                     bool moving) noexcept;
   friend constexpr bool operator==(const MagReference&, const MagReference&) = default;
 };

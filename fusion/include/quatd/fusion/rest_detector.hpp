@@ -21,6 +21,7 @@ struct RestDetector {
   Vec3 gyro_lp;              ///< rad/s, sensor frame
   Vec3 accel_lp;             ///< m/s², sensor frame
   double still_for_s = 0.0;  ///< s the conditions have held without a break
+  double accel_dev_sq = 0.0;  ///< (m/s²)², |accel − accel_lp|² of the latest sample
   bool primed = false;       ///< the low-passes have been seeded with a sample
   bool rest = false;
 

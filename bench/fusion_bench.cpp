@@ -1,0 +1,86 @@
+// SPDX-License-Identifier: MIT
+// Cost of the orientation filter per sample against the bare gyro step it is built on. A
+// trial is loaded into memory first, so only the arithmetic is timed; each pass feeds the
+// whole trial to a fresh filter (timestamps must increase). scripts/bench-fusion.sh prints
+// the ratios.
+#include <benchmark/benchmark.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "bench_log.hpp"
+#include "quatd/fusion/filter.hpp"
+#include "quatd/fusion/imu_sample.hpp"
+#include "quatd/fusion/quaternion.hpp"
+#include "quatd/recording/imu_columns.hpp"
+#include "quatd/recording/reader.hpp"
+
+namespace {
+
+using quatd::fusion::ImuSample;
+
+const std::vector<ImuSample>& samples() {
+  static const std::vector<ImuSample> loaded = [] {
+    std::vector<ImuSample> v;
+    quatd::recording::Reader r(quatd::bench::bench_log_path());
+    const quatd::recording::ImuColumns cols(r.header(), r.path());
+    while (const auto* row = r.next()) {
+      const auto rec = cols.record(*row);
+      v.push_back({quatd::recording::seconds_to_ns(rec.t_s), rec.gyro, rec.accel, rec.mag});
+    }
+    return v;
+  }();
+  return loaded;
+}
+
+void per_sample(benchmark::State& state, std::size_t n) {
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * n));
+  state.counters["ns_per_sample"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * n),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.SetLabel(quatd::bench::bench_log_path());
+}
+
+// (a) q = integrate(q, gyro, dt), Δt from the integer timestamps as the filter does.
+void BM_GyroIntegration(benchmark::State& state) {
+  const auto& s = samples();
+  for (auto _ : state) {
+    quatd::fusion::Quaternion q;
+    std::int64_t last = s.front().t_ns;
+    for (const ImuSample& x : s) {
+      const double dt = static_cast<double>(x.t_ns - last) * 1e-9;
+      last = x.t_ns;
+      q = quatd::fusion::integrate(q, x.gyro, dt);
+    }
+    benchmark::DoNotOptimize(q);
+  }
+  per_sample(state, s.size());
+}
+BENCHMARK(BM_GyroIntegration);
+
+void run_filter(benchmark::State& state, bool use_mag) {
+  const auto& s = samples();
+  quatd::fusion::Params p;
+  p.use_mag = use_mag;
+  for (auto _ : state) {
+    quatd::fusion::Filter f(p);
+    for (const ImuSample& x : s) f.update(x);
+    benchmark::DoNotOptimize(f.orientation());
+  }
+  per_sample(state, s.size());
+}
+
+// (b) Filter::update, 6D (magnetometer ignored) and 9D.
+void BM_Filter6D(benchmark::State& state) {
+  run_filter(state, false);
+}
+BENCHMARK(BM_Filter6D);
+
+void BM_Filter9D(benchmark::State& state) {
+  run_filter(state, true);
+}
+BENCHMARK(BM_Filter9D);
+
+}  // namespace
+
+BENCHMARK_MAIN();
