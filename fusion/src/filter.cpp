@@ -6,9 +6,12 @@
 // vector on the vertical, and the heading correction is a rotation of q_corr about the
 // vertical only. Output q = q_corr ⊗ q_gyro.
 //
-// Per-sample cost is kept near that of the bare gyro step: no trig outside the gyro step and
-// one atan2 per magnetometer sample, corrections as first-order quaternions (they are tiny),
-// one normalisation of q_corr, coefficients computed only when the period changes.
+// Per-sample cost is kept near that of the bare gyro step: each sample only rotates its
+// accelerometer (and magnetometer) reading into frame I and adds it to a window sum; the
+// low-pass and the corrections run on the window means at ~100 Hz, far above their bandwidth.
+// The corrections are first-order quaternions (they are tiny, and what they leave undone the
+// next step sees), renormalised by a Newton step; no trig outside the gyro step in the steady
+// state; coefficients are computed only when the sample period changes.
 #include "quatd/fusion/filter.hpp"
 
 #include <algorithm>
@@ -48,7 +51,10 @@ Quaternion renormalized(const Quaternion& q) {
 Coefficients make_coefficients(const Params& p, double period_s) noexcept {
   Coefficients c;
   c.period_s = period_s;
-  c.accel_lp = butterworth_coefficients(p.tau_acc_s, period_s);
+  const double rate_ratio =
+      p.correction_rate_hz > 0.0 && period_s > 0.0 ? 1.0 / (period_s * p.correction_rate_hz) : 1.0;
+  c.window = static_cast<unsigned>(std::clamp(std::lround(rate_ratio), 1L, 1000L));
+  c.accel_lp = butterworth_coefficients(p.tau_acc_s, period_s * c.window);
   c.rest.alpha = exponential_gain(p.rest_filter_tau_s, period_s);
   c.rest.gyro_dev_sq = std::pow(p.rest_gyro_deg_s * kDeg, 2);
   c.rest.accel_dev_sq = p.rest_accel_m_s2 * p.rest_accel_m_s2;
@@ -134,6 +140,11 @@ void Filter::initialise(const ImuSample& s) noexcept {
   state_.q = state_.q_corr;
   state_.accel_mean = s.accel;
   state_.accel_mean_n = 1;
+  state_.window_n = 0;
+  state_.accel_sum = {};
+  state_.accel_dev_sum = 0.0;
+  state_.mag_sum = {};
+  state_.mag_n = 0;
   state_.rest = RestDetector{};
   state_.tilt_initialised = true;
   state_.time_since_init_s = 0.0;
@@ -141,12 +152,10 @@ void Filter::initialise(const ImuSample& s) noexcept {
   diag_.accel_weight = 1.0;
 }
 
-void Filter::correct_tilt(const Vec3& accel, double dt_s) noexcept {
-  const Vec3 accel_i = rotate(state_.q_gyro, accel);
-  // (|a|² − g²) / 2g is the norm deviation |a| − g to first order, without a square root.
-  const double dev = (squared_norm(accel) - coeffs_.gravity_sq) * coeffs_.half_inv_gravity;
-  const double weight = 1.0 / (1.0 + dev * dev * coeffs_.accel_weight_inv_sq +
-                               state_.rest.accel_dev_sq * coeffs_.accel_rate_weight_inv_sq);
+void Filter::correct_tilt() noexcept {
+  const double inv_n = 1.0 / static_cast<double>(state_.window_n);
+  const Vec3 accel_i = inv_n * state_.accel_sum;
+  const double weight = 1.0 / (1.0 + inv_n * state_.accel_dev_sum);
   diag_.accel_weight = weight;
   diag_.accel_rejected = weight < 0.5;
 
@@ -155,10 +164,10 @@ void Filter::correct_tilt(const Vec3& accel, double dt_s) noexcept {
   diag_.initialising = fast;
   if (fast) {
     ++state_.accel_mean_n;
-    state_.accel_mean += (1.0 / static_cast<double>(state_.accel_mean_n)) * (accel_i - state_.accel_mean);
+    state_.accel_mean +=
+        (1.0 / static_cast<double>(state_.accel_mean_n)) * (accel_i - state_.accel_mean);
     filtered = state_.accel_mean;
-    if (state_.time_since_init_s + dt_s >= params_.init_duration_s && coeffs_.period_s > 0.0)
-      state_.accel_lp.settle(coeffs_.accel_lp, state_.accel_mean);
+    state_.accel_lp.settle(coeffs_.accel_lp, state_.accel_mean);
   } else {
     // Every sample goes into the low-pass, accelerating or not: in the almost-inertial frame
     // the integral of a linear acceleration over a movement that ends at rest is zero, and
@@ -172,9 +181,9 @@ void Filter::correct_tilt(const Vec3& accel, double dt_s) noexcept {
   if (a.z > 0.0 && h_sq < kFirstOrderTiltSq * a.z * a.z) {
     // The usual case, a small remaining tilt: the first-order quaternion of the rotation that
     // takes a to the vertical (axis ∝ a × z). What it leaves undone (a third-order amount) is
-    // seen and corrected by the next sample.
-    const double s = 0.5 / a.z;
-    corr = {1.0, a.y * s, -a.x * s, 0.0};
+    // seen and corrected by the next step.
+    const double k = 0.5 / a.z;
+    corr = {1.0, a.y * k, -a.x * k, 0.0};
   } else {
     // Exact for any angle: cos(θ/2) = √((1 + u_z)/2), u = a/|a|.
     const double n = std::sqrt(h_sq + a.z * a.z);
@@ -182,8 +191,8 @@ void Filter::correct_tilt(const Vec3& accel, double dt_s) noexcept {
     const double cw2 = 0.5 * (1.0 + a.z / n);
     if (cw2 > 1e-12) {
       const double cw = std::sqrt(cw2);
-      const double s = 0.5 / (cw * n);
-      corr = {cw, a.y * s, -a.x * s, 0.0};
+      const double k = 0.5 / (cw * n);
+      corr = {cw, a.y * k, -a.x * k, 0.0};
     } else {
       corr = {0.0, 1.0, 0.0, 0.0};  // upside down: any horizontal half turn
     }
@@ -196,21 +205,31 @@ void Filter::correct_tilt(const Vec3& accel, double dt_s) noexcept {
 
   if (!fast && !state_.rest.rest && coeffs_.bias_motion_gain > 0.0) {
     // A bias error β makes the corrections average −R β dt (horizontal part); mapped back to
-    // the sensor frame (with the previous output, one sample old) they are −β dt, so the bias
-    // moves toward the truth with time constant τ_bias_motion.
+    // the sensor frame (with the latest output) they are −β dt, so the bias moves toward the
+    // truth with time constant τ_bias_motion.
     const Vec3 c_earth{2.0 * corr.x, 2.0 * corr.y, 0.0};
     state_.gyro_bias -= coeffs_.bias_motion_gain * rotate(conjugate(state_.q), c_earth);
   }
   state_.q_corr = renormalized(corr * state_.q_corr);
 }
 
-void Filter::correct_heading(const ImuSample& s, const Vec3& mag) noexcept {
+void Filter::initialise_heading(const Vec3& m) noexcept {
+  if (m.x == 0.0 && m.y == 0.0) return;
+  state_.q_corr = normalized(from_rotation_vector({0.0, 0.0, std::atan2(m.x, m.y)}) * state_.q_corr);
+  state_.heading_initialised = true;
+  state_.time_since_heading_init_s = 0.0;
+  state_.heading_samples = 1;
+  diag_.mag_used = true;
+  diag_.mag_rejected = false;
+}
+
+void Filter::correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept {
   const double dt_m =
       state_.last_mag_t_ns
-          ? std::min(static_cast<double>(s.t_ns - *state_.last_mag_t_ns) * 1e-9, params_.max_gap_s)
+          ? std::min(static_cast<double>(t_ns - *state_.last_mag_t_ns) * 1e-9, params_.max_gap_s)
           : 0.0;
-  state_.last_mag_t_ns = s.t_ns;
-  const Vec3 m = rotate(state_.q, mag);
+  state_.last_mag_t_ns = t_ns;
+  const Vec3 m = rotate(state_.q_corr, state_.mag_sum);  // the mean's direction is enough
   const double h = std::sqrt(m.x * m.x + m.y * m.y);
   if (!(h > 0.0)) {
     diag_.mag_rejected = true;
@@ -218,23 +237,14 @@ void Filter::correct_heading(const ImuSample& s, const Vec3& mag) noexcept {
   }
   const double n = std::sqrt(h * h + m.z * m.z);
   const double inv_n = 1.0 / n;
-  const FieldShape f{n, m.z * inv_n, h * inv_n};
-  const Vec3 w = s.gyro - state_.gyro_bias;
-  const MagVerdict v =
-      state_.mag_ref.update(coeffs_.mag, f, dt_m, squared_norm(w) > coeffs_.mag.new_ref_min_gyro_sq);
+  const FieldShape f{n / static_cast<double>(state_.mag_n), m.z * inv_n, h * inv_n};
+  const Vec3 w = gyro - state_.gyro_bias;
+  const MagVerdict v = state_.mag_ref.update(coeffs_.mag, f, dt_m,
+                                             squared_norm(w) > coeffs_.mag.new_ref_min_gyro_sq);
   diag_.mag_rejected = v.rejected;
   diag_.mag_recovering = v.recovering;
   if (!state_.heading_initialised) {
-    // The very first field fixes the heading exactly, whatever the reference said: there is
-    // nothing else to go by yet.
-    const Quaternion qz = from_rotation_vector({0.0, 0.0, std::atan2(m.x, m.y)});
-    state_.q_corr = normalized(qz * state_.q_corr);
-    state_.q = normalized(qz * state_.q);
-    state_.heading_initialised = true;
-    state_.time_since_heading_init_s = 0.0;
-    state_.heading_samples = 1;
-    diag_.mag_used = true;
-    diag_.mag_rejected = false;
+    initialise_heading(m);
     return;
   }
   if (!v.use) return;
@@ -255,13 +265,29 @@ void Filter::correct_heading(const ImuSample& s, const Vec3& mag) noexcept {
   }
   k = std::min(k, 1.0);
   const double half = 0.5 * k * error;
-  // (1, 0, 0, half) normalised; 1/√(1 + h²) to second order when h is tiny, as it is here.
+  // (1, 0, 0, half) normalised; 1/√(1 + half²) to second order when half is tiny.
   const double half_sq = half * half;
   const double c = half_sq < 1e-6 ? 1.0 - 0.5 * half_sq : 1.0 / std::sqrt(1.0 + half_sq);
-  const Quaternion qz{c, 0.0, 0.0, half * c};
-  state_.q_corr = qz * state_.q_corr;
-  state_.q = qz * state_.q;
+  state_.q_corr = Quaternion{c, 0.0, 0.0, half * c} * state_.q_corr;
   diag_.mag_used = true;
+}
+
+void Filter::correct(std::int64_t t_ns, const Vec3& gyro) noexcept {
+  correct_tilt();
+  const double bmax = coeffs_.bias_max_rad_s;
+  state_.gyro_bias = {clamp_abs(state_.gyro_bias.x, bmax), clamp_abs(state_.gyro_bias.y, bmax),
+                      clamp_abs(state_.gyro_bias.z, bmax)};
+  if (state_.mag_n > 0) {
+    correct_heading(t_ns, gyro);
+  } else {
+    diag_.mag_rejected = false;
+    diag_.mag_recovering = false;
+  }
+  state_.window_n = 0;
+  state_.accel_sum = {};
+  state_.accel_dev_sum = 0.0;
+  state_.mag_sum = {};
+  state_.mag_n = 0;
 }
 
 void Filter::update(const ImuSample& s) noexcept {
@@ -282,12 +308,17 @@ void Filter::update(const ImuSample& s) noexcept {
   state_.last_t_ns = s.t_ns;
   ++diag_.samples;
   const bool have_mag = params_.use_mag && s.mag && squared_norm(*s.mag) > 0.0;
+  if (!params_.use_mag) diag_.mag_used = false;
 
   if (!state_.tilt_initialised) {
     diag_.accel_rejected = !(squared_norm(s.accel) > 0.0);
     if (diag_.accel_rejected) return;
     initialise(s);
-    if (have_mag) correct_heading(s, *s.mag);
+    if (have_mag) {
+      state_.last_mag_t_ns = s.t_ns;
+      initialise_heading(rotate(state_.q_corr, *s.mag));
+    }
+    state_.q = state_.q_corr;
     diag_.rest = false;
     diag_.gyro_bias = state_.gyro_bias;
     return;
@@ -298,21 +329,22 @@ void Filter::update(const ImuSample& s) noexcept {
 
   const bool rest = state_.rest.update(coeffs_.rest, s.gyro, s.accel, dt);
   diag_.rest = rest;
-  if (rest) state_.gyro_bias += coeffs_.bias_rest_alpha * (state_.rest.gyro_lp - state_.gyro_bias);
-
-  correct_tilt(s.accel, dt);
-  const double bmax = coeffs_.bias_max_rad_s;
-  state_.gyro_bias = {clamp_abs(state_.gyro_bias.x, bmax), clamp_abs(state_.gyro_bias.y, bmax),
-                      clamp_abs(state_.gyro_bias.z, bmax)};
-  state_.q = state_.q_corr * state_.q_gyro;
-
-  if (have_mag) {
-    correct_heading(s, *s.mag);
-  } else {
-    diag_.mag_rejected = false;
-    diag_.mag_recovering = false;
-    if (!params_.use_mag) diag_.mag_used = false;
+  if (rest) {
+    state_.gyro_bias += coeffs_.bias_rest_alpha * (state_.rest.gyro_lp - state_.gyro_bias);
   }
+
+  state_.accel_sum += rotate(state_.q_gyro, s.accel);
+  // (|a|² − g²) / 2g is the norm deviation |a| − g to first order, without a square root.
+  const double dev = (squared_norm(s.accel) - coeffs_.gravity_sq) * coeffs_.half_inv_gravity;
+  state_.accel_dev_sum += dev * dev * coeffs_.accel_weight_inv_sq +
+                          state_.rest.accel_dev_sq * coeffs_.accel_rate_weight_inv_sq;
+  if (have_mag) {
+    state_.mag_sum += rotate(state_.q_gyro, *s.mag);
+    ++state_.mag_n;
+  }
+  if (++state_.window_n >= coeffs_.window) correct(s.t_ns, s.gyro);
+
+  state_.q = state_.q_corr * state_.q_gyro;
   diag_.gyro_bias = state_.gyro_bias;
   diag_.period_s = state_.period_s;
 }

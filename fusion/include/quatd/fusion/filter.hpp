@@ -79,6 +79,13 @@ struct Params {
   /// Default 10.
   double mag_recovery_max_s = 10.0;
 
+  /// Rate of the correction steps, Hz. The accelerometer (and magnetometer) samples are
+  /// rotated into the almost-inertial frame and summed every sample; the low-pass, the tilt
+  /// and heading corrections and the motion bias update run on the window means at about this
+  /// rate (every round(rate / this) samples, at least every sample). Far above the
+  /// corrections' bandwidth (τ of seconds), it only saves work. Default 100.
+  double correction_rate_hz = 100.0;
+
   /// The sample period is tracked by a slow average; coefficients are recomputed when it moves
   /// by more than this fraction from the period they were made for. Default 0.1.
   double period_tolerance = 0.1;
@@ -87,7 +94,8 @@ struct Params {
 /// Everything derived from Params and the sample period, computed once, not per sample.
 struct Coefficients {
   double period_s = 0.0;  ///< the period these are for, s (0: not known yet)
-  ButterworthCoefficients accel_lp;
+  unsigned window = 1;    ///< samples per correction step
+  ButterworthCoefficients accel_lp;  ///< at the correction-step period window · period_s
   RestCoefficients rest;
   MagCoefficients mag;
   double bias_rest_alpha = 0.0;   ///< per-sample gain toward the low-passed gyro at rest
@@ -129,10 +137,15 @@ struct State {
   Butterworth3 accel_lp;  ///< accelerometer low-pass in the almost-inertial frame, m/s²
   Vec3 accel_mean;        ///< running mean during the fast-convergence phase, m/s²
   std::uint64_t accel_mean_n = 0;
+  unsigned window_n = 0;      ///< samples in the current correction window
+  Vec3 accel_sum;             ///< Σ accelerometer in the almost-inertial frame, m/s²
+  double accel_dev_sum = 0.0; ///< Σ of the adaptive-gain deviation terms, dimensionless
+  Vec3 mag_sum;               ///< Σ magnetometer in the almost-inertial frame, µT
+  unsigned mag_n = 0;         ///< magnetometer samples in the window
   RestDetector rest;
   MagReference mag_ref;
   std::optional<std::int64_t> last_t_ns;
-  std::optional<std::int64_t> last_mag_t_ns;
+  std::optional<std::int64_t> last_mag_t_ns;  ///< time of the last heading step with mag
   double period_s = 0.0;  ///< tracked sample period, s (0: not known yet)
   bool tilt_initialised = false;
   bool heading_initialised = false;
@@ -172,8 +185,10 @@ class Filter {
  private:
   void initialise(const ImuSample& s) noexcept;
   void track_period(double dt_s) noexcept;
-  void correct_tilt(const Vec3& accel, double dt_s) noexcept;
-  void correct_heading(const ImuSample& s, const Vec3& mag) noexcept;
+  void correct(std::int64_t t_ns, const Vec3& gyro) noexcept;
+  void correct_tilt() noexcept;
+  void correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept;
+  void initialise_heading(const Vec3& mag_earth) noexcept;
 
   Params params_;
   Coefficients coeffs_;
