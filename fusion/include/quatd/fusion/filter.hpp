@@ -21,8 +21,8 @@ namespace quatd::fusion {
 /// (docs/accuracy.md); times in seconds, so behaviour does not depend on the sample rate.
 struct Params {
   /// Tilt-correction time constant: of the second-order low-pass applied to the accelerometer
-  /// in the almost-inertial frame (linear accelerations average out there), s. Default 3.
-  double tau_acc_s = 3.0;
+  /// in the almost-inertial frame (linear accelerations average out there), s. Default 2.5.
+  double tau_acc_s = 2.5;
   /// Heading-correction time constant (magnetometer), s. Default 9.
   double tau_mag_s = 9.0;
   /// Use magnetometer samples when they come (9D); false gives 6D with a free heading.
@@ -62,19 +62,20 @@ struct Params {
   /// Bound on each bias component (estimation and rest detection), deg/s. Default 2.
   double bias_max_deg_s = 2.0;
 
-  /// Magnetometer rejection: norm deviation from the reference, fraction. Default 0.1.
-  double mag_norm_tolerance = 0.1;
-  /// Magnetometer rejection: dip-angle deviation from the reference, deg. Default 10.
-  double mag_dip_tolerance_deg = 10.0;
-  /// Time constant with which the reference follows accepted samples, s. Default 20.
-  double mag_ref_tau_s = 20.0;
+  /// Magnetometer rejection: norm deviation from the reference, fraction. Default 0.05 (a
+  /// calibrated magnetometer; an uncalibrated one needs more).
+  double mag_norm_tolerance = 0.05;
+  /// Magnetometer rejection: dip-angle deviation from the reference, deg. Default 5.
+  double mag_dip_tolerance_deg = 5.0;
+  /// Time constant with which the reference follows accepted samples, s. Default 60.
+  double mag_ref_tau_s = 60.0;
   /// A different but consistent field becomes the new reference after this much motion, s.
   /// Default 20.
   double mag_new_ref_s = 20.0;
   /// Only turning faster than this counts toward mag_new_ref_s, deg/s. Default 20.
   double mag_new_ref_min_gyro_deg_s = 20.0;
-  /// Heading time constant right after a disturbance ends, s. Default 1.5.
-  double tau_mag_recovery_s = 1.5;
+  /// Heading time constant right after a disturbance ends, s. Default 4.5.
+  double tau_mag_recovery_s = 4.5;
   /// Longest fast-recovery phase (it lasts as long as the disturbance did, up to this), s.
   /// Default 10.
   double mag_recovery_max_s = 10.0;
