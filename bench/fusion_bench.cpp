@@ -35,9 +35,9 @@ const std::vector<ImuSample>& samples() {
 
 void per_sample(benchmark::State& state, std::size_t n) {
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * n));
-  state.counters["ns_per_sample"] = benchmark::Counter(
-      static_cast<double>(state.iterations() * n),
-      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_sample"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * n),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.SetLabel(quatd::bench::bench_log_path());
 }
 
@@ -64,7 +64,8 @@ void run_filter(benchmark::State& state, bool use_mag) {
   p.use_mag = use_mag;
   for (auto _ : state) {
     quatd::fusion::Filter f(p);
-    for (const ImuSample& x : s) f.update(x);
+    for (const ImuSample& x : s)
+      f.update(x);
     benchmark::DoNotOptimize(f.orientation());
   }
   per_sample(state, s.size());

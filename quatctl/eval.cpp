@@ -84,8 +84,7 @@ void run_eval(const EvalOptions& o) {
       throw FormatError(out.path(), oline, oc.t + 1,
                         fmt::format("t = {} does not match t = {} on line {} of {}", ot, tt,
                                     trow->line(), truth.path()));
-    if (!est)
-      throw FormatError(out.path(), oline, 0, "output row has an empty orientation cell");
+    if (!est) throw FormatError(out.path(), oline, 0, "output row has an empty orientation cell");
     if (movement && !(trow->has(*movement) && trow->value(*movement) == 1.0)) continue;
     const std::optional<fusion::Quaternion> ref = quat_of(*trow, tc);
     if (!ref) {
@@ -95,9 +94,9 @@ void run_eval(const EvalOptions& o) {
     rms.add(fusion::orientation_error(*est, *ref));
   }
   if (rms.count() == 0)
-    throw FormatError(truth.path(), 0, 0,
-                      movement ? "no row with movement == 1 and truth to score"
-                               : "no row with truth to score");
+    throw FormatError(
+        truth.path(), 0, 0,
+        movement ? "no row with movement == 1 and truth to score" : "no row with truth to score");
 
   if (o.json) {
     nlohmann::json j;

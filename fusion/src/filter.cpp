@@ -76,9 +76,9 @@ Coefficients make_coefficients(const Params& p, double period_s) noexcept {
       p.accel_rate_weight_scale_m_s2 > 0.0
           ? 1.0 / (p.accel_rate_weight_scale_m_s2 * p.accel_rate_weight_scale_m_s2)
           : 0.0;
-  c.accel_weight_inv_sq =
-      p.accel_weight_scale_m_s2 > 0.0 ? 1.0 / (p.accel_weight_scale_m_s2 * p.accel_weight_scale_m_s2)
-                                      : 0.0;
+  c.accel_weight_inv_sq = p.accel_weight_scale_m_s2 > 0.0
+                              ? 1.0 / (p.accel_weight_scale_m_s2 * p.accel_weight_scale_m_s2)
+                              : 0.0;
   c.inv_tau_mag = p.tau_mag_s > 0.0 ? 1.0 / p.tau_mag_s : 0.0;
   c.inv_tau_mag_recovery = p.tau_mag_recovery_s > 0.0 ? 1.0 / p.tau_mag_recovery_s : 0.0;
   return c;
@@ -128,8 +128,7 @@ void Filter::track_period(double dt_s) noexcept {
   } else {
     state_.period_s += kPeriodAlpha * (dt_s - state_.period_s);
   }
-  if (std::fabs(state_.period_s - coeffs_.period_s) >
-      params_.period_tolerance * coeffs_.period_s) {
+  if (std::fabs(state_.period_s - coeffs_.period_s) > params_.period_tolerance * coeffs_.period_s) {
     coeffs_ = make_coefficients(params_, state_.period_s);
   }
 }
@@ -215,7 +214,8 @@ void Filter::correct_tilt() noexcept {
 
 void Filter::initialise_heading(const Vec3& m) noexcept {
   if (m.x == 0.0 && m.y == 0.0) return;
-  state_.q_corr = normalized(from_rotation_vector({0.0, 0.0, std::atan2(m.x, m.y)}) * state_.q_corr);
+  state_.q_corr =
+      normalized(from_rotation_vector({0.0, 0.0, std::atan2(m.x, m.y)}) * state_.q_corr);
   state_.heading_initialised = true;
   state_.time_since_heading_init_s = 0.0;
   state_.heading_samples = 1;

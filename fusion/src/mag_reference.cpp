@@ -33,7 +33,8 @@ void blend(double alpha, const FieldShape& f, double& norm, double& sin_dip, dou
 }  // namespace
 
 MagVerdict MagReference::update(const MagCoefficients& c, const FieldShape& f, double dt_s,
-                                bool moving) noexcept {  if (!known) {
+                                bool moving) noexcept {
+  if (!known) {
     known = true;
     norm = f.norm;
     sin_dip = f.sin_dip;
@@ -55,8 +56,7 @@ MagVerdict MagReference::update(const MagCoefficients& c, const FieldShape& f, d
 
   disturbed_for_s += dt_s;
   recovery_left_s = 0.0;
-  if (candidate_known &&
-      close_to(c, f, candidate_norm, candidate_sin_dip, candidate_cos_dip)) {
+  if (candidate_known && close_to(c, f, candidate_norm, candidate_sin_dip, candidate_cos_dip)) {
     if (moving) candidate_for_s += dt_s;
     blend(alpha, f, candidate_norm, candidate_sin_dip, candidate_cos_dip);
   } else {

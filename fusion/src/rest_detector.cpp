@@ -21,8 +21,8 @@ bool RestDetector::update(const RestCoefficients& c, const Vec3& gyro, const Vec
   gyro_lp += c.alpha * (gyro - gyro_lp);
   accel_lp += c.alpha * (accel - accel_lp);
   accel_dev_sq = squared_norm(accel - accel_lp);
-  const bool still = squared_norm(gyro - gyro_lp) < c.gyro_dev_sq && accel_dev_sq < c.accel_dev_sq &&
-                     squared_norm(gyro_lp) < c.gyro_lp_max_sq;
+  const bool still = squared_norm(gyro - gyro_lp) < c.gyro_dev_sq &&
+                     accel_dev_sq < c.accel_dev_sq && squared_norm(gyro_lp) < c.gyro_lp_max_sq;
   still_for_s = still ? still_for_s + dt_s : 0.0;
   rest = still_for_s >= c.min_duration_s;
   return rest;

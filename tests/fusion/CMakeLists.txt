@@ -2,3 +2,6 @@
 quatd_test(fusion_math_test
   SOURCES quaternion_test.cpp rotation_test.cpp lecture_note_errors_test.cpp error_metrics_test.cpp
   LIBS quatd::fusion)
+quatd_test(fusion_filter_test
+  SOURCES filter_test.cpp low_pass_test.cpp broad_excerpt_test.cpp
+  LIBS quatd::fusion quatd::recording)

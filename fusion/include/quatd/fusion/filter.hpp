@@ -54,8 +54,8 @@ struct Params {
   /// Default 0.5.
   double rest_filter_tau_s = 0.5;
 
-  /// Gyro bias at rest follows the low-passed gyro with this time constant, s. Default 3.
-  double tau_bias_rest_s = 3.0;
+  /// Gyro bias at rest follows the low-passed gyro with this time constant, s. Default 1.5.
+  double tau_bias_rest_s = 1.5;
   /// Gyro bias during motion follows the inclination corrections with this time constant, s;
   /// 0 disables motion bias estimation. Default 100.
   double tau_bias_motion_s = 100.0;
@@ -94,8 +94,8 @@ struct Params {
 
 /// Everything derived from Params and the sample period, computed once, not per sample.
 struct Coefficients {
-  double period_s = 0.0;  ///< the period these are for, s (0: not known yet)
-  unsigned window = 1;    ///< samples per correction step
+  double period_s = 0.0;             ///< the period these are for, s (0: not known yet)
+  unsigned window = 1;               ///< samples per correction step
   ButterworthCoefficients accel_lp;  ///< at the correction-step period window · period_s
   RestCoefficients rest;
   MagCoefficients mag;
@@ -106,8 +106,8 @@ struct Coefficients {
   double accel_rate_weight_inv_sq = 0.0;  ///< 1 / accel_rate_weight_scale², s⁴/m²
   double gravity_sq = 0.0;                ///< g², m²/s⁴
   double half_inv_gravity = 0.0;          ///< 1 / 2g, s²/m
-  double inv_tau_mag = 0.0;           ///< 1/s
-  double inv_tau_mag_recovery = 0.0;  ///< 1/s
+  double inv_tau_mag = 0.0;               ///< 1/s
+  double inv_tau_mag_recovery = 0.0;      ///< 1/s
 };
 
 /// Coefficients for `params` at sample period `period_s` (s).
@@ -131,23 +131,23 @@ struct Diagnostics {
 
 /// The filter's whole dynamic state; a State copied out and restored gives bit-identical output.
 struct State {
-  Quaternion q;          ///< output, sensor → earth (ENU), = q_corr ⊗ q_gyro
-  Quaternion q_gyro;     ///< gyro-only strapdown orientation, sensor → almost-inertial frame
-  Quaternion q_corr;     ///< accumulated corrections, almost-inertial frame → earth
-  Vec3 gyro_bias;        ///< rad/s, sensor frame
+  Quaternion q;           ///< output, sensor → earth (ENU), = q_corr ⊗ q_gyro
+  Quaternion q_gyro;      ///< gyro-only strapdown orientation, sensor → almost-inertial frame
+  Quaternion q_corr;      ///< accumulated corrections, almost-inertial frame → earth
+  Vec3 gyro_bias;         ///< rad/s, sensor frame
   Butterworth3 accel_lp;  ///< accelerometer low-pass in the almost-inertial frame, m/s²
   Vec3 accel_mean;        ///< running mean during the fast-convergence phase, m/s²
   std::uint64_t accel_mean_n = 0;
-  unsigned window_n = 0;      ///< samples in the current correction window
-  Vec3 accel_sum;             ///< Σ accelerometer in the almost-inertial frame, m/s²
-  double accel_dev_sum = 0.0; ///< Σ of the adaptive-gain deviation terms, dimensionless
-  Vec3 mag_sum;               ///< Σ magnetometer in the almost-inertial frame, µT
-  unsigned mag_n = 0;         ///< magnetometer samples in the window
+  unsigned window_n = 0;       ///< samples in the current correction window
+  Vec3 accel_sum;              ///< Σ accelerometer in the almost-inertial frame, m/s²
+  double accel_dev_sum = 0.0;  ///< Σ of the adaptive-gain deviation terms, dimensionless
+  Vec3 mag_sum;                ///< Σ magnetometer in the almost-inertial frame, µT
+  unsigned mag_n = 0;          ///< magnetometer samples in the window
   RestDetector rest;
   MagReference mag_ref;
   std::optional<std::int64_t> last_t_ns;
   std::optional<std::int64_t> last_mag_t_ns;  ///< time of the last heading step with mag
-  double period_s = 0.0;  ///< tracked sample period, s (0: not known yet)
+  double period_s = 0.0;                      ///< tracked sample period, s (0: not known yet)
   bool tilt_initialised = false;
   bool heading_initialised = false;
   double time_since_init_s = 0.0;
