@@ -88,13 +88,13 @@ Filter::Filter(const Params& params) : params_(params), coeffs_(make_coefficient
 
 void Filter::restore(const State& state) noexcept {
   state_ = state;
-  coeffs_ = make_coefficients(params_, state_.period_s);
+  coeffs_ = make_coefficients(params_, state_.coefficients_period_s);
   diag_.gyro_bias = state_.gyro_bias;
 }
 
 void Filter::set_params(const Params& params) noexcept {
   params_ = params;
-  coeffs_ = make_coefficients(params_, state_.period_s);
+  coeffs_ = make_coefficients(params_, state_.coefficients_period_s);
 }
 
 void Filter::set_gyro_bias(const Vec3& bias_rad_s) noexcept {
@@ -110,6 +110,7 @@ void Filter::reset() noexcept {
   fresh.mag_ref.disturbed_for_s = 0.0;
   fresh.mag_ref.recovery_left_s = 0.0;
   fresh.period_s = state_.period_s;
+  fresh.coefficients_period_s = state_.coefficients_period_s;
   state_ = fresh;
   diag_.initialising = true;
   diag_.mag_used = false;
@@ -130,6 +131,7 @@ void Filter::track_period(double dt_s) noexcept {
   }
   if (std::fabs(state_.period_s - coeffs_.period_s) > params_.period_tolerance * coeffs_.period_s) {
     coeffs_ = make_coefficients(params_, state_.period_s);
+    state_.coefficients_period_s = state_.period_s;
   }
 }
 
@@ -247,6 +249,7 @@ void Filter::correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept {
     initialise_heading(m);
     return;
   }
+  diag_.mag_used = v.use;
   if (!v.use) return;
   state_.time_since_heading_init_s += dt_m;
   double k = dt_m * (v.recovering ? coeffs_.inv_tau_mag_recovery : coeffs_.inv_tau_mag);
@@ -282,6 +285,11 @@ void Filter::correct(std::int64_t t_ns, const Vec3& gyro) noexcept {
   } else {
     diag_.mag_rejected = false;
     diag_.mag_recovering = false;
+    // No magnetometer for longer than a gap we would integrate through: heading is free.
+    if (diag_.mag_used &&
+        (!state_.last_mag_t_ns ||
+         static_cast<double>(t_ns - *state_.last_mag_t_ns) * 1e-9 > params_.max_gap_s))
+      diag_.mag_used = false;
   }
   state_.window_n = 0;
   state_.accel_sum = {};

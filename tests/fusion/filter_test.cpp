@@ -155,6 +155,7 @@ TEST(Filter, RejectsAMagneticDisturbanceAndRecoversAfterIt) {
     largest_jump_deg = std::max(largest_jump_deg, heading_deg(f.orientation(), before));
   }
   EXPECT_TRUE(always_rejected);
+  EXPECT_FALSE(f.diagnostics().mag_used);
   EXPECT_LT(largest_jump_deg, 0.01);
   // Tilt untouched by the disturbance (heading corrections are about the vertical only).
   EXPECT_LT(incl_deg(f.orientation(), sim.truth()), 0.1);
@@ -165,6 +166,7 @@ TEST(Filter, RejectsAMagneticDisturbanceAndRecoversAfterIt) {
   f.update(sim.step({}).imu);
   EXPECT_FALSE(f.diagnostics().mag_rejected);
   EXPECT_TRUE(f.diagnostics().mag_recovering);
+  EXPECT_TRUE(f.diagnostics().mag_used);
   const Worst w = run(f, sim, 30.0, kStill, 1.0);
   EXPECT_LT(w.heading_deg, 0.5);
 }
@@ -346,12 +348,17 @@ TEST(Filter, SavedStateContinuesBitIdentically) {
   Filter a(params_9d());
   a.update(sim.first().imu);
   run(a, sim, 7.0, [](double t) { return Vec3{0.3 * std::sin(t), 0.2, -0.1}; });
+  for (int i = 0; i < 500; ++i)
+    a.update(sim.step({0.1, 0.0, 0.0}, 4'000'000 + (i % 5) * 700'000).imu);
   const State saved = a.state();
+  ASSERT_NE(saved.period_s, saved.coefficients_period_s);
   Filter b(params_9d());
   b.restore(saved);
   EXPECT_EQ(b.state(), saved);
   for (int i = 0; i < 3000; ++i) {
-    const SynthSample s = sim.step({0.1, -0.4 * std::cos(i * 0.01), 0.5});
+    // Jittered intervals, so the tracked period differs from the coefficients' period.
+    const std::int64_t dt_ns = 4'000'000 + (i * 7919 % 13) * 200'000;
+    const SynthSample s = sim.step({0.1, -0.4 * std::cos(i * 0.01), 0.5}, dt_ns);
     a.update(s.imu);
     b.update(s.imu);
   }

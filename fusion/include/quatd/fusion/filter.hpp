@@ -148,6 +148,7 @@ struct State {
   std::optional<std::int64_t> last_t_ns;
   std::optional<std::int64_t> last_mag_t_ns;  ///< time of the last heading step with mag
   double period_s = 0.0;                      ///< tracked sample period, s (0: not known yet)
+  double coefficients_period_s = 0.0;         ///< the period the coefficients were made for, s
   bool tilt_initialised = false;
   bool heading_initialised = false;
   double time_since_init_s = 0.0;
