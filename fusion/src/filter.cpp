@@ -7,8 +7,9 @@
 // vertical only. Output q = q_corr ⊗ q_gyro.
 //
 // Per-sample cost is kept near that of the bare gyro step: each sample only rotates its
-// accelerometer (and magnetometer) reading into frame I and adds it to a window sum; the
-// low-pass and the corrections run on the window means at ~100 Hz, far above their bandwidth.
+// accelerometer reading into frame I and adds it to a window sum (and keeps its magnetometer
+// reading); the low-pass and the corrections run once per window at ~100 Hz, far above their
+// bandwidth.
 // The corrections are first-order quaternions (they are tiny, and what they leave undone the
 // next step sees), renormalised by a Newton step; no trig outside the gyro step in the steady
 // state; coefficients are computed only when the sample period changes.
@@ -144,8 +145,7 @@ void Filter::initialise(const ImuSample& s) noexcept {
   state_.window_n = 0;
   state_.accel_sum = {};
   state_.accel_dev_sum = 0.0;
-  state_.mag_sum = {};
-  state_.mag_n = 0;
+  state_.mag_pending = false;
   state_.rest = RestDetector{};
   state_.tilt_initialised = true;
   state_.time_since_init_s = 0.0;
@@ -231,7 +231,7 @@ void Filter::correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept {
           ? std::min(static_cast<double>(t_ns - *state_.last_mag_t_ns) * 1e-9, params_.max_gap_s)
           : 0.0;
   state_.last_mag_t_ns = t_ns;
-  const Vec3 m = rotate(state_.q_corr, state_.mag_sum);  // the mean's direction is enough
+  const Vec3 m = rotate(state_.q_corr * state_.mag_latest_q_gyro, state_.mag_latest);
   const double h = std::sqrt(m.x * m.x + m.y * m.y);
   if (!(h > 0.0)) {
     diag_.mag_rejected = true;
@@ -239,7 +239,7 @@ void Filter::correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept {
   }
   const double n = std::sqrt(h * h + m.z * m.z);
   const double inv_n = 1.0 / n;
-  const FieldShape f{n / static_cast<double>(state_.mag_n), m.z * inv_n, h * inv_n};
+  const FieldShape f{n, m.z * inv_n, h * inv_n};
   const Vec3 w = gyro - state_.gyro_bias;
   const MagVerdict v = state_.mag_ref.update(coeffs_.mag, f, dt_m,
                                              squared_norm(w) > coeffs_.mag.new_ref_min_gyro_sq);
@@ -280,7 +280,7 @@ void Filter::correct(std::int64_t t_ns, const Vec3& gyro) noexcept {
   const double bmax = coeffs_.bias_max_rad_s;
   state_.gyro_bias = {clamp_abs(state_.gyro_bias.x, bmax), clamp_abs(state_.gyro_bias.y, bmax),
                       clamp_abs(state_.gyro_bias.z, bmax)};
-  if (state_.mag_n > 0) {
+  if (state_.mag_pending) {
     correct_heading(t_ns, gyro);
   } else {
     diag_.mag_rejected = false;
@@ -294,8 +294,7 @@ void Filter::correct(std::int64_t t_ns, const Vec3& gyro) noexcept {
   state_.window_n = 0;
   state_.accel_sum = {};
   state_.accel_dev_sum = 0.0;
-  state_.mag_sum = {};
-  state_.mag_n = 0;
+  state_.mag_pending = false;
 }
 
 void Filter::update(const ImuSample& s) noexcept {
@@ -347,8 +346,9 @@ void Filter::update(const ImuSample& s) noexcept {
   state_.accel_dev_sum += dev * dev * coeffs_.accel_weight_inv_sq +
                           state_.rest.accel_dev_sq * coeffs_.accel_rate_weight_inv_sq;
   if (have_mag) {
-    state_.mag_sum += rotate(state_.q_gyro, *s.mag);
-    ++state_.mag_n;
+    state_.mag_latest = *s.mag;
+    state_.mag_latest_q_gyro = state_.q_gyro;
+    state_.mag_pending = true;
   }
   if (++state_.window_n >= coeffs_.window) correct(s.t_ns, s.gyro);
 

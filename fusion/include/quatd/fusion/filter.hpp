@@ -141,8 +141,12 @@ struct State {
   unsigned window_n = 0;       ///< samples in the current correction window
   Vec3 accel_sum;              ///< Σ accelerometer in the almost-inertial frame, m/s²
   double accel_dev_sum = 0.0;  ///< Σ of the adaptive-gain deviation terms, dimensionless
-  Vec3 mag_sum;                ///< Σ magnetometer in the almost-inertial frame, µT
-  unsigned mag_n = 0;          ///< magnetometer samples in the window
+  // The window's latest magnetometer sample, raw, with the gyro orientation it came with: one
+  // sample per correction step is plenty for a heading time constant of seconds, and rotating
+  // it only when it is used keeps the per-sample cost of 9D near that of 6D.
+  Vec3 mag_latest;  ///< µT, sensor frame
+  Quaternion mag_latest_q_gyro;
+  bool mag_pending = false;  ///< a magnetometer sample came in the current window
   RestDetector rest;
   MagReference mag_ref;
   std::optional<std::int64_t> last_t_ns;
