@@ -32,7 +32,7 @@ ErrorRms score_excerpt(bool use_mag) {
 }
 
 // Bounds sit ~15 % above what the default parameters measure (6D inclination 1.68°;
-// 9D total 2.52°, inclination 1.68°), so a regression fails while noise-level changes pass.
+// 9D total 2.41°, inclination 1.68°), so a regression fails while noise-level changes pass.
 // A plain complementary filter (no low-pass in the inertial frame, no bias) had ~12° here.
 TEST(BroadExcerpt, SixDInclinationStaysUnderItsRegressionBound) {
   const ErrorRms e = score_excerpt(false);
@@ -45,7 +45,7 @@ TEST(BroadExcerpt, NineDTotalStaysUnderItsRegressionBound) {
   const ErrorRms e = score_excerpt(true);
   ASSERT_GT(e.count(), 5000u);
   RecordProperty("total_deg", std::to_string(e.total_deg()));
-  EXPECT_LT(e.total_deg(), 2.9);
+  EXPECT_LT(e.total_deg(), 2.8);
   EXPECT_LT(e.inclination_deg(), 1.95);
 }
 
