@@ -89,6 +89,25 @@ TEST(Filter, StaticStaysOnTheTrueTiltAndLearnsTheBiasTowardZeroError) {
   EXPECT_LT(norm(err), 0.01 * kDeg) << err.x << " " << err.y << " " << err.z;
 }
 
+TEST(Filter, ConvergesToTheTrueTiltAfterAWrongStart) {
+  ImuSynth sim(kTilted);
+  // A push (3 m/s² sideways) during the first half second, then a glide, so the start phase
+  // (a 1 s mean) is several degrees off; the matching stop comes later.
+  sim.linear_accel_earth = {3.0, 0.0, 0.0};
+  Filter f(params_6d());
+  f.update(sim.first().imu);
+  run(f, sim, 0.5, kStill);
+  sim.linear_accel_earth = {};
+  run(f, sim, 0.5, kStill);
+  EXPECT_GT(incl_deg(f.orientation(), sim.truth()), 3.0);
+  run(f, sim, 0.5, kStill);
+  sim.linear_accel_earth = {-3.0, 0.0, 0.0};
+  run(f, sim, 0.5, kStill);
+  sim.linear_accel_earth = {};
+  const Worst late = run(f, sim, 20.0, kStill, 5.0);
+  EXPECT_LT(late.incl_deg, 0.1);
+}
+
 TEST(Filter, LearnsAKnownGyroBiasAtRestWithin0p05DegPerSecondIn10Seconds) {
   ImuSynth sim(Quaternion::identity());
   sim.gyro_bias = {-0.015, 0.012, 0.02};
