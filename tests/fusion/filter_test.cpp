@@ -85,7 +85,7 @@ TEST(Filter, StaticStaysOnTheTrueTiltAndLearnsTheBiasTowardZeroError) {
   EXPECT_LT(w.heading_deg, 0.2);
   EXPECT_TRUE(f.diagnostics().rest);
   const Vec3 err = f.diagnostics().gyro_bias - sim.gyro_bias;
-  // After ~28 s of rest the bias (time constant 3 s) has converged far below 0.01 deg/s.
+  // After ~28 s of rest the bias (time constant 1.5 s) has converged far below 0.01 deg/s.
   EXPECT_LT(norm(err), 0.01 * kDeg) << err.x << " " << err.y << " " << err.z;
 }
 

@@ -113,18 +113,19 @@ struct Coefficients {
 /// Coefficients for `params` at sample period `period_s` (s).
 Coefficients make_coefficients(const Params& params, double period_s) noexcept;
 
-/// What update() decided about the latest sample; flags a controller checks before trusting it.
+/// What update() decided; flags a controller checks before trusting the output. The accel and
+/// mag flags are the verdicts of the latest correction step (one per ~10 ms window of samples).
 struct Diagnostics {
-  Vec3 gyro_bias;                       ///< current estimate, rad/s, sensor frame
-  bool initialising = true;             ///< no tilt yet, or still in the fast-convergence phase
-  bool rest = false;                    ///< the sensor is judged still
-  bool accel_rejected = false;          ///< this accel sample got less than half weight
-  double accel_weight = 0.0;            ///< weight of this accel sample in [0, 1]
-  bool mag_rejected = false;            ///< this mag sample was judged disturbed and not used
-  bool mag_used = false;                ///< heading is currently tied to magnetic north
-  bool mag_recovering = false;          ///< fast heading gain after a disturbance
-  double period_s = 0.0;                ///< tracked sample period, s
-  std::uint64_t samples = 0;            ///< accepted samples
+  Vec3 gyro_bias;               ///< current estimate, rad/s, sensor frame
+  bool initialising = true;     ///< no tilt yet, or still in the fast-convergence phase
+  bool rest = false;            ///< the sensor is judged still
+  bool accel_rejected = false;  ///< the latest window got less than half weight
+  double accel_weight = 0.0;    ///< adaptive accelerometer weight of the latest window, [0, 1]
+  bool mag_rejected = false;    ///< the latest mag sample was judged disturbed, not used
+  bool mag_used = false;        ///< heading is currently tied to magnetic north
+  bool mag_recovering = false;  ///< fast heading gain after a disturbance
+  double period_s = 0.0;        ///< tracked sample period, s
+  std::uint64_t samples = 0;    ///< accepted samples
   std::uint64_t rejected_samples = 0;   ///< NaN/inf, or time not increasing
   std::uint64_t reinitialisations = 0;  ///< gaps longer than max_gap_s, or reset()
 };
