@@ -26,7 +26,7 @@ struct EvalOptions {
 
 // Times are written with microsecond resolution (DESIGN.md §2); half of that absorbs the
 // rounding of a tool that re-printed them.
-constexpr double kTimeTolerance_s = 0.5e-6;
+constexpr double kTimeToleranceS = 0.5e-6;
 
 struct QuatColumns {
   std::size_t t, w, x, y, z;
@@ -80,7 +80,7 @@ void run_eval(const EvalOptions& o) {
                         fmt::format("output has more rows than the truth log ({} rows)", rows));
     ++rows;
     const double tt = trow->value(tc.t);
-    if (!(std::fabs(ot - tt) <= kTimeTolerance_s))
+    if (!(std::fabs(ot - tt) <= kTimeToleranceS))
       throw FormatError(out.path(), oline, oc.t + 1,
                         fmt::format("t = {} does not match t = {} on line {} of {}", ot, tt,
                                     trow->line(), truth.path()));

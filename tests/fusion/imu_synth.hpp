@@ -4,8 +4,8 @@
 // and the accelerometer and magnetometer are the earth vectors seen from that orientation.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
-#include <functional>
 #include <optional>
 
 #include "quatd/fusion/imu_sample.hpp"
@@ -25,7 +25,7 @@ struct SynthSample {
 class ImuSynth {
  public:
   explicit ImuSynth(const Quaternion& start, double rate_hz = 200.0)
-      : q_(start), period_ns_(static_cast<std::int64_t>(1e9 / rate_hz + 0.5)) {}
+      : q_(start), period_ns_(std::llround(1e9 / rate_hz)) {}
 
   Vec3 gyro_bias;           ///< added to every gyro reading, rad/s
   Vec3 linear_accel_earth;  ///< body acceleration in the earth frame for the next samples, m/s²
