@@ -2,6 +2,7 @@
 # quatctl: one file per subcommand.
 add_executable(quatctl
   main.cpp
+  eval.cpp
   fuse.cpp
   plot.cpp
   simulate.cpp
@@ -9,6 +10,6 @@ add_executable(quatctl
 quatd_target_defaults(quatctl)
 target_compile_definitions(quatctl PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(quatctl PRIVATE quatd::fusion quatd::recording quatd::drivers quatd::sim
-                                      CLI11::CLI11
+                                      CLI11::CLI11 nlohmann_json::nlohmann_json
                                       fmt::fmt)
 install(TARGETS quatctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
