@@ -68,6 +68,7 @@ class WitmotionParser final : public Parser {
     len_ = 0;
     cycle_ = Cycle{};
     learned_last_type_ = 0;
+    short_cycles_ = 0;
   }
 
   [[nodiscard]] std::vector<Counter> counters() const override {
@@ -154,7 +155,12 @@ class WitmotionParser final : public Parser {
         ++incomplete_cycles_;
       }
     }
-    learned_last_type_ = cycle_.last_type;
+    // A cycle that ended early usually lost its last frame; only a second short cycle in a
+    // row means the module's output set really changed.
+    if (cycle_.last_type >= learned_last_type_ || ++short_cycles_ >= 2) {
+      learned_last_type_ = cycle_.last_type;
+      short_cycles_ = 0;
+    }
     cycle_ = Cycle{};
   }
 
@@ -163,6 +169,7 @@ class WitmotionParser final : public Parser {
   std::size_t len_ = 0;
   Cycle cycle_;
   std::uint8_t learned_last_type_ = 0;  // 0 = not learned yet
+  int short_cycles_ = 0;
   std::uint64_t bad_checksum_ = 0;
   std::uint64_t unknown_type_ = 0;
   std::uint64_t resync_bytes_ = 0;

@@ -37,8 +37,9 @@ constexpr double kGravity = 9.80665;
 /// output period); a frame whose TYPE is not above the previous one starts a new cycle. The
 /// highest TYPE of the last complete cycle is learned, so once a cycle has been seen a sample
 /// is emitted as soon as that frame arrives (no extra latency); a cycle cut short (a lost
-/// frame) is emitted when the next cycle starts, if it has accel and gyro. A cycle without
-/// accel or gyro is dropped and counted ("incomplete_cycles").
+/// frame) is emitted when the next cycle starts, if it has accel and gyro; two short cycles in
+/// a row re-learn the last TYPE. A cycle without accel or gyro is dropped and counted
+/// ("incomplete_cycles").
 std::unique_ptr<Parser> make_parser(const ProtocolOptions& options);
 /// Encoder: per sample, an accel frame (with temperature), a gyro frame, a mag frame when the
 /// sample has mag, and a quaternion frame when it has device_orientation. Values are clamped
