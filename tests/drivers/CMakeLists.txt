@@ -1,4 +1,6 @@
-# SPDX-License-Identifier: MIT
-quatd_test(drivers_protocols_test
-  SOURCES imu_csv_test.cpp imuf_test.cpp witmotion_test.cpp
-  LIBS quatd::drivers)
+#SPDX - License - Identifier : MIT
+quatd_test(drivers_protocols_test SOURCES imu_csv_test.cpp imuf_test.cpp witmotion_test.cpp LIBS
+               quatd::drivers)
+    quatd_test(drivers_serial_test SOURCES
+                   clock_mapper_test.cpp serial_source_test.cpp termios_port_test.cpp LIBS
+                       quatd::drivers quatd::recording spdlog::spdlog util)

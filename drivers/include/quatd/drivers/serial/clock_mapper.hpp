@@ -18,8 +18,8 @@ namespace quatd::drivers::serial {
 
 struct ClockMapperParams {
   std::int64_t window_ns = 500'000'000;  ///< sliding minimum window, device ns (default 0.5 s)
-  std::size_t skew_blocks = 8;           ///< block minima in the skew fit (default 8 windows)
-  double max_skew = 0.05;                ///< |skew| limit, dimensionless (default 5 %)
+  std::size_t skew_blocks = 20;  ///< block minima in the skew fit (default 20 windows, 10 s)
+  double max_skew = 0.05;        ///< |skew| limit, dimensionless (default 5 %)
 };
 
 class ClockMapper {
