@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 # quatctl: one file per subcommand.
-add_executable(quatctl main.cpp fuse.cpp)
+add_executable(quatctl main.cpp fuse.cpp serve_pty.cpp)
 quatd_target_defaults(quatctl)
 target_compile_definitions(quatctl PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(quatctl PRIVATE quatd::fusion quatd::recording quatd::drivers CLI11::CLI11

@@ -16,5 +16,6 @@ class UsageError : public std::runtime_error {
 };
 
 void add_fuse_command(CLI::App& app);
+void add_serve_pty_command(CLI::App& app);
 
 }  // namespace quatd::quatctl

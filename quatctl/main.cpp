@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", QUATD_VERSION);
   quatd::quatctl::add_fuse_command(app);
+  quatd::quatctl::add_serve_pty_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

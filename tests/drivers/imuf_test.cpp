@@ -111,6 +111,31 @@ TEST(ImufFrame, MatchesTheWorkedExampleOfTheSpecification) {
   EXPECT_EQ(r.samples[0].temp_c, 25.5);
 }
 
+TEST(ImufFrame, DecodesTheDescribeExampleOfTheSpecification) {
+  const Bytes wire_bytes = hex(
+      "02 01 01 02 06 04 58 3e 0f 01 01 01 01 02 2b 11 09 69 6d 75 2d 62 6f 61 72 64 03 31 2e 30 "
+      "02 01 09 5c a0 0b 42 78 97 8b 3a 01 04 7a 44 02 09 0a e8 1c 43 a8 e4 9c 3b 01 07 7a 44 0e "
+      "48 e0 0c 00 ");
+  auto p = make_imuf_parser();
+  std::vector<DeviceSample> out;
+  p->feed(wire_bytes, out);
+  ASSERT_TRUE(p->describe()) << "bad frames: " << p->bad_frames();
+  const auto& d = *p->describe();
+  EXPECT_EQ(d.device, "imu-board");
+  EXPECT_EQ(d.firmware, "1.0");
+  ASSERT_EQ(d.channels.size(), 2u);
+  EXPECT_EQ(d.channels[0].kind, ChannelKind::kGyro);
+  EXPECT_EQ(d.channels[0].range, 34.9066F);
+  EXPECT_EQ(d.channels[1].resolution, 0.004788F);
+  EXPECT_EQ(p->announced_rate_hz(), 1000.0);
+  Describe again = d;
+  FrameHeader h;
+  h.type = kDescribe;
+  h.seq = 6;
+  h.t_dev_us = 999'000;
+  EXPECT_EQ(encode_frame(h, describe_payload(again)), wire_bytes);
+}
+
 TEST(ImufParser, RoundTripsSamplesExactlyAtFloatResolution) {
   ProtocolOptions o;
   o.nominal_rate_hz = 285.714286;
