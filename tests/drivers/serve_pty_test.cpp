@@ -1,0 +1,145 @@
+// SPDX-License-Identifier: MIT
+// quatctl serve-pty: the pacing arithmetic, and the real command streaming a log through a
+// pty into SerialSource. Every wait is bounded; no assertion depends on timing.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <fstream>
+#include <string>
+
+#include "../../quatctl/pacing.hpp"
+#include "../recording/temp_file.hpp"
+#include "quatd/drivers/serial/serial_source.hpp"
+
+namespace quatd::quatctl {
+namespace {
+
+TEST(Pacer, SchedulesEachSampleAtItsLogOffsetOverTheSpeed) {
+  const Pacer p(1'000'000'000, 30'000'000'000, 2.0);
+  EXPECT_EQ(p.due_ns(30'000'000'000), 1'000'000'000);
+  EXPECT_EQ(p.due_ns(30'003'500'000), 1'001'750'000);
+  // Absolute deadlines: the 10 000th sample is due at exactly its offset, however the earlier
+  // sleeps went.
+  EXPECT_EQ(p.due_ns(30'000'000'000 + 10'000 * 3'500'000LL), 1'000'000'000 + 17'500'000'000);
+  const Pacer slow(0, 0, 0.5);
+  EXPECT_EQ(slow.due_ns(1'000), 2'000);
+}
+
+TEST(Pacer, LoopsWithOneMeanPeriodBetweenPasses) {
+  // 11 rows 10 ms apart span 100 ms; the next pass starts 110 ms after the first row.
+  EXPECT_EQ(loop_span_ns(5'000'000'000, 5'100'000'000, 11), 110'000'000);
+  EXPECT_EQ(loop_span_ns(0, 0, 1), 1'000'000);
+}
+
+// Runs quatctl with stdout on a pipe; kills it in the destructor if still running.
+class Child {
+ public:
+  explicit Child(std::vector<std::string> args) {
+    int fds[2];
+    if (pipe(fds) != 0) std::abort();
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(fds[1], 1);
+      close(fds[0]);
+      std::vector<char*> argv;
+      for (auto& a : args)
+        argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    close(fds[1]);
+    out_ = fds[0];
+  }
+  ~Child() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+    close(out_);
+  }
+  // The first line of output, waiting at most 5 s.
+  std::string first_line() {
+    std::string line;
+    for (int i = 0; i < 500; ++i) {
+      pollfd p{out_, POLLIN, 0};
+      if (::poll(&p, 1, 10) <= 0) continue;
+      char c;
+      if (::read(out_, &c, 1) != 1) break;
+      if (c == '\n') return line;
+      line += c;
+    }
+    return line;
+  }
+  // The exit status, waiting at most `ms`; -1 when still running.
+  int wait_exit(int ms) {
+    for (int i = 0; i < ms / 10; ++i) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        exited_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      usleep(10'000);
+    }
+    return -1;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int out_ = -1;
+  bool exited_ = false;
+};
+
+TEST(ServePty, StreamsALogThatSerialSourceReceivesIntact) {
+  // A 300-row excerpt of the committed log, replayed at 4× (about 0.26 s).
+  testing::TempDir dir;
+  const std::string log = dir.file("short.csv");
+  {
+    std::ifstream in(std::string(QUATD_SOURCE_DIR) + "/data/broad_21_fast_combined_30-60s.csv");
+    std::ofstream out(log);
+    std::string line;
+    int data_rows = 0;
+    while (std::getline(in, line) && data_rows < 300) {
+      out << line << '\n';
+      if (!line.empty() && line[0] != '#' && line[0] != 't') ++data_rows;
+    }
+  }
+  Child child({QUATCTL_PATH, "serve-pty", log, "--protocol", "imuf", "--speed", "0"});
+  const std::string pty = child.first_line();
+  ASSERT_EQ(pty.rfind("/dev/pts/", 0), 0u) << "first line: '" << pty << "'";
+
+  drivers::ManualClock clock(1'000'000'000);
+  auto source = drivers::make_serial_source(
+      drivers::SourceUri::parse("serial:" + pty + "?protocol=imuf"), clock, nullptr);
+  std::vector<drivers::Sample> samples;
+  // --speed 0 waits for a reader, so every sample arrives; then the tool exits and the pty
+  // hangs up.
+  for (int i = 0; i < 1000 && source->state() != drivers::SourceState::kReconnecting; ++i) {
+    clock.advance(10'000'000);
+    source->step(clock.now_ns(), samples);
+    if (const int fd = source->poll_fd(); fd >= 0) {
+      pollfd p{fd, POLLIN, 0};
+      ::poll(&p, 1, 20);
+    }
+  }
+  EXPECT_EQ(child.wait_exit(5000), 0);
+  ASSERT_EQ(samples.size(), 300u);
+  // Row 1 of the log: 30.002000,0.003195698,0.003195698,-0.005326745,0.1203713,0.1845472,...
+  EXPECT_EQ(samples[0].gyro.z, static_cast<double>(-0.005326745F));
+  EXPECT_EQ(samples[0].accel.y, static_cast<double>(0.1845472F));
+  EXPECT_EQ(source->state(), drivers::SourceState::kReconnecting);
+}
+
+TEST(ServePty, RejectsAnUnknownProtocolWithStatus2) {
+  Child child({QUATCTL_PATH, "serve-pty", std::string(QUATD_SOURCE_DIR) + "/data/README.md",
+               "--protocol", "nmea"});
+  EXPECT_EQ(child.wait_exit(5000), 2);
+}
+
+}  // namespace
+}  // namespace quatd::quatctl
