@@ -4,6 +4,7 @@ add_executable(quatctl
   main.cpp
   fuse.cpp
   plot.cpp
+  read_serial.cpp
   serve_pty.cpp
   simulate.cpp
   svg_plot.cpp)

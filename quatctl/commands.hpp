@@ -18,6 +18,7 @@ class UsageError : public std::runtime_error {
 void add_fuse_command(CLI::App& app);
 void add_plot_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
+void add_read_serial_command(CLI::App& app);
 void add_serve_pty_command(CLI::App& app);
 
 }  // namespace quatd::quatctl

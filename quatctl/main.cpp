@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   quatd::quatctl::add_fuse_command(app);
   quatd::quatctl::add_plot_command(app);
   quatd::quatctl::add_simulate_command(app);
+  quatd::quatctl::add_read_serial_command(app);
   quatd::quatctl::add_serve_pty_command(app);
   try {
     app.parse(argc, argv);

@@ -135,6 +135,38 @@ TEST(ServePty, StreamsALogThatSerialSourceReceivesIntact) {
   EXPECT_EQ(source->state(), drivers::SourceState::kReconnecting);
 }
 
+TEST(ReadSerial, WritesTheSamplesServePtyServesAsALog) {
+  testing::TempDir dir;
+  Child server({QUATCTL_PATH, "serve-pty",
+                std::string(QUATD_SOURCE_DIR) + "/data/broad_21_fast_combined_30-60s.csv",
+                "--protocol", "csv", "--speed", "0"});
+  const std::string pty = server.first_line();
+  ASSERT_EQ(pty.rfind("/dev/pts/", 0), 0u) << "first line: '" << pty << "'";
+  const std::string out = dir.file("read.csv");
+  Child reader({QUATCTL_PATH, "read-serial", "serial:" + pty + "?protocol=csv", "--count", "50",
+                "--seconds", "20", "-o", out});
+  ASSERT_EQ(reader.wait_exit(20000), 0);
+  std::ifstream in(out);
+  std::string line;
+  int rows = 0;
+  std::string first_row;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line[0] == 't') continue;
+    if (rows++ == 0) first_row = line;
+  }
+  EXPECT_EQ(rows, 50);
+  // The log's first row has gx = 0.003195698 and ax = 0.1203713 (CSV keeps 9 digits).
+  EXPECT_NE(first_row.find(",0.003195698,"), std::string::npos) << first_row;
+  EXPECT_NE(first_row.find(",0.1203713,"), std::string::npos) << first_row;
+}
+
+TEST(ReadSerial, RejectsAUriThatIsNotSerialWithStatus2) {
+  Child reader({QUATCTL_PATH, "read-serial", "replay:/tmp/x.csv"});
+  EXPECT_EQ(reader.wait_exit(5000), 2);
+  Child typo({QUATCTL_PATH, "read-serial", "serial:/dev/ttyUSB0?protocol=csv&bud=9600"});
+  EXPECT_EQ(typo.wait_exit(5000), 2);
+}
+
 TEST(ServePty, RejectsAnUnknownProtocolWithStatus2) {
   Child child({QUATCTL_PATH, "serve-pty", std::string(QUATD_SOURCE_DIR) + "/data/README.md",
                "--protocol", "nmea"});
