@@ -8,6 +8,8 @@
 #include <libserialport.h>
 
 #include <cerrno>
+#include <climits>
+#include <cstdlib>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -84,8 +86,12 @@ sp_flowcontrol to_sp(FlowControl f) {
 
 std::unique_ptr<LibserialportPort> LibserialportPort::open(const std::string& path,
                                                            const SerialPortOptions& o) {
+  // libserialport finds a port by the name after "/dev/" under /sys/class/tty, so a udev
+  // symlink (/dev/serial/by-id/…) must be resolved to the device node first.
+  char resolved[PATH_MAX];
+  const std::string node = realpath(path.c_str(), resolved) ? std::string(resolved) : path;
   sp_port* port = nullptr;
-  if (sp_get_port_by_name(path.c_str(), &port) != SP_OK) {
+  if (sp_get_port_by_name(node.c_str(), &port) != SP_OK) {
     // libserialport finds ports through /sys/class/tty; a pty or a plain file is unknown.
     throw std::system_error(ENODEV, std::generic_category(),
                             fmt::format("serial port {}: not known to libserialport", path));
