@@ -83,6 +83,16 @@ TEST(ImuCsvParser, CountsEachKindOfBadLineAndKeepsGoing) {
   }
 }
 
+TEST(ImuCsvParser, SkipsThePartialLineAfterAResetWithoutCountingIt) {
+  auto p = make_parser({});
+  std::vector<DeviceSample> out;
+  p->reset();
+  p->feed(text("3,9.8,0,0,0\n7,0,0,9.8,0,0,0\n"), out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].t_dev_ns, 7000);
+  EXPECT_EQ(p->bad_frames(), 0u);
+}
+
 TEST(ImuCsvParser, DiscardsAnOverlongLineUpToItsNewline) {
   const std::string junk(5000, '7');
   const auto r = parse_every_way(maker(), text("1,0,0,9.8,0,0,0\n" + junk + "\n2,0,0,9.8,0,0,0\n"));

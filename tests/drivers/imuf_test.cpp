@@ -313,6 +313,18 @@ TEST(ImufParser, AttachesAMagMessageToTheNextSample) {
   EXPECT_FALSE(r.samples[2].mag);
 }
 
+TEST(ImufParser, SkipsThePartialFrameAfterAResetWithoutCountingIt) {
+  auto p = make_imuf_parser();
+  std::vector<DeviceSample> out;
+  const Bytes frame = sample_frame(0, 1000, imu(1));
+  p->reset();
+  p->feed(std::span(frame).subspan(10), out);  // the tail of a frame sent before we opened
+  p->feed(sample_frame(1, 2000, imu(2)), out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].accel.y, 2.0);
+  EXPECT_EQ(p->bad_frames(), 0u);
+}
+
 TEST(ImufParser, KeepsStatusAndErrorMessages) {
   FrameHeader h;
   h.type = kStatus;

@@ -147,7 +147,9 @@ class Parser final : public ImufParser {
 
   void reset() override {
     buf_.clear();
-    overflow_ = false;
+    // After a reconnect the first bytes may be the tail of a frame: skip to the next 0x00
+    // without counting it as an error.
+    overflow_ = true;
     last_seq_.reset();
     last_t_dev_us_ = 0;
     pending_mag_.reset();
