@@ -50,7 +50,7 @@ TEST(ClockMapper, RemovesDeliveryJitterAndFollowsDrift) {
       ASSERT_LE(t, a.host_ns) << "a sample is never timed after it arrived";
       ASSERT_GT(t, prev) << "times strictly increase";
       prev = t;
-      if (i < 286 * 3) continue;  // settling: three seconds
+      if (i < std::size_t{286} * 3) continue;  // settling: three seconds
       // The smallest possible delivery delay is 0.5 ms, so that is where the truth sits.
       const double err = static_cast<double>(t - a.true_host_ns) - 0.5e6;
       worst_mapped = std::max(worst_mapped, std::abs(err));

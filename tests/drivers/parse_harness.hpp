@@ -55,7 +55,7 @@ inline ParseResult parse(drivers::protocols::Parser& p, const Bytes& bytes, std:
 template <class Make>
 ParseResult parse_every_way(Make make, const Bytes& bytes) {
   auto whole = make();
-  const ParseResult r = parse(*whole, bytes, bytes.size() ? bytes.size() : 1);
+  ParseResult r = parse(*whole, bytes, bytes.size() ? bytes.size() : 1);
   auto single = make();
   EXPECT_EQ(parse(*single, bytes, 1), r) << "byte-by-byte feeding differs";
   for (unsigned seed = 1; seed <= 5; ++seed) {

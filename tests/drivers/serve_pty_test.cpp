@@ -69,7 +69,7 @@ class Child {
     for (int i = 0; i < 500; ++i) {
       pollfd p{out_, POLLIN, 0};
       if (::poll(&p, 1, 10) <= 0) continue;
-      char c;
+      char c = 0;
       if (::read(out_, &c, 1) != 1) break;
       if (c == '\n') return line;
       line += c;

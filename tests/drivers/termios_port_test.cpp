@@ -41,11 +41,12 @@ TEST(TermiosPort, ReadsWhatTheOtherSideWrites) {
   std::uint8_t buf[16];
   ASSERT_TRUE(port->read(buf));
   EXPECT_EQ(*port->read(buf), 0u) << "nothing waiting: a non-blocking read returns 0";
-  const std::string msg = "\x55\x51hello\x00\xff";
-  ASSERT_TRUE(pty.write_all(std::span(reinterpret_cast<const std::uint8_t*>(msg.data()), 9)));
-  const auto got = read_some(*port, 9);
+  const std::string msg("\x55\x51hello\x00\xff", 9);
+  ASSERT_TRUE(
+      pty.write_all(std::span(reinterpret_cast<const std::uint8_t*>(msg.data()), msg.size())));
+  const auto got = read_some(*port, msg.size());
   ASSERT_TRUE(got);
-  EXPECT_EQ(*got, std::string(msg.data(), 9)) << "raw mode passes every byte unchanged";
+  EXPECT_EQ(*got, msg) << "raw mode passes every byte unchanged";
 }
 
 TEST(TermiosPort, WritesReachTheOtherSide) {

@@ -217,10 +217,10 @@ std::array<std::uint8_t, kFrameSize> make_frame(std::uint8_t type,
   std::array<std::uint8_t, kFrameSize> f{};
   f[0] = kHeader;
   f[1] = type;
-  for (int i = 0; i < 4; ++i) {
-    const auto u = static_cast<std::uint16_t>(words[static_cast<std::size_t>(i)]);
-    f[static_cast<std::size_t>(2 + 2 * i)] = static_cast<std::uint8_t>(u & 0xFF);
-    f[static_cast<std::size_t>(3 + 2 * i)] = static_cast<std::uint8_t>(u >> 8);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto u = static_cast<std::uint16_t>(words[i]);
+    f[2 + 2 * i] = static_cast<std::uint8_t>(u & 0xFF);
+    f[3 + 2 * i] = static_cast<std::uint8_t>(u >> 8);
   }
   std::uint8_t sum = 0;
   for (std::size_t i = 0; i + 1 < kFrameSize; ++i)
