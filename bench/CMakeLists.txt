@@ -10,3 +10,5 @@ function(quatd_benchmark name)
 endfunction()
 
 quatd_benchmark(log_reader_bench SOURCES log_reader_bench.cpp LIBS quatd::recording)
+quatd_benchmark(protocol_parse_bench SOURCES protocol_parse_bench.cpp
+                 LIBS quatd::drivers quatd::recording)
