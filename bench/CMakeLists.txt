@@ -12,3 +12,4 @@ endfunction()
 quatd_benchmark(log_reader_bench SOURCES log_reader_bench.cpp LIBS quatd::recording)
 quatd_benchmark(protocol_parse_bench SOURCES protocol_parse_bench.cpp
                  LIBS quatd::drivers quatd::recording)
+quatd_benchmark(sim_bench SOURCES sim_bench.cpp LIBS quatd::sim)
