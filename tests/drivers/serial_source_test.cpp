@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "../recording/temp_file.hpp"
+#include "../sim/source_checks.hpp"
 #include "pty_pair.hpp"
 #include "quatd/drivers/protocols/protocol_table.hpp"
 #include "quatd/recording/imu_columns.hpp"
@@ -82,12 +83,7 @@ struct Harness {
         },
         max_steps);
   }
-  std::uint64_t counter(std::string_view name) const {
-    for (const auto& c : source->counters()) {
-      if (c.name == name) return c.value;
-    }
-    return ~std::uint64_t{0};
-  }
+  std::uint64_t counter(std::string_view name) const { return sim::counter(*source, name); }
 
   std::ostringstream log_text;
   std::shared_ptr<spdlog::sinks::ostream_sink_mt> sink;
@@ -260,14 +256,9 @@ TEST(SerialSource, RetriesAMissingDeviceWithExponentialBackoff) {
 }
 
 TEST(SerialSourceUri, RejectsBadOptionsNamingTheKey) {
-  const auto clock = ManualClock();
-  const auto err = [&](const std::string& uri) -> std::string {
-    try {
-      make_serial_source(SourceUri::parse(uri), clock, nullptr);
-    } catch (const UriError& e) {
-      return e.what();
-    }
-    return "no error";
+  const auto err = [](const std::string& uri) {
+    return sim::uri_error(
+        [](const SourceUri& u, const Clock& c) { return make_serial_source(u, c, nullptr); }, uri);
   };
   EXPECT_THAT(err("serial:/dev/ttyUSB0?protocol=imuf&buad=9600"), HasSubstr("buad"));
   EXPECT_THAT(err("serial:/dev/ttyUSB0"), HasSubstr("protocol"));
