@@ -340,6 +340,16 @@ TEST(ImufParser, KeepsStatusAndErrorMessages) {
   EXPECT_EQ(p->status()->device_dropped, 3u);
   EXPECT_EQ(p->status()->status_bits, 1u);
   EXPECT_EQ(p->last_error(), msg);
+  const auto counters = p->counters();
+  const auto value = [&](std::string_view name) {
+    for (const auto& c : counters) {
+      if (c.name == name) return c.value;
+    }
+    return ~std::uint64_t{0};
+  };
+  EXPECT_EQ(value("device_dropped"), 3u);
+  EXPECT_EQ(value("device_errors"), 4u);
+  EXPECT_EQ(value("error_messages"), 1u);
 }
 
 }  // namespace

@@ -235,6 +235,24 @@ TEST(SerialSource, CountsGarbageAndCorruptFramesWithoutStopping) {
   }
 }
 
+TEST(SerialSource, CountsAStallOnceAndKeepsAskingToBeCalled) {
+  testing::PtyPair pty;
+  Harness h("serial:" + pty.slave_path() + "?protocol=imuf&stall_s=0.5");
+  open_source(h);
+  const std::int64_t t0 = h.clock.now_ns();
+  auto next = h.source->step(t0, h.samples);
+  ASSERT_TRUE(next);
+  EXPECT_LE(*next, t0 + 500'000'000) << "the stall check is a deadline";
+  EXPECT_EQ(h.counter("stalls"), 0u);
+  next = h.source->step(t0 + 600'000'000, h.samples);
+  EXPECT_EQ(h.counter("stalls"), 1u);
+  ASSERT_TRUE(next);
+  EXPECT_GT(*next, t0 + 600'000'000);
+  h.source->step(t0 + 700'000'000, h.samples);
+  EXPECT_EQ(h.counter("stalls"), 1u) << "one stall, however long it lasts";
+  EXPECT_EQ(h.source->state(), SourceState::kStreaming);
+}
+
 TEST(SerialSource, RetriesAMissingDeviceWithExponentialBackoff) {
   Harness h("serial:/nonexistent/ttyIMU?protocol=csv&reconnect_min_s=0.1&reconnect_max_s=0.5");
   std::vector<std::int64_t> delays;

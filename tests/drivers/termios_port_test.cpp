@@ -2,8 +2,10 @@
 // Serial ports on real pseudo-terminals: reads, hang-up, backend choice and error messages.
 #include "quatd/drivers/serial/termios_port.hpp"
 
+#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -72,6 +74,49 @@ TEST(TermiosPort, ReportsAHangUpWhenTheOtherSideCloses) {
   ASSERT_FALSE(r) << "a closed master must not look like a quiet line";
   EXPECT_TRUE(r.error() == std::errc::io_error || r.error() == std::errc::no_such_device)
       << r.error().message();
+}
+
+Result<std::size_t> raw_fd_read(void* ctx, std::span<std::uint8_t> b) {
+  const ssize_t n = ::read(*static_cast<int*>(ctx), b.data(), b.size());
+  if (n >= 0) return static_cast<std::size_t>(n);
+  return errno == EAGAIN ? Result<std::size_t>(0) : errno_error();
+}
+
+TEST(HangupCheck, TreatsRepeatedEndOfFileWhileReadableAsAHangUp) {
+  // A half-closed socket polls readable (not POLLHUP) and reads end-of-file, as some USB
+  // serial drivers do after an unplug.
+  int sv[2];
+  ASSERT_EQ(socketpair(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK, 0, sv), 0);
+  ASSERT_EQ(::write(sv[1], "ab", 2), 2);
+  ASSERT_EQ(shutdown(sv[1], SHUT_WR), 0);
+  int zero_reads = 0;
+  std::uint8_t buf[8];
+  auto r = read_with_hangup_check(sv[0], buf, zero_reads, raw_fd_read, &sv[0]);
+  ASSERT_EQ(r, Result<std::size_t>(2)) << "pending bytes come first";
+  for (int i = 1; i < kMaxEmptyReads; ++i) {
+    r = read_with_hangup_check(sv[0], buf, zero_reads, raw_fd_read, &sv[0]);
+    ASSERT_EQ(r, Result<std::size_t>(0)) << i;
+  }
+  r = read_with_hangup_check(sv[0], buf, zero_reads, raw_fd_read, &sv[0]);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error(), std::errc::no_such_device);
+  ::close(sv[0]);
+  ::close(sv[1]);
+}
+
+TEST(HangupCheck, ReportsPollHupOnceNothingIsLeftToRead) {
+  int p[2];
+  ASSERT_EQ(pipe2(p, O_NONBLOCK), 0);
+  ASSERT_EQ(::write(p[1], "x", 1), 1);
+  ::close(p[1]);
+  int zero_reads = 0;
+  std::uint8_t buf[8];
+  EXPECT_EQ(read_with_hangup_check(p[0], buf, zero_reads, raw_fd_read, &p[0]),
+            Result<std::size_t>(1));
+  const auto r = read_with_hangup_check(p[0], buf, zero_reads, raw_fd_read, &p[0]);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error(), std::errc::no_such_device);
+  ::close(p[0]);
 }
 
 TEST(TermiosPort, NamesThePathWhenItCannotOpen) {

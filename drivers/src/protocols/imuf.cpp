@@ -156,10 +156,17 @@ class Parser final : public ImufParser {
   }
 
   [[nodiscard]] std::vector<Counter> counters() const override {
-    return {{"crc_errors", crc_errors_},           {"cobs_errors", cobs_errors_},
-            {"length_errors", length_errors_},     {"unknown_version", unknown_version_},
-            {"unknown_type", unknown_type_},       {"duplicates", duplicates_},
-            {"device_restarts", device_restarts_}, {"error_messages", error_messages_}};
+    return {{"crc_errors", crc_errors_},
+            {"cobs_errors", cobs_errors_},
+            {"length_errors", length_errors_},
+            {"unknown_version", unknown_version_},
+            {"unknown_type", unknown_type_},
+            {"duplicates", duplicates_},
+            {"device_restarts", device_restarts_},
+            {"error_messages", error_messages_},
+            // What the device itself reported in its last STATUS message.
+            {"device_dropped", status_ ? status_->device_dropped : 0},
+            {"device_errors", status_ ? status_->device_errors : 0}};
   }
   [[nodiscard]] std::uint64_t bad_frames() const override {
     return crc_errors_ + cobs_errors_ + length_errors_ + unknown_version_;
