@@ -5,6 +5,8 @@ add_executable(quatctl
   eval.cpp
   fuse.cpp
   plot.cpp
+  read_serial.cpp
+  serve_pty.cpp
   simulate.cpp
   svg_plot.cpp)
 quatd_target_defaults(quatctl)

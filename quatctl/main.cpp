@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   quatd::quatctl::add_eval_command(app);
   quatd::quatctl::add_plot_command(app);
   quatd::quatctl::add_simulate_command(app);
+  quatd::quatctl::add_read_serial_command(app);
+  quatd::quatctl::add_serve_pty_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
