@@ -2,6 +2,21 @@
 # quatd::drivers: the Sample and Source interfaces, bus interfaces, protocols, chip drivers
 # and their Linux bus implementations.
 quatd_library(drivers
-  SOURCES src/source_uri.cpp
-  PUBLIC_DEPS quatd::fusion tl::expected
-  PRIVATE_DEPS fmt::fmt)
+  SOURCES
+    src/source_uri.cpp
+    # I2C: source, probing, state machine, timestamps
+    src/i2c/chip_driver.cpp
+    src/i2c/chip_probe.cpp
+    src/i2c/i2c_options.cpp
+    src/i2c/i2c_source.cpp
+    src/i2c/make_i2c_source.cpp
+    src/i2c/register_config.cpp
+    src/i2c/timestamp_estimator.cpp
+    # I2C chips, one folder each
+    src/chips/icm42688p/icm42688p.cpp
+    src/chips/mpu6xxx/mpu6xxx.cpp
+    # Linux buses
+    src/linux/gpiod_data_ready_line.cpp
+    src/linux/linux_i2c_adapter.cpp
+  PUBLIC_DEPS quatd::fusion tl::expected spdlog::spdlog
+  PRIVATE_DEPS fmt::fmt PkgConfig::LIBGPIOD)

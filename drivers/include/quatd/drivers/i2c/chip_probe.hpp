@@ -1,0 +1,75 @@
+// SPDX-License-Identifier: MIT
+// The table of supported I2C chips (addresses, WHO_AM_I register and values) and probing.
+// Adding a chip is one row here plus its folder under chips/.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "quatd/drivers/i2c/chip_driver.hpp"
+#include "quatd/drivers/register_bus.hpp"
+
+namespace spdlog {
+class logger;
+}
+
+namespace quatd::drivers::i2c {
+
+/// Which driver serves a part.
+enum class ChipFamily { kMpu6xxx, kIcm42688p };
+
+/// One identifiable part. Sources: drivers.md §1.2 (K-MPU ✔), §1.5 (K-426, PX4-42688 ✔).
+struct ChipIdentity {
+  std::string_view chip;  ///< URI name: "mpu6050"
+  std::string_view part;  ///< "MPU-6050"
+  ChipFamily family;
+  std::uint8_t who_am_i_reg;
+  std::uint8_t who_am_i;
+  std::array<std::uint8_t, 2> addresses;  ///< the usual ones (AD0 low, high)
+};
+
+inline constexpr std::array<ChipIdentity, 5> kChipIdentities{{
+    {"mpu6050", "MPU-6050", ChipFamily::kMpu6xxx, 0x75, 0x68, {0x68, 0x69}},
+    {"mpu6500", "MPU-6500", ChipFamily::kMpu6xxx, 0x75, 0x70, {0x68, 0x69}},
+    {"mpu9250", "MPU-9250", ChipFamily::kMpu6xxx, 0x75, 0x71, {0x68, 0x69}},
+    {"mpu9255", "MPU-9255", ChipFamily::kMpu6xxx, 0x75, 0x73, {0x68, 0x69}},
+    {"icm42688p", "ICM-42688-P", ChipFamily::kIcm42688p, 0x75, 0x47, {0x68, 0x69}},
+}};
+
+[[nodiscard]] bool is_known_chip(std::string_view chip) noexcept;
+/// "mpu6050, mpu6500, ..." for messages.
+[[nodiscard]] std::string known_chip_names();
+/// The part with this WHO_AM_I value at this register, or nullptr.
+[[nodiscard]] const ChipIdentity* identify(std::uint8_t who_am_i_reg, std::uint8_t value) noexcept;
+
+/// No chip answered as asked, or one answered with the wrong identity. The message names the
+/// bus, each address tried and what it read.
+class ChipError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ProbeResult {
+  const ChipIdentity* identity = nullptr;
+  std::uint8_t address = 0;
+  std::unique_ptr<RegisterBus> bus;
+};
+
+/// `chip` = "auto" or a name from kChipIdentities; `address` = nullopt tries the usual ones.
+/// Throws ChipError.
+ProbeResult probe_chip(I2cAdapter& adapter, std::string_view chip,
+                       std::optional<std::uint8_t> address);
+
+/// The driver for a probed chip (takes the device; may ask `adapter` for a second die). Throws
+/// drivers::UriError when the options do not fit the chip.
+std::unique_ptr<ChipDriver> make_chip_driver(ProbeResult probed, I2cAdapter& adapter,
+                                             const ChipOptions& options,
+                                             std::shared_ptr<spdlog::logger> logger);
+
+}  // namespace quatd::drivers::i2c

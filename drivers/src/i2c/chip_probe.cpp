@@ -1,0 +1,106 @@
+// SPDX-License-Identifier: MIT
+// Probing: read each candidate address's WHO_AM_I register and match it against the table.
+// InvenSense and TDK parts share 0x68/0x69 and register 0x75, so one read tells them apart.
+#include "quatd/drivers/i2c/chip_probe.hpp"
+
+#include <algorithm>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "quatd/drivers/chips/icm42688p/icm42688p.hpp"
+#include "quatd/drivers/chips/mpu6xxx/mpu6xxx.hpp"
+
+namespace quatd::drivers::i2c {
+
+bool is_known_chip(std::string_view chip) noexcept {
+  for (const auto& c : kChipIdentities)
+    if (c.chip == chip) return true;
+  return false;
+}
+
+std::string known_chip_names() {
+  std::string s = "auto";
+  for (const auto& c : kChipIdentities)
+    s += fmt::format(", {}", c.chip);
+  return s;
+}
+
+const ChipIdentity* identify(std::uint8_t who_am_i_reg, std::uint8_t value) noexcept {
+  for (const auto& c : kChipIdentities)
+    if (c.who_am_i_reg == who_am_i_reg && c.who_am_i == value) return &c;
+  return nullptr;
+}
+
+ProbeResult probe_chip(I2cAdapter& adapter, std::string_view chip,
+                       std::optional<std::uint8_t> address) {
+  const ChipIdentity* wanted = nullptr;
+  for (const auto& c : kChipIdentities)
+    if (c.chip == chip) wanted = &c;
+  if (!wanted && chip != "auto") {
+    throw ChipError(fmt::format("unknown chip '{}' ({})", chip, known_chip_names()));
+  }
+  // Candidate addresses and WHO_AM_I registers, in table order, without repeats.
+  std::vector<std::uint8_t> addresses;
+  std::vector<std::uint8_t> id_regs;
+  auto add = [](std::vector<std::uint8_t>& v, std::uint8_t x) {
+    if (std::find(v.begin(), v.end(), x) == v.end()) v.push_back(x);
+  };
+  for (const auto& c : kChipIdentities) {
+    if (wanted && &c != wanted) continue;
+    add(id_regs, c.who_am_i_reg);
+    if (!address) {
+      for (const auto a : c.addresses)
+        add(addresses, a);
+    }
+  }
+  if (address) addresses.push_back(*address);
+
+  std::string tried;
+  for (const auto a : addresses) {
+    auto dev = adapter.device(a);
+    if (!dev) {
+      tried += fmt::format("; 0x{:02X}: {}", a, dev.error().message());
+      continue;
+    }
+    for (const auto reg : id_regs) {
+      auto v = (*dev)->read_u8(reg);
+      if (!v) {
+        tried += fmt::format("; 0x{:02X}: no answer ({})", a, v.error().message());
+        break;  // nobody at this address
+      }
+      const ChipIdentity* found = identify(reg, *v);
+      if (found && (!wanted || found == wanted)) {
+        return ProbeResult{found, a, std::move(*dev)};
+      }
+      if (wanted) {
+        throw ChipError(fmt::format(
+            "{}@0x{:02X}: WHO_AM_I (register 0x{:02X}) reads 0x{:02X}{}, expected 0x{:02X} for "
+            "{}",
+            adapter.describe(), a, reg, *v,
+            found ? fmt::format(" ({}: use chip={} or chip=auto)", found->part, found->chip) : "",
+            wanted->who_am_i, wanted->part));
+      }
+      tried += fmt::format("; 0x{:02X}: WHO_AM_I 0x{:02X}=0x{:02X} (unknown)", a, reg, *v);
+    }
+  }
+  throw ChipError(fmt::format("{}: no supported {} found (tried{})", adapter.describe(),
+                              wanted ? std::string(wanted->part) : std::string("IMU"),
+                              tried.empty() ? std::string(" nothing") : tried.substr(1)));
+}
+
+std::unique_ptr<ChipDriver> make_chip_driver(ProbeResult probed, I2cAdapter& adapter,
+                                             const ChipOptions& options,
+                                             std::shared_ptr<spdlog::logger> logger) {
+  switch (probed.identity->family) {
+    case ChipFamily::kMpu6xxx:
+      return std::make_unique<chips::Mpu6xxx>(std::move(probed.bus), *probed.identity, adapter,
+                                              options, std::move(logger));
+    case ChipFamily::kIcm42688p:
+      return std::make_unique<chips::Icm42688p>(std::move(probed.bus), options,
+                                                std::move(logger));
+  }
+  throw ChipError("unsupported chip family");
+}
+
+}  // namespace quatd::drivers::i2c
