@@ -14,3 +14,4 @@ endfunction()
 
 add_subdirectory(fusion)
 add_subdirectory(recording)
+add_subdirectory(chips)

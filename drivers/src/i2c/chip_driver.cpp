@@ -129,8 +129,8 @@ std::int64_t ChipDriver::step_configure(std::int64_t now_ns) {
   if (!bad) return fail(now_ns, "configuration read-back", bad.error());
   if (*bad > 0) {
     counters_.bad_register += *bad;
-    logger_->warn("{} on {}: {} configuration register(s) did not verify", part(),
-                  bus_.describe(), *bad);
+    logger_->warn("{} on {}: {} configuration register(s) did not verify", part(), bus_.describe(),
+                  *bad);
     if (++configure_attempts_ >= kMaxConfigureAttempts) {
       request_reset("configuration does not verify");
       return now_ns + kRetryDelayNs;

@@ -97,8 +97,7 @@ std::unique_ptr<ChipDriver> make_chip_driver(ProbeResult probed, I2cAdapter& ada
       return std::make_unique<chips::Mpu6xxx>(std::move(probed.bus), *probed.identity, adapter,
                                               options, std::move(logger));
     case ChipFamily::kIcm42688p:
-      return std::make_unique<chips::Icm42688p>(std::move(probed.bus), options,
-                                                std::move(logger));
+      return std::make_unique<chips::Icm42688p>(std::move(probed.bus), options, std::move(logger));
   }
   throw ChipError("unsupported chip family");
 }

@@ -11,8 +11,8 @@
 namespace quatd::drivers::i2c {
 
 I2cOptions parse_i2c_options(const SourceUri& uri) {
-  uri.check_known({"chip", "addr", "rate", "drdy", "gyro_range", "accel_range", "lpf", "mag",
-                   "check_ms"});
+  uri.check_known(
+      {"chip", "addr", "rate", "drdy", "gyro_range", "accel_range", "lpf", "mag", "check_ms"});
   I2cOptions o;
   if (uri.path.empty()) {
     throw UriError(fmt::format("source URI '{}': missing bus path (i2c:/dev/i2c-1)", uri.original));
@@ -35,9 +35,9 @@ I2cOptions parse_i2c_options(const SourceUri& uri) {
     const auto [ptr, ec] = std::from_chars(first, last, offset);
     if (colon == std::string::npos || colon == 0 || first == last || ec != std::errc() ||
         ptr != last) {
-      throw UriError(fmt::format(
-          "source URI '{}': option drdy='{}' is not chip:offset (e.g. gpiochip0:17)",
-          uri.original, s));
+      throw UriError(
+          fmt::format("source URI '{}': option drdy='{}' is not chip:offset (e.g. gpiochip0:17)",
+                      uri.original, s));
     }
     o.drdy = DataReadySpec{s.substr(0, colon), offset};
   }

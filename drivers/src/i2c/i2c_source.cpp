@@ -42,9 +42,13 @@ I2cSource::I2cSource(I2cOptions options, std::unique_ptr<I2cAdapter> adapter,
 
 I2cSource::~I2cSource() = default;
 
-std::string I2cSource::describe() const { return description_; }
+std::string I2cSource::describe() const {
+  return description_;
+}
 
-int I2cSource::poll_fd() const noexcept { return drdy_ && !drdy_stuck_ ? drdy_->fd() : -1; }
+int I2cSource::poll_fd() const noexcept {
+  return drdy_ && !drdy_stuck_ ? drdy_->fd() : -1;
+}
 
 SourceState I2cSource::state() const noexcept {
   if (driver_->state() != ChipState::kFifoRead) {
@@ -56,11 +60,16 @@ SourceState I2cSource::state() const noexcept {
 std::vector<Counter> I2cSource::counters() const {
   const auto& c = driver_->counters();
   std::vector<Counter> v{
-      {"bad_transfer", c.bad_transfer},       {"bad_register", c.bad_register},
-      {"fifo_overflow", c.fifo_overflow},     {"fifo_empty", c.fifo_empty},
-      {"resets", c.resets},                   {"samples", samples_},
-      {"drdy_edges", drdy_edges_},            {"drdy_timeouts", drdy_timeouts_},
-      {"drdy_fallbacks", drdy_fallbacks_},    {"drdy_errors", drdy_errors_},
+      {"bad_transfer", c.bad_transfer},
+      {"bad_register", c.bad_register},
+      {"fifo_overflow", c.fifo_overflow},
+      {"fifo_empty", c.fifo_empty},
+      {"resets", c.resets},
+      {"samples", samples_},
+      {"drdy_edges", drdy_edges_},
+      {"drdy_timeouts", drdy_timeouts_},
+      {"drdy_fallbacks", drdy_fallbacks_},
+      {"drdy_errors", drdy_errors_},
       {"timestamp_outliers", estimator_.outliers()},
   };
   driver_->extra_counters(v);
@@ -124,8 +133,8 @@ std::optional<std::int64_t> I2cSource::step(std::int64_t now_ns, std::vector<Sam
   bool due = now_ns >= driver_wake_ns_;
   bool timed_out = false;
   if (use_drdy) {
-    timed_out = !edge_seen && now_ns >= last_edge_ns_ + drdy_timeout_ns &&
-                now_ns >= driver_wake_ns_;
+    timed_out =
+        !edge_seen && now_ns >= last_edge_ns_ + drdy_timeout_ns && now_ns >= driver_wake_ns_;
     due = edge_seen || timed_out;
   }
   if (due) {

@@ -19,8 +19,8 @@ std::unique_ptr<Source> make_i2c_source(const SourceUri& uri, const Clock& clock
   if (options.drdy) {
     drdy = std::make_unique<linux_io::GpiodDataReadyLine>(options.drdy->chip, options.drdy->offset);
   }
-  return std::make_unique<I2cSource>(std::move(options), std::move(adapter), std::move(drdy),
-                                     clock, std::move(logger));
+  return std::make_unique<I2cSource>(std::move(options), std::move(adapter), std::move(drdy), clock,
+                                     std::move(logger));
 }
 
 }  // namespace quatd::drivers::i2c

@@ -23,23 +23,41 @@ void TimestampEstimator::restart() noexcept {
 }
 
 void TimestampEstimator::update_period(std::int64_t observed_ns) {
-  if (baseline_.empty() || observed_ns - baseline_.back().t_ns >= kPointSpacingNs) {
-    baseline_.push_back({observed_ns, n_});
-  }
+  if (!baseline_.empty() && observed_ns - baseline_.back().t_ns < kPointSpacingNs) return;
+  baseline_.push_back({observed_ns, n_});
   while (baseline_.size() > 2 && observed_ns - baseline_[1].t_ns >= p_.window_ns) {
     baseline_.pop_front();
   }
   const Point& old = baseline_.front();
   const std::int64_t span_ns = observed_ns - old.t_ns;
   if (span_ns < p_.min_baseline_ns || n_ <= old.n) return;
-  const double measured =
-      static_cast<double>(span_ns) / static_cast<double>(n_ - old.n);
-  if (std::abs(measured / p_.nominal_period_ns - 1.0) > p_.max_rate_error) {
+  // Lost samples or a stalled reader show as an end-to-end period far from nominal.
+  const double end_to_end = static_cast<double>(span_ns) / static_cast<double>(n_ - old.n);
+  if (std::abs(end_to_end / p_.nominal_period_ns - 1.0) > p_.max_rate_error) {
     ++outliers_;
     baseline_.clear();
     baseline_.push_back({observed_ns, n_});
     return;
   }
+  // Least-squares slope of time over sample count: read jitter averages out over the window
+  // (the end-to-end ratio keeps all of it at both ends).
+  double mn = 0, mt = 0;
+  for (const auto& q : baseline_) {
+    mn += static_cast<double>(q.n - old.n);
+    mt += static_cast<double>(q.t_ns - old.t_ns);
+  }
+  const double count = static_cast<double>(baseline_.size());
+  mn /= count;
+  mt /= count;
+  double snn = 0, snt = 0;
+  for (const auto& q : baseline_) {
+    const double dn = static_cast<double>(q.n - old.n) - mn;
+    snn += dn * dn;
+    snt += dn * (static_cast<double>(q.t_ns - old.t_ns) - mt);
+  }
+  if (snn <= 0) return;
+  const double measured = snt / snn;
+  if (std::abs(measured / p_.nominal_period_ns - 1.0) > p_.max_rate_error) return;
   // Weight by the baseline length: a short early baseline moves the estimate a little, the full
   // window replaces it.
   const double w = std::min(1.0, static_cast<double>(span_ns) / static_cast<double>(p_.window_ns));
@@ -74,6 +92,9 @@ void TimestampEstimator::observe(std::int64_t observed_ns, std::size_t count,
   } else {
     newest += std::min(e, p_.max_slew * k * period_ns_);
   }
+  // The newest sample of a read is at most max_lag_periods old (the FIFO holds everything up to
+  // the read): an estimate older than that is wrong, not merely slow to catch up.
+  newest = std::max(newest, obs - p_.max_lag_periods * period_ns_);
   // Keep spacing positive even after a large pull-back.
   newest = std::max(newest, last_t_ns_ + 0.5 * k * period_ns_);
   const double step = (newest - last_t_ns_) / k;

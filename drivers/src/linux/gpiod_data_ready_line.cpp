@@ -38,15 +38,17 @@ GpiodDataReadyLine::GpiodDataReadyLine(const std::string& chip, unsigned offset)
                             fmt::format("cannot request data-ready line {}", description_));
   } catch (const std::exception& e) {
     // get_line throws std::out_of_range for an offset the chip does not have.
-    throw std::system_error(std::make_error_code(std::errc::invalid_argument),
-                            fmt::format("cannot request data-ready line {}: {}", description_,
-                                        e.what()));
+    throw std::system_error(
+        std::make_error_code(std::errc::invalid_argument),
+        fmt::format("cannot request data-ready line {}: {}", description_, e.what()));
   }
 }
 
 GpiodDataReadyLine::~GpiodDataReadyLine() = default;
 
-int GpiodDataReadyLine::fd() const noexcept { return impl_->fd; }
+int GpiodDataReadyLine::fd() const noexcept {
+  return impl_->fd;
+}
 
 Result<std::size_t> GpiodDataReadyLine::read_edges(std::vector<std::int64_t>& out) {
   std::size_t n = 0;

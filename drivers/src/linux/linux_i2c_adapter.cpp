@@ -33,7 +33,10 @@ class LinuxI2cDevice final : public RegisterBus {
  public:
   LinuxI2cDevice(std::shared_ptr<void> owner, int fd, std::string path, std::uint8_t address,
                  std::size_t max_read)
-      : owner_(std::move(owner)), fd_(fd), path_(std::move(path)), address_(address),
+      : owner_(std::move(owner)),
+        fd_(fd),
+        path_(std::move(path)),
+        address_(address),
         max_read_(max_read) {}
 
   Result<void> read(std::uint8_t reg, std::span<std::uint8_t> out) override {
@@ -58,7 +61,8 @@ class LinuxI2cDevice final : public RegisterBus {
   }
 
   Result<void> write(std::uint8_t reg, std::span<const std::uint8_t> data) override {
-    if (data.size() + 1 > LinuxI2cAdapter::kMaxMessageBytes) return error(std::errc::invalid_argument);
+    if (data.size() + 1 > LinuxI2cAdapter::kMaxMessageBytes)
+      return error(std::errc::invalid_argument);
     buf_.assign(1, reg);
     buf_.insert(buf_.end(), data.begin(), data.end());
     i2c_msg msg{};

@@ -58,9 +58,9 @@ Icm42688pSettings icm42688p_settings(const i2c::ChipOptions& o) {
     }
   }
   if (!found) {
-    throw UriError(fmt::format(
-        "option accel_range={} is not supported by the ICM-42688-P (16, 8, 4, 2)",
-        o.accel_range_g));
+    throw UriError(
+        fmt::format("option accel_range={} is not supported by the ICM-42688-P (16, 8, 4, 2)",
+                    o.accel_range_g));
   }
   found = false;
   std::string list;
@@ -73,8 +73,8 @@ Icm42688pSettings icm42688p_settings(const i2c::ChipOptions& o) {
     }
   }
   if (!found) {
-    throw UriError(fmt::format("option rate={} is not an ICM-42688-P output rate ({})",
-                               o.rate_hz, list));
+    throw UriError(
+        fmt::format("option rate={} is not an ICM-42688-P output rate ({})", o.rate_hz, list));
   }
   if (o.lpf_hz > 0) {
     // The widest bandwidth not above the request.
@@ -113,7 +113,9 @@ Result<void> Icm42688p::start_reset() {
   return bus_.write_u8(reg::DEVICE_CONFIG, DEVICE_CONFIG_SOFT_RESET_CONFIG);
 }
 
-std::int64_t Icm42688p::reset_wait_ns() const { return RESET_WAIT_NS; }
+std::int64_t Icm42688p::reset_wait_ns() const {
+  return RESET_WAIT_NS;
+}
 
 Result<bool> Icm42688p::reset_complete() {
   auto who = bus_.read_u8(reg::WHO_AM_I);
@@ -133,7 +135,9 @@ Result<bool> Icm42688p::reset_complete() {
   return (*dc & DEVICE_CONFIG_SOFT_RESET_CONFIG) == 0;
 }
 
-std::span<const i2c::RegisterSetting> Icm42688p::configuration() const { return table_.view(); }
+std::span<const i2c::RegisterSetting> Icm42688p::configuration() const {
+  return table_.view();
+}
 
 Result<void> Icm42688p::flush_fifo() {
   mark_gap();
@@ -167,8 +171,8 @@ Result<void> Icm42688p::read_fifo(std::int64_t, std::vector<Sample>& out) {
   for (std::size_t i = 0; i < packets; ++i) {
     const std::uint8_t* p = buf_.data() + i * FIFO_PACKET3_BYTES;
     const std::uint8_t h = p[0];
-    if ((h & FIFO_HEADER_MSG) || (h & (FIFO_HEADER_ACCEL | FIFO_HEADER_GYRO)) !=
-                                     (FIFO_HEADER_ACCEL | FIFO_HEADER_GYRO)) {
+    if ((h & FIFO_HEADER_MSG) ||
+        (h & (FIFO_HEADER_ACCEL | FIFO_HEADER_GYRO)) != (FIFO_HEADER_ACCEL | FIFO_HEADER_GYRO)) {
       // Misaligned or empty: the rest of this read cannot be trusted.
       ++invalid_packets_;
       return flush_fifo();

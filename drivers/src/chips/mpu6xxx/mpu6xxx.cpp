@@ -48,8 +48,8 @@ std::uint8_t range_code(const int (&ranges)[N], int value, std::string_view key,
   std::string list;
   for (const int r : ranges)
     list += fmt::format("{}{}", list.empty() ? "" : ", ", r);
-  throw UriError(fmt::format("option {}={} is not supported by the {} ({})", key, value, part,
-                             list));
+  throw UriError(
+      fmt::format("option {}={} is not supported by the {} ({})", key, value, part, list));
 }
 
 }  // namespace
@@ -60,9 +60,9 @@ Mpu6xxxSettings mpu6xxx_settings(const i2c::ChipIdentity& id, const i2c::ChipOpt
   s.gyro_fs_sel = range_code(kGyroRanges, o.gyro_range_dps, "gyro_range", id.part);
   s.accel_fs_sel = range_code(kAccelRanges, o.accel_range_g, "accel_range", id.part);
   if (o.rate_hz > INTERNAL_RATE_DLPF_HZ || o.rate_hz < INTERNAL_RATE_DLPF_HZ / 256.0) {
-    throw UriError(fmt::format(
-        "option rate={} is not supported by the {} through its FIFO (3.9 .. 1000 Hz)", o.rate_hz,
-        id.part));
+    throw UriError(
+        fmt::format("option rate={} is not supported by the {} through its FIFO (3.9 .. 1000 Hz)",
+                    o.rate_hz, id.part));
   }
   const long div = std::lround(INTERNAL_RATE_DLPF_HZ / o.rate_hz) - 1;
   s.smplrt_div = static_cast<std::uint8_t>(std::clamp(div, 0L, 255L));
@@ -84,9 +84,8 @@ Mpu6xxxSettings mpu6xxx_settings(const i2c::ChipIdentity& id, const i2c::ChipOpt
   return s;
 }
 
-Mpu6xxx::Mpu6xxx(std::unique_ptr<RegisterBus> bus, const i2c::ChipIdentity& id,
-                 I2cAdapter& adapter, const i2c::ChipOptions& options,
-                 std::shared_ptr<spdlog::logger> logger)
+Mpu6xxx::Mpu6xxx(std::unique_ptr<RegisterBus> bus, const i2c::ChipIdentity& id, I2cAdapter& adapter,
+                 const i2c::ChipOptions& options, std::shared_ptr<spdlog::logger> logger)
     : ChipDriver(std::move(bus), std::move(logger)),
       id_(id),
       settings_(mpu6xxx_settings(id, options)),
@@ -120,7 +119,9 @@ Result<void> Mpu6xxx::start_reset() {
   return bus_.write_u8(reg::PWR_MGMT_1, PWR_MGMT_1_H_RESET);
 }
 
-std::int64_t Mpu6xxx::reset_wait_ns() const { return RESET_WAIT_NS; }
+std::int64_t Mpu6xxx::reset_wait_ns() const {
+  return RESET_WAIT_NS;
+}
 
 Result<bool> Mpu6xxx::reset_complete() {
   auto who = bus_.read_u8(reg::WHO_AM_I);
@@ -136,12 +137,14 @@ Result<bool> Mpu6xxx::reset_complete() {
   return (*pwr & PWR_MGMT_1_H_RESET) == 0;
 }
 
-std::span<const i2c::RegisterSetting> Mpu6xxx::configuration() const { return table_.view(); }
+std::span<const i2c::RegisterSetting> Mpu6xxx::configuration() const {
+  return table_.view();
+}
 
 Result<void> Mpu6xxx::reset_fifo() {
   mark_gap();
   return bus_.write_u8(reg::USER_CTRL, static_cast<std::uint8_t>(table_.find(reg::USER_CTRL)->set |
-                                                                  USER_CTRL_FIFO_RST));
+                                                                 USER_CTRL_FIFO_RST));
 }
 
 Result<std::int64_t> Mpu6xxx::start_streaming(std::int64_t now_ns) {
@@ -160,10 +163,10 @@ void Mpu6xxx::start_magnetometer() {
   auto wia = m.read_u8(ak8963::reg::WIA);
   if (!wia || *wia != WIA_VALUE) {
     ++mag_errors_;
-    logger_->warn("{} on {}: AK8963 magnetometer not found at 0x0C ({}); continuing without it",
-                  part(), bus_.describe(),
-                  wia ? fmt::format("WIA reads 0x{:02X}, expected 0x48", *wia)
-                      : wia.error().message());
+    logger_->warn(
+        "{} on {}: AK8963 magnetometer not found at 0x0C ({}); continuing without it", part(),
+        bus_.describe(),
+        wia ? fmt::format("WIA reads 0x{:02X}, expected 0x48", *wia) : wia.error().message());
     return;
   }
   // Power-down → fuse ROM → read ASA → power-down → continuous 100 Hz, 16-bit (K-MPU ✔). The
@@ -178,8 +181,7 @@ void Mpu6xxx::start_magnetometer() {
             m.write_u8(ak8963::reg::CNTL1, CNTL1_BIT_16 | CNTL1_MODE_CONTINUOUS_100HZ).has_value();
   if (!ok) {
     ++mag_errors_;
-    logger_->warn("{} on {}: AK8963 set-up failed; continuing without it", part(),
-                  bus_.describe());
+    logger_->warn("{} on {}: AK8963 set-up failed; continuing without it", part(), bus_.describe());
     return;
   }
   for (int i = 0; i < 3; ++i)
@@ -216,8 +218,8 @@ Result<void> Mpu6xxx::read_fifo(std::int64_t now_ns, std::vector<Sample>& out) {
   const std::size_t count = static_cast<std::size_t>(c[0] << 8 | c[1]) & 0x1FFF;
   if (count + FIFO_FRAME_BYTES > fifo_size_ || count % FIFO_FRAME_BYTES != 0) {
     count_fifo_overflow();
-    logger_->warn("{} on {}: FIFO overflow ({} bytes); resetting the FIFO", part(),
-                  bus_.describe(), count);
+    logger_->warn("{} on {}: FIFO overflow ({} bytes); resetting the FIFO", part(), bus_.describe(),
+                  count);
     return reset_fifo();
   }
   const std::size_t frames = count / FIFO_FRAME_BYTES;

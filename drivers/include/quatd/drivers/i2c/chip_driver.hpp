@@ -43,12 +43,12 @@ struct ChipCounters {
 /// The options a chip driver needs, already range-checked for type by the URI layer; each
 /// driver checks them against what the chip can do and throws drivers::UriError naming the key.
 struct ChipOptions {
-  double rate_hz = 1000.0;       ///< requested output data rate, Hz (the chip's nearest)
-  int gyro_range_dps = 2000;     ///< full scale, degrees/s
-  int accel_range_g = 16;        ///< full scale, g
-  double lpf_hz = 0.0;           ///< low-pass bandwidth, Hz; 0 = chip default for the rate
-  bool mag = true;               ///< use a magnetometer die when the chip has one
-  bool data_ready = false;       ///< route data-ready to the INT pin
+  double rate_hz = 1000.0;    ///< requested output data rate, Hz (the chip's nearest)
+  int gyro_range_dps = 2000;  ///< full scale, degrees/s
+  int accel_range_g = 16;     ///< full scale, g
+  double lpf_hz = 0.0;        ///< low-pass bandwidth, Hz; 0 = chip default for the rate
+  bool mag = true;            ///< use a magnetometer die when the chip has one
+  bool data_ready = false;    ///< route data-ready to the INT pin
 };
 
 class ChipDriver {

@@ -12,21 +12,24 @@
 namespace quatd::drivers::i2c {
 
 /// How the estimator works (see drivers.md §4, after the kernel's inv_sensors_timestamp):
-/// - the period comes from a long baseline, (t_now − t_old) / samples between them, over about
-///   `window_ns`; a baseline whose period is more than `max_rate_error` from nominal is an
-///   outlier (lost samples, a stalled reader) and restarts the baseline;
+/// - the period is the least-squares slope of observation time over sample count across about
+///   `window_ns` (points every 10 ms); a baseline whose end-to-end period is more than
+///   `max_rate_error` from nominal is an outlier (lost samples, a stalled reader) and restarts;
 /// - the sample times advance by that period; an observation earlier than the predicted time
 ///   of its newest sample pulls the prediction back at once (a sample cannot be read before it
 ///   exists), one later than predicted moves it forward by at most `max_slew` of the elapsed
-///   time, so read latency and jitter (always late) are not inherited, and time never jumps
-///   forward;
+///   time, so read latency and jitter (always late) are not inherited — unless the estimate
+///   falls more than `max_lag_periods` behind the observation, which cannot be right;
 /// - times are strictly increasing.
 struct TimestampEstimatorParams {
   double nominal_period_ns = 1e6;  ///< the configured output period, ns
   double max_rate_error = 0.10;    ///< accepted |period/nominal − 1| (internal RC oscillators: %)
-  std::int64_t window_ns = 2'000'000'000;  ///< period baseline, ns (default 2 s)
+  std::int64_t window_ns = 2'000'000'000;      ///< period baseline, ns (default 2 s)
   std::int64_t min_baseline_ns = 100'000'000;  ///< shortest baseline used, ns (default 0.1 s)
-  double max_slew = 0.002;  ///< forward phase correction per elapsed time (default 0.2 %)
+  double max_slew = 0.0005;  ///< forward phase correction per elapsed time (default 0.05 %)
+  /// The newest sample of an observation is at most this many periods older than it (a FIFO
+  /// read returns everything up to the read; read latency adds a fraction). Default 1.5.
+  double max_lag_periods = 1.5;
 };
 
 class TimestampEstimator {

@@ -15,12 +15,12 @@
 namespace quatd::drivers::chips {
 
 struct Icm42688pSettings {
-  std::uint8_t odr_code = 6;       ///< GYRO/ACCEL_CONFIG0 ODR (6 = 1 kHz)
-  double rate_hz = 1000.0;         ///< the rate of odr_code
-  std::uint8_t gyro_fs_sel = 0;    ///< 0..7 = ±2000 .. ±15.625 dps
-  std::uint8_t accel_fs_sel = 0;   ///< 0..3 = ±16 .. ±2 g
-  std::uint8_t filter_bw = 0;      ///< GYRO_ACCEL_CONFIG0 UI filter BW code, both nibbles
-  bool data_ready = false;         ///< INT_SOURCE0.UI_DRDY_INT1_EN
+  std::uint8_t odr_code = 6;      ///< GYRO/ACCEL_CONFIG0 ODR (6 = 1 kHz)
+  double rate_hz = 1000.0;        ///< the rate of odr_code
+  std::uint8_t gyro_fs_sel = 0;   ///< 0..7 = ±2000 .. ±15.625 dps
+  std::uint8_t accel_fs_sel = 0;  ///< 0..3 = ±16 .. ±2 g
+  std::uint8_t filter_bw = 0;     ///< GYRO_ACCEL_CONFIG0 UI filter BW code, both nibbles
+  bool data_ready = false;        ///< INT_SOURCE0.UI_DRDY_INT1_EN
 };
 
 constexpr i2c::ConfigTable icm42688p_configuration(const Icm42688pSettings& s);
@@ -61,9 +61,10 @@ constexpr i2c::ConfigTable icm42688p_configuration(const Icm42688pSettings& s) {
   using namespace icm42688p;
   i2c::ConfigTable t;
   // Big-endian data and byte counts (the reset values; pinned so a changed chip is noticed).
-  t.add({reg::INTF_CONFIG0,
-         static_cast<std::uint8_t>(INTF_CONFIG0_FIFO_COUNT_ENDIAN | INTF_CONFIG0_SENSOR_DATA_ENDIAN),
-         INTF_CONFIG0_FIFO_COUNT_REC});
+  t.add(
+      {reg::INTF_CONFIG0,
+       static_cast<std::uint8_t>(INTF_CONFIG0_FIFO_COUNT_ENDIAN | INTF_CONFIG0_SENSOR_DATA_ENDIAN),
+       INTF_CONFIG0_FIFO_COUNT_REC});
   t.add({reg::PWR_MGMT0,
          static_cast<std::uint8_t>(PWR_MGMT0_GYRO_MODE_LOW_NOISE | PWR_MGMT0_ACCEL_MODE_LOW_NOISE),
          static_cast<std::uint8_t>(PWR_MGMT0_TEMP_DIS | PWR_MGMT0_IDLE)});
@@ -74,7 +75,8 @@ constexpr i2c::ConfigTable icm42688p_configuration(const Icm42688pSettings& s) {
   const std::uint8_t afs = static_cast<std::uint8_t>(s.accel_fs_sel << CONFIG0_FS_SEL_SHIFT);
   t.add({reg::ACCEL_CONFIG0, static_cast<std::uint8_t>(afs | odr),
          static_cast<std::uint8_t>(~(afs | odr) & (CONFIG0_FS_SEL_MASK | CONFIG0_ODR_MASK))});
-  const std::uint8_t bw = static_cast<std::uint8_t>((s.filter_bw & 0x0F) << 4 | (s.filter_bw & 0x0F));
+  const std::uint8_t bw =
+      static_cast<std::uint8_t>((s.filter_bw & 0x0F) << 4 | (s.filter_bw & 0x0F));
   t.add({reg::GYRO_ACCEL_CONFIG0, bw, static_cast<std::uint8_t>(~bw)});
   // STOP-on-FULL keeps whole packets when the reader falls behind (PX4-42688 ✔).
   t.add({reg::FIFO_CONFIG, FIFO_CONFIG_MODE_STOP_ON_FULL, 0x00});
@@ -87,7 +89,8 @@ constexpr i2c::ConfigTable icm42688p_configuration(const Icm42688pSettings& s) {
          static_cast<std::uint8_t>(INT_CONFIG_INT1_DRIVE_CIRCUIT | INT_CONFIG_INT1_POLARITY),
          INT_CONFIG_INT1_MODE});
   t.add({reg::INT_CONFIG1, 0x00, INT_CONFIG1_INT_ASYNC_RESET});
-  t.add({reg::INT_SOURCE0, static_cast<std::uint8_t>(s.data_ready ? INT_SOURCE0_UI_DRDY_INT1_EN : 0),
+  t.add({reg::INT_SOURCE0,
+         static_cast<std::uint8_t>(s.data_ready ? INT_SOURCE0_UI_DRDY_INT1_EN : 0),
          static_cast<std::uint8_t>(INT_SOURCE0_FIFO_THS_INT1_EN | INT_SOURCE0_FIFO_FULL_INT1_EN |
                                    INT_SOURCE0_RESET_DONE_INT1_EN |
                                    (s.data_ready ? 0 : INT_SOURCE0_UI_DRDY_INT1_EN))});

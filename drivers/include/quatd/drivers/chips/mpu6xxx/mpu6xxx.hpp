@@ -9,18 +9,18 @@
 #include <span>
 #include <vector>
 
+#include "quatd/drivers/chips/mpu6xxx/mpu6xxx_registers.hpp"
 #include "quatd/drivers/i2c/chip_driver.hpp"
 #include "quatd/drivers/i2c/chip_probe.hpp"
-#include "quatd/drivers/chips/mpu6xxx/mpu6xxx_registers.hpp"
 #include "quatd/drivers/i2c/register_config.hpp"
 
 namespace quatd::drivers::chips {
 
 /// Register values derived from the options (all codes as in mpu6xxx_registers.hpp).
 struct Mpu6xxxSettings {
-  bool mpu6500_family = false;  ///< 6500/9250/9255: ACCEL_CONFIG2 and CONFIG.FIFO_MODE exist
-  std::uint8_t dlpf_cfg = 1;    ///< CONFIG.DLPF_CFG 1..6 (DLPF on: 1 kHz internal rate)
-  std::uint8_t smplrt_div = 0;  ///< rate = 1 kHz / (1 + SMPLRT_DIV)
+  bool mpu6500_family = false;    ///< 6500/9250/9255: ACCEL_CONFIG2 and CONFIG.FIFO_MODE exist
+  std::uint8_t dlpf_cfg = 1;      ///< CONFIG.DLPF_CFG 1..6 (DLPF on: 1 kHz internal rate)
+  std::uint8_t smplrt_div = 0;    ///< rate = 1 kHz / (1 + SMPLRT_DIV)
   std::uint8_t gyro_fs_sel = 3;   ///< 0..3 = ±250..±2000 dps
   std::uint8_t accel_fs_sel = 3;  ///< 0..3 = ±2..±16 g
   bool bypass = false;            ///< INT_PIN_CFG.BYPASS_EN (AK8963 on the host bus)

@@ -1,0 +1,12 @@
+# SPDX-License-Identifier: MIT
+# quatd::sim_chips: register-level models of I2C IMU chips implementing drivers::RegisterBus
+# (through FakeI2cAdapter) and a fake data-ready line, for tests and simulation.
+quatd_library(sim_chips
+  SOURCES
+    src/fake_data_ready_line.cpp
+    src/fake_i2c_adapter.cpp
+    src/icm42688p_model.cpp
+    src/mpu6xxx_model.cpp
+    src/register_model.cpp
+  PUBLIC_DEPS quatd::drivers
+  PRIVATE_DEPS fmt::fmt)

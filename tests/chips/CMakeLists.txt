@@ -1,0 +1,11 @@
+# SPDX-License-Identifier: MIT
+quatd_test(chips_test
+  SOURCES
+    chip_probe_test.cpp
+    i2c_options_test.cpp
+    icm42688p_test.cpp
+    linux_bus_test.cpp
+    mpu6xxx_test.cpp
+    register_config_test.cpp
+    timestamp_estimator_test.cpp
+  LIBS quatd::drivers quatd::sim_chips spdlog::spdlog)

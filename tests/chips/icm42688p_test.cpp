@@ -1,0 +1,118 @@
+// SPDX-License-Identifier: MIT
+// The ICM-42688-P driver (through I2cSource) against sim's ICM-42688-P register model.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "quatd/drivers/chips/icm42688p/icm42688p_registers.hpp"
+#include "quatd/sim/chips/icm42688p_model.hpp"
+#include "rig.hpp"
+
+namespace quatd::test {
+namespace {
+
+using drivers::i2c::ChipState;
+namespace icm = drivers::chips::icm42688p;
+constexpr std::int64_t kMs = 1'000'000;
+
+struct IcmRig : Rig {
+  std::unique_ptr<sim::Icm42688pModel> model;
+  void make(const std::string& uri, bool drdy = false, sim::ModelParams p = {}) {
+    model = std::make_unique<sim::Icm42688pModel>(clock, motion, p);
+    start(uri, {{0x68, model.get()}}, drdy);
+  }
+  void run(std::int64_t ns) { run_for(ns, {model.get()}); }
+};
+
+TEST(Icm42688p, ConfigurationIsWrittenAndVerified) {
+  IcmRig r;
+  r.make("i2c:/dev/i2c-1?chip=icm42688p&rate=200&gyro_range=500&accel_range=4&drdy=c:1", true);
+  r.run(300 * kMs);
+  ASSERT_EQ(r.source->chip_state(), ChipState::kFifoRead);
+  const auto& m = *r.model;
+  EXPECT_EQ(m.peek(icm::reg::GYRO_CONFIG0), (2 << 5) | 7);   // ±500 dps, 200 Hz
+  EXPECT_EQ(m.peek(icm::reg::ACCEL_CONFIG0), (2 << 5) | 7);  // ±4 g, 200 Hz
+  EXPECT_EQ(m.peek(icm::reg::PWR_MGMT0) & 0x0F, 0x0F);       // gyro and accel low-noise
+  EXPECT_EQ(m.peek(icm::reg::FIFO_CONFIG) & 0xC0, 0xC0);     // stop-on-full
+  EXPECT_EQ(m.peek(icm::reg::FIFO_CONFIG1) & 0x07, 0x07);
+  EXPECT_EQ(m.peek(icm::reg::INT_CONFIG1) & icm::INT_CONFIG1_INT_ASYNC_RESET, 0);
+  EXPECT_EQ(m.peek(icm::reg::INT_SOURCE0), icm::INT_SOURCE0_UI_DRDY_INT1_EN);
+  EXPECT_EQ(r.counter("bad_register"), 0u);
+}
+
+TEST(Icm42688p, SamplesEqualTheFedSamplesWithinResolution) {
+  IcmRig r;
+  r.make("i2c:/dev/i2c-1?rate=1000&gyro_range=250&accel_range=2");
+  r.run(1500 * kMs);
+  const auto& log = r.model->read_log();
+  ASSERT_EQ(r.out.size(), log.size());
+  ASSERT_GT(r.out.size(), 1000u);
+  const double gyro_lsb = 250.0 / 32768.0 * std::numbers::pi / 180.0;
+  const double accel_lsb = 2.0 / 32768.0 * 9.80665;
+  for (std::size_t k = 0; k < r.out.size(); ++k) {
+    const auto& got = r.out[k];
+    const auto& want = r.model->produced()[log[k]];
+    ASSERT_NEAR(got.gyro.x, want.gyro.x, gyro_lsb / 2 + 1e-12);
+    ASSERT_NEAR(got.gyro.y, want.gyro.y, gyro_lsb / 2 + 1e-12);
+    ASSERT_NEAR(got.gyro.z, want.gyro.z, gyro_lsb / 2 + 1e-12);
+    ASSERT_NEAR(got.accel.x, want.accel.x, accel_lsb / 2 + 1e-12);
+    ASSERT_NEAR(got.accel.y, want.accel.y, accel_lsb / 2 + 1e-12);
+    ASSERT_NEAR(got.accel.z, want.accel.z, accel_lsb / 2 + 1e-12);
+    ASSERT_NEAR(*got.temp_c, *want.temp_c, 0.5 / 2.07 + 1e-9);  // 8-bit FIFO temperature
+  }
+  EXPECT_EQ(r.counter("invalid_packets"), 0u);
+}
+
+TEST(Icm42688p, AFullFifoIsFlushedAndCounted) {
+  IcmRig r;
+  r.make("i2c:/dev/i2c-1?rate=1000");
+  r.run(300 * kMs);
+  r.model->overflow_fifo();
+  const auto before = r.out.size();
+  r.run(300 * kMs);
+  EXPECT_EQ(r.counter("fifo_overflow"), 1u);
+  EXPECT_EQ(r.counter("resets"), 0u);
+  EXPECT_GT(r.out.size(), before + 250);
+}
+
+TEST(Icm42688p, ASpontaneousResetIsRecovered) {
+  IcmRig r;
+  r.make("i2c:/dev/i2c-1?rate=1000&check_ms=5");
+  r.run(300 * kMs);
+  r.model->spontaneous_reset();
+  r.run(300 * kMs);
+  EXPECT_EQ(r.counter("resets"), 1u);
+  EXPECT_EQ(r.source->chip_state(), ChipState::kFifoRead);
+  EXPECT_EQ(r.model->peek(icm::reg::INT_CONFIG1) & icm::INT_CONFIG1_INT_ASYNC_RESET, 0);
+}
+
+TEST(Icm42688p, RatesTheChipDoesNotHaveAreNamed) {
+  IcmRig r;
+  try {
+    r.make("i2c:/dev/i2c-1?rate=300");
+    FAIL();
+  } catch (const drivers::UriError& e) {
+    EXPECT_NE(std::string(e.what()).find("rate=300"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("500"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Icm42688p, DataReadyTimestampsTrackAnOffNominalOscillator) {
+  IcmRig r;
+  sim::ModelParams p;
+  p.rate_error = 0.025;
+  p.drdy_latency_ns = 10'000;
+  r.wake_jitter_ns = 400'000;
+  r.make("i2c:/dev/i2c-1?rate=500&drdy=gpiochip0:5", true, p);
+  r.run(5000 * kMs);
+  EXPECT_NEAR(r.source->estimator().period_ns() / r.model->true_period_ns(), 1.0, 5e-4);
+  const auto& log = r.model->read_log();
+  ASSERT_EQ(log.size(), r.out.size());
+  for (std::size_t k = r.out.size() / 2; k < r.out.size(); ++k) {
+    ASSERT_LT(std::abs(r.out[k].t_ns - r.model->produced()[log[k]].t_ns), 50'000) << k;
+  }
+}
+
+}  // namespace
+}  // namespace quatd::test
