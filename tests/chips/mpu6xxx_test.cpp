@@ -77,6 +77,31 @@ TEST(Mpu6xxx, ConfigurationIsWrittenAndVerified) {
   EXPECT_EQ(r.source->state(), SourceState::kStreaming);
 }
 
+TEST(Mpu6xxx, SamplesFromTheGyroStartUpAreDiscarded) {
+  MpuRig r;
+  r.make(sim::MpuVariant::kMpu6500, "i2c:/dev/i2c-1?rate=1000");
+  r.run(400 * kMs);
+  ASSERT_FALSE(r.model->read_log().empty());
+  const auto& produced = r.model->produced();
+  const auto first_read = produced[r.model->read_log().front()].t_ns;
+  // The first sample after configuration is produced[0]; 70 ms of start-up go unread.
+  EXPECT_GE(first_read - produced.front().t_ns, 69 * kMs);
+}
+
+TEST(Mpu6xxx, AChipThatVanishedIsRetriedWithBackoff) {
+  MpuRig r;
+  r.make(sim::MpuVariant::kMpu6050, "i2c:/dev/i2c-1?rate=1000");
+  r.run(300 * kMs);
+  r.model->fail_always(std::errc::no_such_device_or_address);
+  r.run(5000 * kMs);
+  // Without backoff a 10 ms retry would make ~500 attempts in 5 s.
+  EXPECT_LT(r.counter("bad_transfer"), 30u);
+  EXPECT_EQ(r.source->state(), SourceState::kReconnecting);
+  r.model->fail_always(std::nullopt);
+  r.run(3000 * kMs);
+  EXPECT_EQ(r.source->state(), SourceState::kStreaming);
+}
+
 TEST(Mpu6xxx, UnsupportedOptionsAreNamed) {
   for (const char* uri : {"i2c:/dev/i2c-1?gyro_range=300", "i2c:/dev/i2c-1?accel_range=32",
                           "i2c:/dev/i2c-1?rate=2000"}) {
@@ -90,6 +115,11 @@ TEST(Mpu6xxx, UnsupportedOptionsAreNamed) {
           << e.what();
     }
   }
+}
+
+std::string variant_name(const ::testing::TestParamInfo<sim::MpuVariant>& p) {
+  static constexpr const char* kPartNames[] = {"Mpu6050", "Mpu6500", "Mpu9250"};
+  return kPartNames[static_cast<int>(p.param)];
 }
 
 class Mpu6xxxVariants : public ::testing::TestWithParam<sim::MpuVariant> {};
@@ -108,7 +138,8 @@ TEST_P(Mpu6xxxVariants, SamplesEqualTheFedSamplesWithinResolution) {
 
 INSTANTIATE_TEST_SUITE_P(AllParts, Mpu6xxxVariants,
                          ::testing::Values(sim::MpuVariant::kMpu6050, sim::MpuVariant::kMpu6500,
-                                           sim::MpuVariant::kMpu9250));
+                                           sim::MpuVariant::kMpu9250),
+                         variant_name);
 
 TEST(Mpu6xxx, Mpu9250ReadsTheAk8963ThroughTheBypassInMicrotesla) {
   MpuRig r;

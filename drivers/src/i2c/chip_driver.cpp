@@ -91,7 +91,9 @@ std::int64_t ChipDriver::step_reset(std::int64_t now_ns) {
       logger_->warn("{} on {}: reset command failed: {}", part(), bus_.describe(),
                     r.error().message());
     }
-    wake_ns_ = now_ns + kRetryDelayNs;
+    // Back off (10 ms doubling to about 1.3 s) while nobody answers: a chip that went away must
+    // not keep the loop busy.
+    wake_ns_ = now_ns + (kRetryDelayNs << std::min(consecutive_errors_ - 1, 7));
     return wake_ns_;
   }
   reset_started_ns_ = now_ns;
@@ -143,6 +145,8 @@ std::int64_t ChipDriver::step_configure(std::int64_t now_ns) {
   state_ = ChipState::kFifoRead;
   consecutive_errors_ = 0;
   gap_ = true;
+  settled_ns_ = now_ns + *first;
+  settling_ = true;
   next_check_ns_ = now_ns + check_interval_ns;
   if (!started_once_) {
     logger_->info("{} on {}: configured, {:.1f} Hz nominal", part(), bus_.describe(),
@@ -154,6 +158,12 @@ std::int64_t ChipDriver::step_configure(std::int64_t now_ns) {
 }
 
 std::int64_t ChipDriver::step_fifo(std::int64_t now_ns, std::vector<Sample>& out) {
+  if (settling_) {
+    if (now_ns < settled_ns_) return settled_ns_;
+    if (auto r = discard_fifo(); !r) return fail(now_ns, "FIFO reset", r.error());
+    settling_ = false;
+    return now_ns + read_interval_ns();
+  }
   if (now_ns >= next_check_ns_) {
     // One row per check (PX4's pattern): a chip that reset itself or lost power shows its
     // defaults again, which a full-table check every cycle would find only at a higher bus cost.

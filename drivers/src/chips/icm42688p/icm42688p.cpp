@@ -139,15 +139,15 @@ std::span<const i2c::RegisterSetting> Icm42688p::configuration() const {
   return table_.view();
 }
 
-Result<void> Icm42688p::flush_fifo() {
+Result<void> Icm42688p::discard_fifo() {
   mark_gap();
   return bus_.write_u8(reg::SIGNAL_PATH_RESET, SIGNAL_PATH_RESET_FIFO_FLUSH);
 }
 
 Result<std::int64_t> Icm42688p::start_streaming(std::int64_t) {
-  if (auto r = flush_fifo(); !r) return tl::unexpected(r.error());
-  // The gyro needs tens of ms after PWR_MGMT0 before its data is valid; samples produced before
-  // then are flushed again at the first read.
+  if (auto r = discard_fifo(); !r) return tl::unexpected(r.error());
+  // The gyro needs tens of ms after PWR_MGMT0 before its data is valid; the base class empties
+  // the FIFO again when this has passed.
   return SENSOR_START_NS;
 }
 
@@ -159,7 +159,7 @@ Result<void> Icm42688p::read_fifo(std::int64_t, std::vector<Sample>& out) {
   if ((st[0] & INT_STATUS_FIFO_FULL_INT) || count >= FIFO_SIZE) {
     count_fifo_overflow();
     logger_->warn("{} on {}: FIFO full ({} bytes); flushing", part(), bus_.describe(), count);
-    return flush_fifo();
+    return discard_fifo();
   }
   const std::size_t packets = count / FIFO_PACKET3_BYTES;
   if (packets == 0) {
@@ -175,7 +175,7 @@ Result<void> Icm42688p::read_fifo(std::int64_t, std::vector<Sample>& out) {
         (h & (FIFO_HEADER_ACCEL | FIFO_HEADER_GYRO)) != (FIFO_HEADER_ACCEL | FIFO_HEADER_GYRO)) {
       // Misaligned or empty: the rest of this read cannot be trusted.
       ++invalid_packets_;
-      return flush_fifo();
+      return discard_fifo();
     }
     std::int16_t a[3], g[3];
     for (int k = 0; k < 3; ++k) {

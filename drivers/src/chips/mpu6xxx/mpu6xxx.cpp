@@ -141,19 +141,20 @@ std::span<const i2c::RegisterSetting> Mpu6xxx::configuration() const {
   return table_.view();
 }
 
-Result<void> Mpu6xxx::reset_fifo() {
+Result<void> Mpu6xxx::discard_fifo() {
   mark_gap();
   return bus_.write_u8(reg::USER_CTRL, static_cast<std::uint8_t>(table_.find(reg::USER_CTRL)->set |
                                                                  USER_CTRL_FIFO_RST));
 }
 
 Result<std::int64_t> Mpu6xxx::start_streaming(std::int64_t now_ns) {
-  if (auto r = reset_fifo(); !r) return tl::unexpected(r.error());
+  if (auto r = discard_fifo(); !r) return tl::unexpected(r.error());
   if (mag_bus_) {
     start_magnetometer();
     next_mag_ns_ = now_ns + kMagPeriodNs;
   }
-  return nominal_period_ns();
+  // Gyro start-up: the kernel waits 60 ms (6050) / 70 ms (6500 family) (K-MPU ✔).
+  return settings_.mpu6500_family ? 70'000'000 : 60'000'000;
 }
 
 void Mpu6xxx::start_magnetometer() {
@@ -220,7 +221,7 @@ Result<void> Mpu6xxx::read_fifo(std::int64_t now_ns, std::vector<Sample>& out) {
     count_fifo_overflow();
     logger_->warn("{} on {}: FIFO overflow ({} bytes); resetting the FIFO", part(), bus_.describe(),
                   count);
-    return reset_fifo();
+    return discard_fifo();
   }
   const std::size_t frames = count / FIFO_FRAME_BYTES;
   if (frames == 0) {

@@ -95,9 +95,12 @@ class ChipDriver {
   virtual Result<bool> reset_complete() = 0;
   /// The configuration table (written, verified, re-checked one row at a time).
   [[nodiscard]] virtual std::span<const RegisterSetting> configuration() const = 0;
-  /// After the table verified: FIFO reset/enable, secondary dies. Returns the delay before the
-  /// first FIFO read, ns.
+  /// After the table verified: FIFO reset/enable, secondary dies. Returns how long the sensors
+  /// need to settle, ns; when it has passed the FIFO is emptied once with discard_fifo() so no
+  /// start-up samples are delivered.
   virtual Result<std::int64_t> start_streaming(std::int64_t now_ns) = 0;
+  /// Empties the FIFO (FIFO reset / flush) and marks a gap.
+  virtual Result<void> discard_fifo() = 0;
   /// Reads what the FIFO holds and appends samples; counts overflow/empty via the helpers.
   virtual Result<void> read_fifo(std::int64_t now_ns, std::vector<Sample>& out) = 0;
   /// Polling interval in kFifoRead, ns (default: one period, at least 1 ms).
@@ -132,6 +135,8 @@ class ChipDriver {
   std::int64_t reset_started_ns_ = 0;
   std::int64_t wake_ns_ = 0;
   std::int64_t next_check_ns_ = 0;
+  std::int64_t settled_ns_ = 0;  ///< sensors valid from here; the FIFO is emptied then
+  bool settling_ = false;
   std::size_t check_row_ = 0;
 };
 

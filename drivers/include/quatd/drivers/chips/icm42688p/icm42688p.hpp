@@ -45,10 +45,9 @@ class Icm42688p final : public i2c::ChipDriver {
   [[nodiscard]] std::span<const i2c::RegisterSetting> configuration() const override;
   Result<std::int64_t> start_streaming(std::int64_t now_ns) override;
   Result<void> read_fifo(std::int64_t now_ns, std::vector<Sample>& out) override;
+  Result<void> discard_fifo() override;
 
  private:
-  Result<void> flush_fifo();
-
   Icm42688pSettings settings_;
   i2c::ConfigTable table_;
   double gyro_scale_;

@@ -58,9 +58,9 @@ class Mpu6xxx final : public i2c::ChipDriver {
   [[nodiscard]] std::span<const i2c::RegisterSetting> configuration() const override;
   Result<std::int64_t> start_streaming(std::int64_t now_ns) override;
   Result<void> read_fifo(std::int64_t now_ns, std::vector<Sample>& out) override;
+  Result<void> discard_fifo() override;
 
  private:
-  Result<void> reset_fifo();
   void start_magnetometer();
   void read_magnetometer(std::int64_t now_ns, std::vector<Sample>& out, std::size_t first_new);
 
