@@ -13,6 +13,7 @@ quatd_library(drivers
     src/i2c/register_config.cpp
     src/i2c/timestamp_estimator.cpp
     # I2C chips, one folder each
+    src/chips/bmi160/bmi160.cpp
     src/chips/icm42688p/icm42688p.cpp
     src/chips/mpu6xxx/mpu6xxx.cpp
     # Linux buses

@@ -3,6 +3,7 @@
 # (through FakeI2cAdapter) and a fake data-ready line, for tests and simulation.
 quatd_library(sim_chips
   SOURCES
+    src/bmi160_model.cpp
     src/fake_data_ready_line.cpp
     src/fake_i2c_adapter.cpp
     src/icm42688p_model.cpp

@@ -129,5 +129,23 @@ TEST(TimestampEstimator, EdgeObservationsGiveNearlyExactTimes) {
     ASSERT_LT(std::abs(out[i] - truth[i]), 10'000) << i;
 }
 
+TEST(TimestampEstimator, EdgesOfASlowOscillatorDoNotLeaveTheEstimateBehind) {
+  TimestampEstimatorParams p;
+  p.nominal_period_ns = 1e6;
+  TimestampEstimator e(p);
+  std::vector<std::int64_t> out, truth;
+  const double period = 1e6 * 1.03;  // 3 % slow: predictions run early until the period is known
+  for (int i = 0; i < 3000; ++i) {
+    const auto t = static_cast<std::int64_t>(1e9 + i * period);
+    truth.push_back(t);
+    e.observe(t, 1, out, 0.25);
+  }
+  double worst = 0;
+  for (std::size_t i = 0; i < out.size(); ++i)
+    worst = std::max(worst, static_cast<double>(std::abs(out[i] - truth[i])));
+  EXPECT_LE(worst, 0.25 * period + 1);  // never more than the edge bound, even at the start
+  EXPECT_LT(std::abs(out.back() - truth.back()), 1'000);
+}
+
 }  // namespace
 }  // namespace quatd::drivers::i2c

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "quatd/drivers/chips/bmi160/bmi160.hpp"
 #include "quatd/drivers/chips/icm42688p/icm42688p.hpp"
 #include "quatd/drivers/chips/mpu6xxx/mpu6xxx.hpp"
 
@@ -96,6 +97,8 @@ std::unique_ptr<ChipDriver> make_chip_driver(ProbeResult probed, I2cAdapter& ada
     case ChipFamily::kMpu6xxx:
       return std::make_unique<chips::Mpu6xxx>(std::move(probed.bus), *probed.identity, adapter,
                                               options, std::move(logger));
+    case ChipFamily::kBmi160:
+      return std::make_unique<chips::Bmi160>(std::move(probed.bus), options, std::move(logger));
     case ChipFamily::kIcm42688p:
       return std::make_unique<chips::Icm42688p>(std::move(probed.bus), options, std::move(logger));
   }

@@ -91,7 +91,7 @@ void I2cSource::timestamp(std::int64_t now_ns, std::vector<Sample>& batch) {
       // One edge per sample: the newest k edges belong to these samples (older ones to samples
       // lost in a FIFO reset).
       for (std::size_t i = 0; i < k; ++i)
-        estimator_.observe(edges_[edges_.size() - k + i], 1, times_);
+        estimator_.observe(edges_[edges_.size() - k + i], 1, times_, kEdgeMaxLagPeriods);
       edges_.clear();
     } else {
       // Lost or late edges: the read time bounds the newest sample from above.

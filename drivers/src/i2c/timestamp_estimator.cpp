@@ -66,6 +66,11 @@ void TimestampEstimator::update_period(std::int64_t observed_ns) {
 
 void TimestampEstimator::observe(std::int64_t observed_ns, std::size_t count,
                                  std::vector<std::int64_t>& out) {
+  observe(observed_ns, count, out, p_.max_lag_periods);
+}
+
+void TimestampEstimator::observe(std::int64_t observed_ns, std::size_t count,
+                                 std::vector<std::int64_t>& out, double max_lag_periods) {
   if (count == 0) return;
   const double obs = static_cast<double>(observed_ns);
   if (!anchored_) {
@@ -94,7 +99,7 @@ void TimestampEstimator::observe(std::int64_t observed_ns, std::size_t count,
   }
   // The newest sample of a read is at most max_lag_periods old (the FIFO holds everything up to
   // the read): an estimate older than that is wrong, not merely slow to catch up.
-  newest = std::max(newest, obs - p_.max_lag_periods * period_ns_);
+  newest = std::max(newest, obs - max_lag_periods * period_ns_);
   // Keep spacing positive even after a large pull-back.
   newest = std::max(newest, last_t_ns_ + 0.5 * k * period_ns_);
   const double step = (newest - last_t_ns_) / k;

@@ -23,7 +23,7 @@ struct DataReadySpec {
 /// | key | meaning | default |
 /// |---|---|---|
 /// | path | the i2c-dev bus | required |
-/// | chip | auto, mpu6050, mpu6500, mpu9250, mpu9255, icm42688p | auto |
+/// | chip | auto, mpu6050, mpu6500, mpu9250, mpu9255, icm42688p, bmi160 | auto |
 /// | addr | 7-bit address, 0x08..0x77 | each chip's usual ones (0x68, 0x69) |
 /// | rate | output data rate, Hz (the chip's nearest supported) | 1000 |
 /// | drdy | data-ready GPIO line, chip:offset; absent = poll the FIFO | absent |

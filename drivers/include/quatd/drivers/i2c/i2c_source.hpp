@@ -31,6 +31,8 @@ class I2cSource final : public Source {
   /// is considered stuck and the source polls (it keeps looking for edges and goes back).
   static constexpr int kDrdyTimeoutPeriods = 8;
   static constexpr int kDrdyStuckTimeouts = 3;  ///< timeouts in a row before falling back
+  /// How late a data-ready edge may be after its sample, in periods (TimestampEstimator).
+  static constexpr double kEdgeMaxLagPeriods = 0.25;
 
   /// Probes at once (throws ChipError when no chip or the wrong one answers, UriError when the
   /// options do not fit the chip). `drdy` may be null (poll the FIFO).

@@ -39,6 +39,11 @@ class TimestampEstimator {
   /// `count` new samples whose newest existed by `observed_ns` (a data-ready edge: about then;
   /// a FIFO read: some time before). Appends their times, oldest first, to `out`.
   void observe(std::int64_t observed_ns, std::size_t count, std::vector<std::int64_t>& out);
+  /// As above with a tighter bound on the observation's lateness, in periods (a data-ready
+  /// edge comes within microseconds of its sample: 0.25 keeps a slow oscillator's estimate from
+  /// trailing behind while the period converges).
+  void observe(std::int64_t observed_ns, std::size_t count, std::vector<std::int64_t>& out,
+               double max_lag_periods);
 
   /// Samples were lost (FIFO reset, re-initialisation): the next observation re-anchors the
   /// phase. The period estimate is kept (the oscillator has not changed).

@@ -1,0 +1,190 @@
+// SPDX-License-Identifier: MIT
+// BMI160 driver. Headerless FIFO frames carry no marker, so alignment rests on reading whole
+// frames: a byte count that is not a multiple of 12, or one that reaches the FIFO size (the FIFO
+// then overwrites its oldest bytes), means lost or misaligned data and a flush (ArduPilot
+// flushes on backlog too, drivers.md §1.7).
+#include "quatd/drivers/chips/bmi160/bmi160.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "quatd/drivers/source_uri.hpp"
+
+namespace quatd::drivers::chips {
+
+using namespace bmi160;
+
+namespace {
+
+constexpr double kG = 9.80665;
+constexpr std::int64_t kTempPeriodNs = 100'000'000;
+// ACC_RANGE codes for ±2/4/8/16 g and GYR_RANGE codes 0..4 for ±2000..125 dps (K-160 ✔).
+constexpr int kAccelFs[4] = {2, 4, 8, 16};
+constexpr std::uint8_t kAccelRangeCode[4] = {0x03, 0x05, 0x08, 0x0C};
+constexpr int kGyroFs[5] = {2000, 1000, 500, 250, 125};
+
+static_assert(bmi160_configuration(Bmi160Settings{}).find(reg::FIFO_CONFIG_1)->clear &
+              FIFO_CONFIG_1_HEADER_EN);
+
+std::int16_t le16(const std::uint8_t* p) {
+  return static_cast<std::int16_t>(static_cast<std::uint16_t>(p[1] << 8 | p[0]));
+}
+
+}  // namespace
+
+Bmi160Settings bmi160_settings(const i2c::ChipOptions& o) {
+  Bmi160Settings s;
+  bool found = false;
+  for (int i = 0; i < 4; ++i) {
+    if (kAccelFs[i] == o.accel_range_g) {
+      s.acc_range = kAccelRangeCode[i];
+      s.accel_fs_g = kAccelFs[i];
+      found = true;
+    }
+  }
+  if (!found) {
+    throw UriError(fmt::format("option accel_range={} is not supported by the BMI160 (2, 4, 8, 16)",
+                               o.accel_range_g));
+  }
+  found = false;
+  for (int i = 0; i < 5; ++i) {
+    if (kGyroFs[i] == o.gyro_range_dps) {
+      s.gyr_range = static_cast<std::uint8_t>(i);
+      s.gyro_fs_dps = kGyroFs[i];
+      found = true;
+    }
+  }
+  if (!found) {
+    throw UriError(fmt::format(
+        "option gyro_range={} is not supported by the BMI160 (2000, 1000, 500, 250, 125)",
+        o.gyro_range_dps));
+  }
+  found = false;
+  for (std::uint8_t c = ODR_CODE_MIN; c <= ODR_CODE_MAX; ++c) {
+    const double hz = 100.0 * std::pow(2.0, c - 8);
+    if (std::abs(hz - o.rate_hz) < 1e-6) {
+      s.odr_code = c;
+      s.rate_hz = hz;
+      found = true;
+    }
+  }
+  if (!found) {
+    throw UriError(
+        fmt::format("option rate={} is not a BMI160 output rate (25, 50, 100, 200, 400, 800, 1600)",
+                    o.rate_hz));
+  }
+  if (o.lpf_hz > 0) {
+    throw UriError(fmt::format(
+        "option lpf={} is not supported by the BMI160 (its filter follows the rate)", o.lpf_hz));
+  }
+  s.data_ready = o.data_ready;
+  return s;
+}
+
+Bmi160::Bmi160(std::unique_ptr<RegisterBus> bus, const i2c::ChipOptions& options,
+               std::shared_ptr<spdlog::logger> logger)
+    : ChipDriver(std::move(bus), std::move(logger)),
+      settings_(bmi160_settings(options)),
+      table_(bmi160_configuration(settings_)) {
+  // Full scale / 32768 per LSB: matches the kernel's 1065 µrad/s and 598 µm/s² (K-160 ✔).
+  gyro_scale_ = settings_.gyro_fs_dps / 32768.0 * std::numbers::pi / 180.0;
+  accel_scale_ = settings_.accel_fs_g / 32768.0 * kG;
+}
+
+std::int64_t Bmi160::nominal_period_ns() const {
+  return std::llround(1e9 / settings_.rate_hz);
+}
+
+Result<void> Bmi160::start_reset() {
+  power_step_ = 0;
+  return bus_.write_u8(reg::CMD, CMD_SOFTRESET);
+}
+
+std::int64_t Bmi160::reset_wait_ns() const {
+  return RESET_WAIT_NS;
+}
+
+Result<bool> Bmi160::reset_complete() {
+  auto id = bus_.read_u8(reg::CHIP_ID);
+  if (!id) return tl::unexpected(id.error());
+  if (*id != CHIP_ID_VALUE) {
+    count_bad_register();
+    logger_->warn("{} on {}: CHIP_ID reads 0x{:02X} after reset, expected 0x{:02X}", part(),
+                  bus_.describe(), *id, CHIP_ID_VALUE);
+    return false;
+  }
+  // One command per call: the state machine polls every 10 ms, longer than the accelerometer's
+  // 3.8 ms; the gyro's 80 ms start is waited for through PMU_STATUS.
+  if (power_step_ == 0) {
+    if (auto r = bus_.write_u8(reg::CMD, CMD_ACC_NORMAL); !r) return tl::unexpected(r.error());
+    power_step_ = 1;
+    return false;
+  }
+  if (power_step_ == 1) {
+    if (auto r = bus_.write_u8(reg::CMD, CMD_GYR_NORMAL); !r) return tl::unexpected(r.error());
+    power_step_ = 2;
+    return false;
+  }
+  auto pmu = bus_.read_u8(reg::PMU_STATUS);
+  if (!pmu) return tl::unexpected(pmu.error());
+  return (*pmu & PMU_STATUS_ACC_MASK) == PMU_STATUS_ACC_NORMAL &&
+         (*pmu & PMU_STATUS_GYR_MASK) == PMU_STATUS_GYR_NORMAL;
+}
+
+std::span<const i2c::RegisterSetting> Bmi160::configuration() const {
+  return table_.view();
+}
+
+Result<void> Bmi160::discard_fifo() {
+  mark_gap();
+  return bus_.write_u8(reg::CMD, CMD_FIFO_FLUSH);
+}
+
+Result<std::int64_t> Bmi160::start_streaming(std::int64_t now_ns) {
+  next_temp_ns_ = now_ns;
+  if (auto r = discard_fifo(); !r) return tl::unexpected(r.error());
+  // The filters settle within a few samples; the gyro start was already waited for.
+  return 4 * nominal_period_ns();
+}
+
+Result<void> Bmi160::read_fifo(std::int64_t now_ns, std::vector<Sample>& out) {
+  if (now_ns >= next_temp_ns_) {
+    std::uint8_t t[2];
+    if (auto r = bus_.read(reg::TEMPERATURE_0, t); !r) return r;
+    temp_c_ = le16(t) / TEMP_SENSITIVITY + TEMP_OFFSET;
+    next_temp_ns_ = now_ns + kTempPeriodNs;
+  }
+  std::uint8_t c[2];
+  if (auto r = bus_.read(reg::FIFO_LENGTH_0, c); !r) return r;
+  const std::size_t count = static_cast<std::size_t>((c[1] & 0x07) << 8 | c[0]);
+  if (count + FIFO_FRAME_BYTES > FIFO_SIZE || count % FIFO_FRAME_BYTES != 0) {
+    count_fifo_overflow();
+    logger_->warn("{} on {}: FIFO overflow ({} bytes); flushing", part(), bus_.describe(), count);
+    return discard_fifo();
+  }
+  const std::size_t frames = count / FIFO_FRAME_BYTES;
+  if (frames == 0) {
+    count_fifo_empty();
+    return {};
+  }
+  buf_.resize(frames * FIFO_FRAME_BYTES);
+  if (auto r = bus_.read(reg::FIFO_DATA, buf_); !r) return r;
+  for (std::size_t f = 0; f < frames; ++f) {
+    const std::uint8_t* p = buf_.data() + f * FIFO_FRAME_BYTES;
+    Sample s;
+    s.gyro = {le16(p) * gyro_scale_, le16(p + 2) * gyro_scale_, le16(p + 4) * gyro_scale_};
+    s.accel = {le16(p + 6) * accel_scale_, le16(p + 8) * accel_scale_, le16(p + 10) * accel_scale_};
+    s.temp_c = temp_c_;
+    for (int k = 0; k < 6; ++k) {
+      const std::int16_t v = le16(p + 2 * k);
+      if (v == INT16_MAX || v == INT16_MIN) s.flags |= kSampleSaturated;
+    }
+    emit(s, out);
+  }
+  return {};
+}
+
+}  // namespace quatd::drivers::chips

@@ -1,0 +1,113 @@
+// SPDX-License-Identifier: MIT
+// The BMI160 driver (through I2cSource) against sim's BMI160 register model.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "quatd/drivers/chips/bmi160/bmi160_registers.hpp"
+#include "quatd/sim/chips/bmi160_model.hpp"
+#include "rig.hpp"
+
+namespace quatd::test {
+namespace {
+
+using drivers::i2c::ChipState;
+namespace bmi = drivers::chips::bmi160;
+constexpr std::int64_t kMs = 1'000'000;
+
+struct BmiRig : Rig {
+  std::unique_ptr<sim::Bmi160Model> model;
+  void make(const std::string& uri, bool drdy = false, sim::ModelParams p = {}) {
+    model = std::make_unique<sim::Bmi160Model>(clock, motion, p);
+    start(uri, {{0x69, model.get()}}, drdy);
+  }
+  void run(std::int64_t ns) { run_for(ns, {model.get()}); }
+};
+
+TEST(Bmi160, IsProbedAtItsSecondAddressAndConfigured) {
+  BmiRig r;
+  r.make("i2c:/dev/i2c-1?rate=400&gyro_range=500&accel_range=8&drdy=gpiochip0:4", true);
+  EXPECT_NE(r.source->describe().find("BMI160"), std::string::npos);
+  r.run(400 * kMs);
+  ASSERT_EQ(r.source->chip_state(), ChipState::kFifoRead);
+  const auto& m = *r.model;
+  EXPECT_EQ(m.peek(bmi::reg::ACC_CONF), 0x2A);  // normal filter, 400 Hz
+  EXPECT_EQ(m.peek(bmi::reg::GYR_CONF), 0x2A);
+  EXPECT_EQ(m.peek(bmi::reg::ACC_RANGE), 0x08);  // ±8 g
+  EXPECT_EQ(m.peek(bmi::reg::GYR_RANGE), 0x02);  // ±500 dps
+  EXPECT_EQ(m.peek(bmi::reg::FIFO_CONFIG_1), 0xC0);
+  EXPECT_EQ(m.peek(bmi::reg::INT_EN_1), bmi::INT_EN_1_DRDY_EN);
+  EXPECT_EQ(r.counter("bad_register"), 0u);
+}
+
+TEST(Bmi160, SamplesEqualTheFedSamplesWithinResolution) {
+  BmiRig r;
+  r.make("i2c:/dev/i2c-1?rate=800&gyro_range=1000&accel_range=4");
+  r.run(1500 * kMs);
+  const auto& log = r.model->read_log();
+  ASSERT_EQ(r.out.size(), log.size());
+  ASSERT_GT(r.out.size(), 800u);
+  const double gyro_lsb = 1000.0 / 32768.0 * std::numbers::pi / 180.0;
+  const double accel_lsb = 4.0 / 32768.0 * 9.80665;
+  for (std::size_t k = 0; k < r.out.size(); ++k) {
+    const auto& got = r.out[k];
+    const auto& want = r.model->produced()[log[k]];
+    ASSERT_NEAR(got.gyro.x, want.gyro.x, gyro_lsb / 2 + 1e-12);
+    ASSERT_NEAR(got.gyro.y, want.gyro.y, gyro_lsb / 2 + 1e-12);
+    ASSERT_NEAR(got.gyro.z, want.gyro.z, gyro_lsb / 2 + 1e-12);
+    ASSERT_NEAR(got.accel.x, want.accel.x, accel_lsb / 2 + 1e-12);
+    ASSERT_NEAR(got.accel.y, want.accel.y, accel_lsb / 2 + 1e-12);
+    ASSERT_NEAR(got.accel.z, want.accel.z, accel_lsb / 2 + 1e-12);
+    ASSERT_TRUE(got.temp_c);
+    ASSERT_NEAR(*got.temp_c, 31.0, 1.0 / 512);
+  }
+}
+
+TEST(Bmi160, AnOverflowedFifoIsFlushedAndCounted) {
+  BmiRig r;
+  r.make("i2c:/dev/i2c-1?rate=1600");
+  r.run(400 * kMs);
+  r.model->overflow_fifo();
+  const auto before = r.out.size();
+  r.run(300 * kMs);
+  EXPECT_EQ(r.counter("fifo_overflow"), 1u);
+  EXPECT_EQ(r.counter("resets"), 0u);
+  EXPECT_GT(r.out.size(), before + 400);
+}
+
+TEST(Bmi160, ASpontaneousResetIsFoundAndTheSensorsPoweredUpAgain) {
+  BmiRig r;
+  r.make("i2c:/dev/i2c-1?rate=200&check_ms=5");
+  r.run(400 * kMs);
+  r.model->spontaneous_reset();
+  r.run(500 * kMs);
+  EXPECT_EQ(r.counter("resets"), 1u);
+  EXPECT_EQ(r.source->chip_state(), ChipState::kFifoRead);
+  EXPECT_EQ(r.model->peek(bmi::reg::FIFO_CONFIG_1), 0xC0);
+}
+
+TEST(Bmi160, OptionsItCannotDoAreNamed) {
+  for (const char* uri : {"i2c:/dev/i2c-1?rate=1000", "i2c:/dev/i2c-1?lpf=40",
+                          "i2c:/dev/i2c-1?gyro_range=250&accel_range=3"}) {
+    BmiRig r;
+    EXPECT_THROW(r.make(uri), drivers::UriError) << uri;
+  }
+}
+
+TEST(Bmi160, DataReadyTimestampsTrackAnOffNominalOscillator) {
+  BmiRig r;
+  sim::ModelParams p;
+  p.rate_error = -0.015;
+  r.wake_jitter_ns = 300'000;
+  r.make("i2c:/dev/i2c-1?rate=400&drdy=gpiochip0:4", true, p);
+  r.run(5000 * kMs);
+  EXPECT_NEAR(r.source->estimator().period_ns() / r.model->true_period_ns(), 1.0, 5e-4);
+  const auto& log = r.model->read_log();
+  ASSERT_EQ(log.size(), r.out.size());
+  for (std::size_t k = r.out.size() / 2; k < r.out.size(); ++k)
+    ASSERT_LT(std::abs(r.out[k].t_ns - r.model->produced()[log[k]].t_ns), 30'000) << k;
+}
+
+}  // namespace
+}  // namespace quatd::test
