@@ -45,23 +45,9 @@ TEST(Bmi160, SamplesEqualTheFedSamplesWithinResolution) {
   BmiRig r;
   r.make("i2c:/dev/i2c-1?rate=800&gyro_range=1000&accel_range=4");
   r.run(1500 * kMs);
-  const auto& log = r.model->read_log();
-  ASSERT_EQ(r.out.size(), log.size());
-  ASSERT_GT(r.out.size(), 800u);
   const double gyro_lsb = 1000.0 / 32768.0 * std::numbers::pi / 180.0;
   const double accel_lsb = 4.0 / 32768.0 * 9.80665;
-  for (std::size_t k = 0; k < r.out.size(); ++k) {
-    const auto& got = r.out[k];
-    const auto& want = r.model->produced()[log[k]];
-    ASSERT_NEAR(got.gyro.x, want.gyro.x, gyro_lsb / 2 + 1e-12);
-    ASSERT_NEAR(got.gyro.y, want.gyro.y, gyro_lsb / 2 + 1e-12);
-    ASSERT_NEAR(got.gyro.z, want.gyro.z, gyro_lsb / 2 + 1e-12);
-    ASSERT_NEAR(got.accel.x, want.accel.x, accel_lsb / 2 + 1e-12);
-    ASSERT_NEAR(got.accel.y, want.accel.y, accel_lsb / 2 + 1e-12);
-    ASSERT_NEAR(got.accel.z, want.accel.z, accel_lsb / 2 + 1e-12);
-    ASSERT_TRUE(got.temp_c);
-    ASSERT_NEAR(*got.temp_c, 31.0, 1.0 / 512);
-  }
+  expect_samples_match(r, *r.model, gyro_lsb, accel_lsb, 0.5 / 512, 800);
 }
 
 TEST(Bmi160, AnOverflowedFifoIsFlushedAndCounted) {
@@ -103,10 +89,7 @@ TEST(Bmi160, DataReadyTimestampsTrackAnOffNominalOscillator) {
   r.make("i2c:/dev/i2c-1?rate=400&drdy=gpiochip0:4", true, p);
   r.run(5000 * kMs);
   EXPECT_NEAR(r.source->estimator().period_ns() / r.model->true_period_ns(), 1.0, 5e-4);
-  const auto& log = r.model->read_log();
-  ASSERT_EQ(log.size(), r.out.size());
-  for (std::size_t k = r.out.size() / 2; k < r.out.size(); ++k)
-    ASSERT_LT(std::abs(r.out[k].t_ns - r.model->produced()[log[k]].t_ns), 30'000) << k;
+  EXPECT_LT(max_time_error(r, *r.model), 30'000.0);
 }
 
 }  // namespace

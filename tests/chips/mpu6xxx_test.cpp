@@ -20,26 +20,6 @@ namespace mpu = drivers::chips::mpu6xxx;
 constexpr double kG = 9.80665;
 constexpr std::int64_t kMs = 1'000'000;
 
-// Driver output k against the model's produced sample behind the k-th frame read.
-void expect_samples_match(const Rig& rig, const sim::RegisterModel& model, double gyro_lsb,
-                          double accel_lsb, double temp_lsb) {
-  const auto& log = model.read_log();
-  ASSERT_EQ(rig.out.size(), log.size());
-  ASSERT_GT(rig.out.size(), 100u);
-  for (std::size_t k = 0; k < rig.out.size(); ++k) {
-    const auto& got = rig.out[k];
-    const auto& want = model.produced()[log[k]];
-    ASSERT_NEAR(got.gyro.x, want.gyro.x, gyro_lsb / 2 + 1e-12) << k;
-    ASSERT_NEAR(got.gyro.y, want.gyro.y, gyro_lsb / 2 + 1e-12) << k;
-    ASSERT_NEAR(got.gyro.z, want.gyro.z, gyro_lsb / 2 + 1e-12) << k;
-    ASSERT_NEAR(got.accel.x, want.accel.x, accel_lsb / 2 + 1e-12) << k;
-    ASSERT_NEAR(got.accel.y, want.accel.y, accel_lsb / 2 + 1e-12) << k;
-    ASSERT_NEAR(got.accel.z, want.accel.z, accel_lsb / 2 + 1e-12) << k;
-    ASSERT_TRUE(got.temp_c.has_value());
-    ASSERT_NEAR(*got.temp_c, *want.temp_c, temp_lsb / 2 + 1e-9) << k;
-  }
-}
-
 struct MpuRig : Rig {
   std::unique_ptr<sim::Mpu6xxxModel> model;
   std::vector<sim::RegisterModel*> models;
@@ -131,7 +111,7 @@ TEST_P(Mpu6xxxVariants, SamplesEqualTheFedSamplesWithinResolution) {
   const double gyro_lsb = 1000.0 / 32768.0 * std::numbers::pi / 180.0;
   const double accel_lsb = 8.0 / 32768.0 * kG;
   const double temp_lsb = GetParam() == sim::MpuVariant::kMpu6050 ? 1 / 340.0 : 1 / 333.87;
-  expect_samples_match(r, *r.model, gyro_lsb, accel_lsb, temp_lsb);
+  expect_samples_match(r, *r.model, gyro_lsb, accel_lsb, temp_lsb / 2);
   EXPECT_EQ(r.counter("bad_transfer"), 0u);
   EXPECT_EQ(r.counter("fifo_overflow"), 0u);
 }
@@ -189,7 +169,7 @@ TEST(Mpu6xxx, AShortNakBurstIsRetriedWithoutReinitialising) {
   EXPECT_GT(r.out.size(), before + 150);
   // Nothing lost: the FIFO kept the samples while the bus failed.
   expect_samples_match(r, *r.model, 2000.0 / 32768 * std::numbers::pi / 180, 16.0 / 32768 * kG,
-                       1 / 340.0);
+                       0.5 / 340.0);
 }
 
 TEST(Mpu6xxx, RepeatedBusErrorsReinitialiseTheChip) {
@@ -247,13 +227,7 @@ TEST(Mpu6xxx, DataReadyEdgesDriveReadsAndTimestamps) {
   ASSERT_FALSE(r.source->polling());
   EXPECT_GT(r.counter("drdy_edges"), 4000u);
   EXPECT_NEAR(r.source->estimator().period_ns() / r.model->true_period_ns(), 1.0, 5e-4);
-  const auto& log = r.model->read_log();
-  ASSERT_EQ(log.size(), r.out.size());
-  double max_err = 0;
-  for (std::size_t k = r.out.size() / 2; k < r.out.size(); ++k) {
-    const double err = static_cast<double>(r.out[k].t_ns - r.model->produced()[log[k]].t_ns);
-    max_err = std::max(max_err, std::abs(err));
-  }
+  const double max_err = max_time_error(r, *r.model);
   // Edge latency is 20 µs; read jitter (0.3 ms) must not show.
   EXPECT_LT(max_err, 60'000.0);
 }
@@ -266,14 +240,9 @@ TEST(Mpu6xxx, PolledFifoTimestampsConvergeToTheOffNominalRate) {
   r.make(sim::MpuVariant::kMpu6050, "i2c:/dev/i2c-1?rate=500", false, p);
   r.run(8000 * kMs);
   EXPECT_NEAR(r.source->estimator().period_ns() / r.model->true_period_ns(), 1.0, 5e-4);
-  const auto& log = r.model->read_log();
-  ASSERT_EQ(log.size(), r.out.size());
-  double max_err = 0;
-  for (std::size_t k = r.out.size() / 2; k < r.out.size(); ++k) {
-    max_err = std::max(
-        max_err, std::abs(static_cast<double>(r.out[k].t_ns - r.model->produced()[log[k]].t_ns)));
-    ASSERT_TRUE(r.out[k].flags & drivers::kSampleTimeEstimated);
-  }
+  const double max_err = max_time_error(r, *r.model);
+  for (std::size_t k = r.out.size() / 2; k < r.out.size(); ++k)
+    ASSERT_TRUE(r.out[k].flags & drivers::kSampleTimeEstimated) << k;
   // Period 2.06 ms, reads late by up to 0.8 ms plus up to a period: the estimate stays within
   // a fifth of a period of the truth.
   EXPECT_LT(max_err, 0.2 * r.model->true_period_ns());

@@ -4,6 +4,7 @@
 // random wake-up latency.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -12,6 +13,7 @@
 #include <sstream>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
 
@@ -100,5 +102,37 @@ struct Rig {
     return ~0ull;
   }
 };
+
+/// Driver output k against the model's produced sample behind the k-th frame read: every channel
+/// within half an LSB (`gyro_lsb` rad/s, `accel_lsb` m/s²), temperature within `temp_tol` °C.
+inline void expect_samples_match(const Rig& rig, const sim::RegisterModel& model, double gyro_lsb,
+                                 double accel_lsb, double temp_tol, std::size_t min_samples = 100) {
+  const auto& log = model.read_log();
+  ASSERT_EQ(rig.out.size(), log.size());
+  ASSERT_GT(rig.out.size(), min_samples);
+  const auto near = [](const fusion::Vec3& a, const fusion::Vec3& b, double tol) {
+    return std::abs(a.x - b.x) <= tol && std::abs(a.y - b.y) <= tol && std::abs(a.z - b.z) <= tol;
+  };
+  for (std::size_t k = 0; k < rig.out.size(); ++k) {
+    const auto& got = rig.out[k];
+    const auto& want = model.produced()[log[k]];
+    ASSERT_TRUE(near(got.gyro, want.gyro, gyro_lsb / 2 + 1e-12)) << "gyro, sample " << k;
+    ASSERT_TRUE(near(got.accel, want.accel, accel_lsb / 2 + 1e-12)) << "accel, sample " << k;
+    ASSERT_TRUE(got.temp_c.has_value()) << k;
+    ASSERT_NEAR(*got.temp_c, *want.temp_c, temp_tol + 1e-9) << k;
+  }
+}
+
+/// The largest |estimated − true| sample time over the second half of the run, ns.
+inline double max_time_error(const Rig& rig, const sim::RegisterModel& model) {
+  const auto& log = model.read_log();
+  EXPECT_EQ(log.size(), rig.out.size());
+  double worst = 0;
+  for (std::size_t k = rig.out.size() / 2; k < rig.out.size() && k < log.size(); ++k) {
+    worst = std::max(
+        worst, std::abs(static_cast<double>(rig.out[k].t_ns - model.produced()[log[k]].t_ns)));
+  }
+  return worst;
+}
 
 }  // namespace quatd::test

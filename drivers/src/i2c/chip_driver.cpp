@@ -38,6 +38,17 @@ std::int64_t ChipDriver::read_interval_ns() const {
   return std::max<std::int64_t>(nominal_period_ns(), 1'000'000);
 }
 
+Result<bool> ChipDriver::check_identity(std::uint8_t reg, std::uint8_t expected) {
+  auto v = bus_.read_u8(reg);
+  if (!v) return tl::unexpected(v.error());
+  if (*v == expected) return true;
+  ++counters_.bad_register;
+  logger_->warn(
+      "{} on {}: identity register 0x{:02X} reads 0x{:02X} after reset, expected 0x{:02X}", part(),
+      bus_.describe(), reg, *v, expected);
+  return false;
+}
+
 void ChipDriver::emit(Sample s, std::vector<Sample>& out) {
   if (gap_) {
     s.flags |= kSampleAfterGap;

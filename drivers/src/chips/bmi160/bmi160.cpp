@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "quatd/drivers/i2c/option_choice.hpp"
 #include "quatd/drivers/source_uri.hpp"
 
 namespace quatd::drivers::chips {
@@ -37,32 +38,12 @@ std::int16_t le16(const std::uint8_t* p) {
 
 Bmi160Settings bmi160_settings(const i2c::ChipOptions& o) {
   Bmi160Settings s;
+  const std::uint8_t a = i2c::choose_option(kAccelFs, o.accel_range_g, "accel_range", "BMI160");
+  s.acc_range = kAccelRangeCode[a];
+  s.accel_fs_g = kAccelFs[a];
+  s.gyr_range = i2c::choose_option(kGyroFs, o.gyro_range_dps, "gyro_range", "BMI160");
+  s.gyro_fs_dps = kGyroFs[s.gyr_range];
   bool found = false;
-  for (int i = 0; i < 4; ++i) {
-    if (kAccelFs[i] == o.accel_range_g) {
-      s.acc_range = kAccelRangeCode[i];
-      s.accel_fs_g = kAccelFs[i];
-      found = true;
-    }
-  }
-  if (!found) {
-    throw UriError(fmt::format("option accel_range={} is not supported by the BMI160 (2, 4, 8, 16)",
-                               o.accel_range_g));
-  }
-  found = false;
-  for (int i = 0; i < 5; ++i) {
-    if (kGyroFs[i] == o.gyro_range_dps) {
-      s.gyr_range = static_cast<std::uint8_t>(i);
-      s.gyro_fs_dps = kGyroFs[i];
-      found = true;
-    }
-  }
-  if (!found) {
-    throw UriError(fmt::format(
-        "option gyro_range={} is not supported by the BMI160 (2000, 1000, 500, 250, 125)",
-        o.gyro_range_dps));
-  }
-  found = false;
   for (std::uint8_t c = ODR_CODE_MIN; c <= ODR_CODE_MAX; ++c) {
     const double hz = 100.0 * std::pow(2.0, c - 8);
     if (std::abs(hz - o.rate_hz) < 1e-6) {
@@ -108,14 +89,8 @@ std::int64_t Bmi160::reset_wait_ns() const {
 }
 
 Result<bool> Bmi160::reset_complete() {
-  auto id = bus_.read_u8(reg::CHIP_ID);
-  if (!id) return tl::unexpected(id.error());
-  if (*id != CHIP_ID_VALUE) {
-    count_bad_register();
-    logger_->warn("{} on {}: CHIP_ID reads 0x{:02X} after reset, expected 0x{:02X}", part(),
-                  bus_.describe(), *id, CHIP_ID_VALUE);
-    return false;
-  }
+  auto id = check_identity(reg::CHIP_ID, CHIP_ID_VALUE);
+  if (!id || !*id) return id;
   // One command per call: the state machine polls every 10 ms, longer than the accelerometer's
   // 3.8 ms; the gyro's 80 ms start is waited for through PMU_STATUS.
   if (power_step_ == 0) {

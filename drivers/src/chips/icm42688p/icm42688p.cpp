@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "quatd/drivers/i2c/option_choice.hpp"
 #include "quatd/drivers/source_uri.hpp"
 
 namespace quatd::drivers::chips {
@@ -20,8 +21,9 @@ using namespace icm42688p;
 namespace {
 
 constexpr double kG = 9.80665;
-// GYRO_CONFIG0 FS_SEL 0..7 and ACCEL_CONFIG0 FS_SEL 0..3 (K-426 ✔).
-constexpr double kGyroRanges[8] = {2000, 1000, 500, 250, 125, 62.5, 31.25, 15.625};
+// GYRO_CONFIG0 FS_SEL 0..4 (5..7 = ±62.5..±15.625 dps are not offered) and ACCEL_CONFIG0
+// FS_SEL 0..3 (K-426 ✔).
+constexpr int kGyroRanges[5] = {2000, 1000, 500, 250, 125};
 constexpr int kAccelRanges[4] = {16, 8, 4, 2};
 // UI filter bandwidth as ODR / divisor for codes 0..7: code 0 = ODR/2 is what the kernel and
 // PX4 use (✔); the other divisors are the datasheet's table as remembered (◐, unverified).
@@ -38,31 +40,9 @@ std::int16_t be16(const std::uint8_t* p) {
 
 Icm42688pSettings icm42688p_settings(const i2c::ChipOptions& o) {
   Icm42688pSettings s;
+  s.gyro_fs_sel = i2c::choose_option(kGyroRanges, o.gyro_range_dps, "gyro_range", "ICM-42688-P");
+  s.accel_fs_sel = i2c::choose_option(kAccelRanges, o.accel_range_g, "accel_range", "ICM-42688-P");
   bool found = false;
-  for (std::uint8_t i = 0; i < 8; ++i) {
-    if (kGyroRanges[i] == o.gyro_range_dps) {
-      s.gyro_fs_sel = i;
-      found = true;
-    }
-  }
-  if (!found) {
-    throw UriError(fmt::format(
-        "option gyro_range={} is not supported by the ICM-42688-P (2000, 1000, 500, 250, 125)",
-        o.gyro_range_dps));
-  }
-  found = false;
-  for (std::uint8_t i = 0; i < 4; ++i) {
-    if (kAccelRanges[i] == o.accel_range_g) {
-      s.accel_fs_sel = i;
-      found = true;
-    }
-  }
-  if (!found) {
-    throw UriError(
-        fmt::format("option accel_range={} is not supported by the ICM-42688-P (16, 8, 4, 2)",
-                    o.accel_range_g));
-  }
-  found = false;
   std::string list;
   for (const auto& c : ODR_CODES) {
     list += fmt::format("{}{}", list.empty() ? "" : ", ", c.rate_hz);
@@ -118,14 +98,8 @@ std::int64_t Icm42688p::reset_wait_ns() const {
 }
 
 Result<bool> Icm42688p::reset_complete() {
-  auto who = bus_.read_u8(reg::WHO_AM_I);
-  if (!who) return tl::unexpected(who.error());
-  if (*who != WHO_AM_I_VALUE) {
-    count_bad_register();
-    logger_->warn("{} on {}: WHO_AM_I reads 0x{:02X} after reset, expected 0x{:02X}", part(),
-                  bus_.describe(), *who, WHO_AM_I_VALUE);
-    return false;
-  }
+  auto id = check_identity(reg::WHO_AM_I, WHO_AM_I_VALUE);
+  if (!id || !*id) return id;
   // DEVICE_CONFIG reads 0 once the reset finished (PX4-42688 ✔); INT_STATUS.RESET_DONE is
   // clear-on-read, so it is read (to clear it) but not required.
   auto dc = bus_.read_u8(reg::DEVICE_CONFIG);

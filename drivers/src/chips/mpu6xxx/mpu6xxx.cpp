@@ -14,6 +14,7 @@
 #include <spdlog/spdlog.h>
 
 #include "quatd/drivers/chips/mpu6xxx/ak8963_registers.hpp"
+#include "quatd/drivers/i2c/option_choice.hpp"
 #include "quatd/drivers/source_uri.hpp"
 
 namespace quatd::drivers::chips {
@@ -40,25 +41,13 @@ std::int16_t le16(const std::uint8_t* p) {
   return static_cast<std::int16_t>(static_cast<std::uint16_t>(p[1] << 8 | p[0]));
 }
 
-template <std::size_t N>
-std::uint8_t range_code(const int (&ranges)[N], int value, std::string_view key,
-                        std::string_view part) {
-  for (std::size_t i = 0; i < N; ++i)
-    if (ranges[i] == value) return static_cast<std::uint8_t>(i);
-  std::string list;
-  for (const int r : ranges)
-    list += fmt::format("{}{}", list.empty() ? "" : ", ", r);
-  throw UriError(
-      fmt::format("option {}={} is not supported by the {} ({})", key, value, part, list));
-}
-
 }  // namespace
 
 Mpu6xxxSettings mpu6xxx_settings(const i2c::ChipIdentity& id, const i2c::ChipOptions& o) {
   Mpu6xxxSettings s;
   s.mpu6500_family = id.who_am_i != WHO_AM_I_MPU6050;
-  s.gyro_fs_sel = range_code(kGyroRanges, o.gyro_range_dps, "gyro_range", id.part);
-  s.accel_fs_sel = range_code(kAccelRanges, o.accel_range_g, "accel_range", id.part);
+  s.gyro_fs_sel = i2c::choose_option(kGyroRanges, o.gyro_range_dps, "gyro_range", id.part);
+  s.accel_fs_sel = i2c::choose_option(kAccelRanges, o.accel_range_g, "accel_range", id.part);
   if (o.rate_hz > INTERNAL_RATE_DLPF_HZ || o.rate_hz < INTERNAL_RATE_DLPF_HZ / 256.0) {
     throw UriError(
         fmt::format("option rate={} is not supported by the {} through its FIFO (3.9 .. 1000 Hz)",
@@ -124,14 +113,8 @@ std::int64_t Mpu6xxx::reset_wait_ns() const {
 }
 
 Result<bool> Mpu6xxx::reset_complete() {
-  auto who = bus_.read_u8(reg::WHO_AM_I);
-  if (!who) return tl::unexpected(who.error());
-  if (*who != id_.who_am_i) {
-    count_bad_register();
-    logger_->warn("{} on {}: WHO_AM_I reads 0x{:02X} after reset, expected 0x{:02X}", part(),
-                  bus_.describe(), *who, id_.who_am_i);
-    return false;
-  }
+  auto id = check_identity(reg::WHO_AM_I, id_.who_am_i);
+  if (!id || !*id) return id;
   auto pwr = bus_.read_u8(reg::PWR_MGMT_1);
   if (!pwr) return tl::unexpected(pwr.error());
   return (*pwr & PWR_MGMT_1_H_RESET) == 0;

@@ -106,6 +106,10 @@ class ChipDriver {
   /// Polling interval in kFifoRead, ns (default: one period, at least 1 ms).
   [[nodiscard]] virtual std::int64_t read_interval_ns() const;
 
+  /// Reads an identity register: true when it holds `expected`; otherwise counts a bad
+  /// register, logs what it read and returns false (the reset is retried).
+  Result<bool> check_identity(std::uint8_t reg, std::uint8_t expected);
+
   void count_fifo_overflow() noexcept { ++counters_.fifo_overflow; }
   void count_fifo_empty() noexcept { ++counters_.fifo_empty; }
   void count_bad_register() noexcept { ++counters_.bad_register; }
