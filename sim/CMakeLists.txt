@@ -6,3 +6,4 @@ quatd_library(sim
           src/sim_source.cpp src/sources.cpp
   PUBLIC_DEPS quatd::drivers quatd::recording quatd::fusion
   PRIVATE_DEPS fmt::fmt)
+add_subdirectory(chips)
