@@ -34,6 +34,7 @@ add_subdirectory(fusion)
 add_subdirectory(recording)
 add_subdirectory(drivers)
 add_subdirectory(sim)
+add_subdirectory(client)
 add_subdirectory(daemon)
 add_subdirectory(quatctl)
 

@@ -1,2 +1,34 @@
 # SPDX-License-Identifier: MIT
-# quatd::daemon and the quatd executable.
+# quatd::daemon (loop, pipeline, publisher, protocol, configuration) and the quatd executable.
+quatd_library(daemon
+  SOURCES
+    src/bias_store.cpp
+    src/calibration.cpp
+    src/command_line.cpp
+    src/config.cpp
+    src/control_policy.cpp
+    src/daemon.cpp
+    src/decimator.cpp
+    src/event_loop.cpp
+    src/frames.cpp
+    src/listeners.cpp
+    src/logging.cpp
+    src/notifier.cpp
+    src/output_queue.cpp
+    src/pipeline.cpp
+    src/protocol.cpp
+    src/publisher.cpp
+    src/source_factory.cpp
+  PUBLIC_DEPS quatd::drivers quatd::fusion quatd::client spdlog::spdlog nlohmann_json::nlohmann_json
+              CLI11::CLI11 tl::expected
+  PRIVATE_DEPS fmt::fmt tomlplusplus::tomlplusplus PkgConfig::LIBSYSTEMD)
+
+add_executable(quatd main.cpp)
+quatd_target_defaults(quatd)
+target_compile_definitions(quatd PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
+target_link_libraries(quatd PRIVATE quatd::daemon quatd::recording fmt::fmt)
+
+install(TARGETS quatd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
+install(FILES systemd/quatd.service systemd/quatd.socket
+        DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
+install(FILES quatd.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/quatd)

@@ -1,0 +1,191 @@
+// SPDX-License-Identifier: MIT
+// A unit on the wire starts with '{' (a JSON line) or with the frame magic 'Q' (a binary frame
+// whose size follows from its format byte), so the two can be told apart without any state.
+#include "quatd/client/connection.hpp"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+#include <system_error>
+
+#include <fmt/format.h>
+
+#include "quatd/client/binary_frame.hpp"
+
+namespace quatd::client {
+namespace {
+
+std::system_error sys_error(const std::string& what) {
+  return {errno, std::generic_category(), what};
+}
+
+std::int64_t now_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000 + ts.tv_nsec / 1'000'000;
+}
+
+}  // namespace
+
+Connection Connection::connect_unix(const std::string& path) {
+  sockaddr_un addr{};
+  if (path.size() >= sizeof(addr.sun_path))
+    throw std::invalid_argument(fmt::format("socket path too long: {}", path));
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) throw sys_error("socket");
+  addr.sun_family = AF_UNIX;
+  std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+    const auto e = sys_error(fmt::format("connecting to {}", path));
+    ::close(fd);
+    throw e;
+  }
+  return Connection(fd);
+}
+
+Connection Connection::connect_tcp(const std::string& host_port) {
+  const auto colon = host_port.rfind(':');
+  if (colon == std::string::npos)
+    throw std::invalid_argument(fmt::format("'{}': expected HOST:PORT", host_port));
+  const std::string host = host_port.substr(0, colon);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  int port = 0;
+  try {
+    port = std::stoi(host_port.substr(colon + 1));
+  } catch (const std::exception&) {
+    port = -1;
+  }
+  if (port <= 0 || port > 65535 || ::inet_pton(AF_INET, host.c_str(), &addr.sin_addr) != 1)
+    throw std::invalid_argument(fmt::format("'{}': expected IPv4 HOST:PORT", host_port));
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) throw sys_error("socket");
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+    const auto e = sys_error(fmt::format("connecting to {}", host_port));
+    ::close(fd);
+    throw e;
+  }
+  return Connection(fd);
+}
+
+Connection::Connection(Connection&& o) noexcept
+    : fd_(o.fd_), buf_(std::move(o.buf_)), pos_(o.pos_), received_(o.received_), closed_(o.closed_) {
+  o.fd_ = -1;
+}
+
+Connection& Connection::operator=(Connection&& o) noexcept {
+  if (this != &o) {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = o.fd_;
+    o.fd_ = -1;
+    buf_ = std::move(o.buf_);
+    pos_ = o.pos_;
+    received_ = o.received_;
+    closed_ = o.closed_;
+  }
+  return *this;
+}
+
+Connection::~Connection() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void Connection::send_raw(std::string_view bytes) {
+  while (!bytes.empty()) {
+    const ssize_t n = ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw sys_error("sending to quatd");
+    }
+    bytes.remove_prefix(static_cast<std::size_t>(n));
+  }
+}
+
+void Connection::send_line(std::string_view line) {
+  std::string s(line);
+  s += '\n';
+  send_raw(s);
+}
+
+bool Connection::extract(Message& out) {
+  if (pos_ > 65536) {
+    buf_.erase(0, pos_);
+    pos_ = 0;
+  }
+  const std::size_t avail = buf_.size() - pos_;
+  if (avail == 0) return false;
+  if (buf_[pos_] == static_cast<char>(kFrameMagic[0])) {
+    if (avail < kFrameHeaderSize) return false;
+    const std::size_t size = frame_size(static_cast<std::uint8_t>(buf_[pos_ + 5]));
+    if (size == 0) {
+      // Not a frame we know: hand the rest over as a line so the caller sees the garbage.
+      out = {Message::Kind::kLine, buf_.substr(pos_)};
+      pos_ = buf_.size();
+      return true;
+    }
+    if (avail < size) return false;
+    out = {Message::Kind::kFrame, buf_.substr(pos_, size)};
+    pos_ += size;
+    return true;
+  }
+  const auto nl = buf_.find('\n', pos_);
+  if (nl == std::string::npos) return false;
+  out = {Message::Kind::kLine, buf_.substr(pos_, nl - pos_)};
+  pos_ = nl + 1;
+  return true;
+}
+
+Message Connection::read(int timeout_ms) {
+  const std::int64_t deadline = now_ms() + timeout_ms;
+  Message m;
+  for (;;) {
+    if (extract(m)) return m;
+    if (closed_) return {Message::Kind::kClosed, {}};
+    const std::int64_t left = deadline - now_ms();
+    if (left <= 0) return {Message::Kind::kTimeout, {}};
+    pollfd p{fd_, POLLIN, 0};
+    const int r = ::poll(&p, 1, static_cast<int>(left));
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      throw sys_error("waiting for quatd");
+    }
+    if (r == 0) continue;
+    char chunk[65536];
+    const ssize_t n = ::recv(fd_, chunk, sizeof(chunk), 0);
+    if (n < 0) {
+      if (errno == EINTR || errno == EAGAIN) continue;
+      if (errno == ECONNRESET) {
+        closed_ = true;
+        continue;
+      }
+      throw sys_error("reading from quatd");
+    }
+    if (n == 0) {
+      closed_ = true;
+      continue;
+    }
+    received_ += static_cast<std::uint64_t>(n);
+    buf_.append(chunk, static_cast<std::size_t>(n));
+  }
+}
+
+Message Connection::read_line(int timeout_ms) {
+  const std::int64_t deadline = now_ms() + timeout_ms;
+  for (;;) {
+    const auto left = static_cast<int>(std::max<std::int64_t>(0, deadline - now_ms()));
+    Message m = read(left);
+    if (m.kind != Message::Kind::kFrame) return m;
+  }
+}
+
+}  // namespace quatd::client

@@ -1,0 +1,33 @@
+// SPDX-License-Identifier: MIT
+// The daemon's command line (CLI11): `quatd --source URI [--config FILE] [--socket PATH]
+// [--listen HOST:PORT] …`. Flags override the config file's keys, also after a SIGHUP reload.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "quatd/daemon/config.hpp"
+
+namespace quatd::daemon {
+
+/// What was given on the command line; unset options leave the config file's value.
+struct CommandLine {
+  std::string config_path;  ///< --config FILE; "" = defaults only
+  std::optional<std::string> source, socket, socket_mode, socket_group, listen, frame,
+      state_file, bias_policy, log_level, log_target;
+  std::optional<std::size_t> max_clients, queue_bytes, queue_records;
+  std::optional<unsigned> wait_clients;
+  std::optional<double> drain_timeout_s;
+  bool allow_root = false;
+
+  /// Registers every flag on `app`.
+  void add_to(CLI::App& app);
+  /// Writes the given flags into `config`; throws ConfigError naming the flag.
+  void apply(Config& config) const;
+  /// The config file (if any), then the flags, then validate(): the daemon's configuration.
+  [[nodiscard]] Config build() const;
+};
+
+}  // namespace quatd::daemon

@@ -1,0 +1,96 @@
+// SPDX-License-Identifier: MIT
+// Config: every option of the daemon (docs/configuration.md lists each key with its type,
+// default and meaning). Read from a TOML file, then overridden by command-line flags.
+#pragma once
+
+#include <sys/types.h>
+
+#include <cstddef>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "quatd/daemon/calibration.hpp"
+#include "quatd/daemon/control_policy.hpp"
+#include "quatd/daemon/frames.hpp"
+#include "quatd/daemon/output_queue.hpp"
+#include "quatd/fusion/filter.hpp"
+
+namespace quatd::daemon {
+
+/// A bad configuration value; the message starts with the key, e.g.
+/// "socket.mode: '0999' is not an octal file mode". Exit status 2.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// What to do with the gyro bias saved by the previous run ([state] bias_policy).
+enum class BiasPolicy {
+  kTrust,    ///< start from the saved bias (default)
+  kRelearn,  ///< ignore it and learn again; the new estimate is still saved at stop
+};
+
+struct Config {
+  // [source]
+  std::string source_uri;  ///< source.uri / --source; required
+
+  // [socket]
+  std::string socket_path = "/run/quatd/quatd.sock";  ///< socket.path / --socket
+  mode_t socket_mode = 0660;                           ///< socket.mode / --socket-mode
+  std::string socket_group;   ///< socket.group / --socket-group; "" keeps the daemon's group
+  std::string listen;         ///< socket.listen / --listen, IPv4 "HOST:PORT"; "" = no TCP
+  std::size_t max_clients = 64;  ///< socket.max_clients / --max-clients
+
+  // [output]
+  QueueLimits queue;                       ///< output.queue_bytes, output.queue_records
+  EarthFrame default_frame = EarthFrame::kEnu;  ///< output.frame / --frame
+  double stale_after_s = 0.5;  ///< output.stale_after_s: no sample for this long → `stale`
+
+  // [filter]
+  fusion::Params filter;  ///< filter.tau_acc_s, tau_mag_s, use_mag, max_gap_s, init_duration_s
+
+  // [calibration]
+  Calibration calibration;
+
+  // [control]
+  ControlPolicy control;
+
+  // [state]
+  std::string state_file;  ///< state.file / --state-file; "" = do not persist the gyro bias
+  BiasPolicy bias_policy = BiasPolicy::kTrust;  ///< state.bias_policy
+
+  // [daemon]
+  bool allow_root = false;        ///< daemon.allow_root / --allow-root
+  unsigned wait_clients = 0;      ///< daemon.wait_clients / --wait-clients
+  double drain_timeout_s = 5.0;   ///< daemon.drain_timeout_s / --drain-timeout
+  std::string log_level = "info"; ///< daemon.log_level / --log-level
+  std::string log_target = "auto";  ///< daemon.log_target / --log-target: auto|stderr|journal
+};
+
+/// Parses TOML text; `origin` names it in messages. Unknown tables and keys are errors (a
+/// typo must not be ignored). Does not require source.uri (a flag may give it).
+Config parse_config(std::string_view toml_text, std::string_view origin);
+/// Reads and parses a file; a missing or unreadable file is a ConfigError too.
+Config load_config_file(const std::string& path);
+/// Checks cross-key rules (source.uri present, queue limits not both 0, …).
+void validate(const Config& config);
+
+/// Parses "HOST:PORT" (IPv4 dotted quad, port 1–65535); throws ConfigError naming `key`.
+struct HostPort {
+  std::string host;
+  unsigned short port = 0;
+};
+HostPort parse_host_port(const std::string& text, std::string_view key);
+
+std::string_view to_string(BiasPolicy p) noexcept;
+/// "0660" → 0660; throws ConfigError naming `key` for anything else.
+mode_t parse_octal_mode(const std::string& text, std::string_view key);
+/// "trust" / "relearn"; throws ConfigError naming `key`.
+BiasPolicy parse_bias_policy(const std::string& text, std::string_view key);
+/// "ENU" / "NED" / "NWU"; throws ConfigError naming `key`.
+EarthFrame parse_frame_option(const std::string& text, std::string_view key);
+
+}  // namespace quatd::daemon

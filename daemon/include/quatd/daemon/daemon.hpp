@@ -1,0 +1,110 @@
+// SPDX-License-Identifier: MIT
+// Daemon: one epoll loop that owns the source, the pipeline and the publisher. The source is
+// stepped when its fd is readable or its deadline (a timerfd) has come; signals arrive through
+// a signalfd; a housekeeping timer measures the input rate, detects a quiet source (stale),
+// pings the watchdog while samples flow and drives the drain at exit.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include <spdlog/logger.h>
+
+#include "quatd/daemon/config.hpp"
+#include "quatd/daemon/event_loop.hpp"
+#include "quatd/daemon/notifier.hpp"
+#include "quatd/daemon/pipeline.hpp"
+#include "quatd/daemon/publisher.hpp"
+#include "quatd/drivers/clock.hpp"
+#include "quatd/drivers/source.hpp"
+
+namespace quatd::daemon {
+
+struct DaemonParts {
+  Config config;
+  std::unique_ptr<drivers::Source> source;
+  /// Makes the source again when it is started late (--wait-clients), so that its pacing
+  /// starts when the clients are there; empty: keep `source`.
+  std::function<std::unique_ptr<drivers::Source>()> remake_source;
+  const drivers::Clock* clock = nullptr;  ///< CLOCK_MONOTONIC time line (timerfds use it too)
+  Notifier* notifier = nullptr;
+  ActivatedSockets sockets;  ///< from systemd; empty when the daemon makes its own
+  std::shared_ptr<spdlog::logger> log;
+  std::shared_ptr<spdlog::logger> publisher_log;
+  /// Builds the configuration afresh for SIGHUP (throws ConfigError); empty: no reload.
+  std::function<Config()> reload;
+  std::string release = "0.0.0";
+  /// Handle SIGTERM, SIGINT, SIGHUP through a signalfd (the caller has blocked them).
+  bool handle_signals = true;
+};
+
+class Daemon final : public PublisherHost {
+ public:
+  /// Opens the listening sockets; throws RuntimeError (socket in use, bind failure).
+  explicit Daemon(DaemonParts parts);
+  ~Daemon() override;
+
+  /// Runs until the source has ended and clients are drained, or a stop is requested.
+  /// Returns the exit status (0); throws RuntimeError for a failure that stops the daemon.
+  int run();
+  /// Asks run() to drain and return, as SIGTERM does; safe from any thread.
+  void request_stop() noexcept;
+  /// Re-reads the configuration, as SIGHUP does (loop thread only).
+  void reload();
+
+  // PublisherHost
+  [[nodiscard]] nlohmann::json status() const override;
+  [[nodiscard]] const std::optional<Snapshot>& current() const override {
+    return pipeline_.last();
+  }
+  [[nodiscard]] bool stale() const override;
+  std::optional<std::string> control(const Command& command) override;
+  void on_watch() override;
+
+ private:
+  void open_listeners();
+  void start_source();
+  void step_source();
+  void arm_source_timer(std::int64_t at_ns);
+  void update_source_fd();
+  void housekeeping();
+  void begin_drain(std::string_view why);
+  void on_signal();
+  void save_bias();
+  [[nodiscard]] double input_rate_hz() const;
+
+  DaemonParts parts_;
+  Config& config_;
+  std::shared_ptr<spdlog::logger> log_;
+  EventLoop loop_;
+  Pipeline pipeline_;
+  std::unique_ptr<Publisher> publisher_;
+  Fd source_timer_;
+  Fd housekeeping_timer_;
+  Fd signal_fd_;
+  Fd stop_event_;
+  int source_fd_ = -1;
+  std::string own_socket_path_;  // removed at exit when this daemon created it
+
+  std::int64_t started_ns_ = 0;
+  bool source_started_ = false;
+  bool source_ended_ = false;
+  bool draining_ = false;
+  bool done_ = false;
+  bool ready_sent_ = false;
+  bool was_stale_ = false;
+  std::int64_t drain_deadline_ns_ = 0;
+  std::int64_t last_sample_ns_ = 0;  // host time of the last sample
+  std::int64_t last_watchdog_ns_ = 0;
+  std::int64_t last_status_ns_ = 0;
+  std::uint64_t watch_commands_ = 0;
+  std::deque<std::pair<std::int64_t, std::uint64_t>> rate_window_;  // (host ns, samples)
+  std::vector<drivers::Sample> batch_;
+};
+
+}  // namespace quatd::daemon

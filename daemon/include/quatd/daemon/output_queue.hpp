@@ -1,0 +1,54 @@
+// SPDX-License-Identifier: MIT
+// OutputQueue: a client's bounded queue of encoded records. When a push goes over a limit,
+// the OLDEST stream records are dropped (never the newest, never a record already partly
+// sent, never a reply to a command) and counted.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <string>
+
+namespace quatd::daemon {
+
+struct QueueLimits {
+  std::size_t max_bytes = 1u << 20;  ///< bytes queued, default 1 MiB; 0: no byte limit
+  std::size_t max_records = 4096;    ///< records queued, default 4096; 0: no record limit
+};
+
+class OutputQueue {
+ public:
+  explicit OutputQueue(QueueLimits limits = {}) : limits_(limits) {}
+
+  /// Queues `record`. Stream records (`droppable`) may later be dropped to make room; replies
+  /// to commands are never dropped.
+  void push(std::string record, bool droppable);
+
+  [[nodiscard]] bool empty() const noexcept { return items_.empty(); }
+  [[nodiscard]] std::size_t bytes() const noexcept { return bytes_; }
+  [[nodiscard]] std::size_t records() const noexcept { return items_.size(); }
+  /// Stream records dropped since construction.
+  [[nodiscard]] std::uint64_t dropped() const noexcept { return dropped_; }
+
+  /// Sends as much as the socket takes now (non-blocking). Returns false when the peer is
+  /// gone (EPIPE, ECONNRESET, …); true otherwise, also when the socket is full.
+  bool write_to(int fd);
+
+  void set_limits(QueueLimits limits) noexcept { limits_ = limits; }
+  [[nodiscard]] const QueueLimits& limits() const noexcept { return limits_; }
+
+ private:
+  struct Item {
+    std::string data;
+    bool droppable;
+  };
+  bool over_limit() const noexcept;
+
+  QueueLimits limits_;
+  std::deque<Item> items_;
+  std::size_t front_sent_ = 0;  // bytes of items_.front() already written
+  std::size_t bytes_ = 0;       // unsent bytes
+  std::uint64_t dropped_ = 0;
+};
+
+}  // namespace quatd::daemon

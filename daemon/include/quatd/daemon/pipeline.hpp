@@ -1,0 +1,50 @@
+// SPDX-License-Identifier: MIT
+// Pipeline: one sample in, one Snapshot out — calibration, then fusion, then the tare
+// rotation. No I/O; the daemon's loop owns the source and the publisher around it.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "quatd/daemon/calibration.hpp"
+#include "quatd/daemon/snapshot.hpp"
+#include "quatd/fusion/filter.hpp"
+
+namespace quatd::daemon {
+
+class Pipeline {
+ public:
+  Pipeline(const Calibration& calibration, const fusion::Params& params);
+
+  /// Calibrates and fuses `raw`; the result stays available as last().
+  const Snapshot& process(const drivers::Sample& raw) noexcept;
+  [[nodiscard]] const std::optional<Snapshot>& last() const noexcept { return last_; }
+  [[nodiscard]] std::uint64_t samples() const noexcept { return next_seq_; }
+
+  [[nodiscard]] const fusion::Filter& filter() const noexcept { return filter_; }
+  [[nodiscard]] fusion::Vec3 gyro_bias() const noexcept { return filter_.state().gyro_bias; }
+  void set_gyro_bias(const fusion::Vec3& b) noexcept { filter_.set_gyro_bias(b); }
+
+  /// SIGHUP: new parameters and calibration, the filter state kept.
+  void reconfigure(const Calibration& calibration, const fusion::Params& params) noexcept;
+
+  /// Control commands (docs/protocol.md).
+  void reset() noexcept { filter_.reset(); }
+  /// Heading of the fused (untared) orientation, degrees counter-clockwise from east (ENU).
+  void set_heading_deg(double deg) noexcept;
+  /// Makes the current orientation the identity: a body-side rotation applied from now on.
+  void tare() noexcept;
+
+ private:
+  Calibration calibration_;
+  fusion::Filter filter_;
+  fusion::Quaternion tare_;
+  std::uint64_t next_seq_ = 0;
+  std::optional<Snapshot> last_;
+};
+
+/// The record flags that describe the filter after a sample (client::FrameFlag bits).
+std::uint16_t flags_from(const fusion::Diagnostics& d, bool rejected, bool had_mag,
+                         bool use_mag) noexcept;
+
+}  // namespace quatd::daemon

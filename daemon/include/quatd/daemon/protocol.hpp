@@ -1,0 +1,81 @@
+// SPDX-License-Identifier: MIT
+// Socket protocol v1 (DESIGN.md §4, docs/protocol.md): command parsing and record encoding.
+// Pure functions: no sockets, no clocks, so every byte can be tested.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <variant>
+
+#include <tl/expected.hpp>
+
+#include "quatd/daemon/frames.hpp"
+#include "quatd/daemon/snapshot.hpp"
+
+namespace quatd::daemon {
+
+inline constexpr int kProtocolVersion = 1;
+/// A command line longer than this (without its '\n') closes the connection.
+inline constexpr std::size_t kMaxLineBytes = 4096;
+
+enum class Format { kQuaternion, kMatrix, kEuler, kRaw };
+enum class Encoding { kJson, kBinary };
+std::string_view to_string(Format f) noexcept;
+std::string_view to_string(Encoding e) noexcept;
+
+/// What a watching client receives. Defaults: quaternion, json, every sample, ENU.
+struct StreamSettings {
+  Format format = Format::kQuaternion;
+  Encoding encoding = Encoding::kJson;
+  double rate_hz = 0.0;  ///< at most this many records per second of sample time; 0: every one
+  EarthFrame frame = EarthFrame::kEnu;
+  friend bool operator==(const StreamSettings&, const StreamSettings&) = default;
+};
+
+/// `watch`: enable=false stops the stream; absent fields take StreamSettings' defaults
+/// (`frame`: the configured default frame).
+struct WatchCommand {
+  bool enable = true;
+  std::optional<Format> format;
+  std::optional<Encoding> encoding;
+  std::optional<double> rate_hz;
+  std::optional<EarthFrame> frame;
+};
+struct PollCommand {};
+struct StatusCommand {};
+struct ResetCommand {};
+struct SetHeadingCommand {
+  double deg = 0.0;  ///< new yaw, degrees, ENU (counter-clockwise from east)
+};
+struct TareCommand {};
+
+using Command = std::variant<WatchCommand, PollCommand, StatusCommand, ResetCommand,
+                             SetHeadingCommand, TareCommand>;
+
+/// Parses one line (without '\n'). The error message names what was wrong, e.g.
+/// "watch: unknown format 'quat' (expected quaternion, matrix, euler or raw)".
+tl::expected<Command, std::string> parse_command(std::string_view line);
+
+/// "watch", "poll", … as in the `cmd` field.
+std::string_view command_name(const Command& c) noexcept;
+/// True for commands that change the filter (refused unless allowed, docs/protocol.md).
+bool is_control(const Command& c) noexcept;
+
+/// `{"class":"VERSION","release":"X.Y.Z","proto":1}\n`.
+std::string version_line(std::string_view release);
+/// `{"class":"ERROR","message":"..."}\n`.
+std::string error_line(std::string_view message);
+/// `{"class":"WATCH","enable":true,"format":...,"encoding":...,"rate":...,"frame":...}\n`.
+std::string watch_line(bool enable, const StreamSettings& s);
+
+/// One record of `snap` as the client asked for it: a JSON line ending in '\n', or a binary
+/// frame (docs/protocol.md). `extra_flags` are OR-ed in (kFlagStale).
+std::string encode_record(const Snapshot& snap, Format format, Encoding encoding,
+                          EarthFrame frame, std::uint16_t extra_flags = 0);
+
+/// The names of the set flag bits, in bit order ("initializing", "rest", …).
+std::string flags_json(std::uint16_t flags);
+
+}  // namespace quatd::daemon

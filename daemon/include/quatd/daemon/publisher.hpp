@@ -1,0 +1,119 @@
+// SPDX-License-Identifier: MIT
+// Publisher: the listening sockets and every connected client of socket protocol v1. All
+// sockets are non-blocking; each client has its own bounded OutputQueue, written when the
+// socket accepts data (EPOLLOUT only while the queue is non-empty), so a slow client costs the
+// fusion loop one queue push per record and never a wait.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+#include <spdlog/logger.h>
+
+#include "quatd/daemon/control_policy.hpp"
+#include "quatd/daemon/decimator.hpp"
+#include "quatd/daemon/event_loop.hpp"
+#include "quatd/daemon/output_queue.hpp"
+#include "quatd/daemon/protocol.hpp"
+
+namespace quatd::daemon {
+
+/// What the publisher needs from the rest of the daemon to answer commands.
+class PublisherHost {
+ public:
+  virtual ~PublisherHost() = default;
+  /// The STATUS record's daemon-wide fields (the publisher adds the per-client ones).
+  [[nodiscard]] virtual nlohmann::json status() const = 0;
+  /// The latest snapshot, for `poll`; nullopt before the first sample.
+  [[nodiscard]] virtual const std::optional<Snapshot>& current() const = 0;
+  /// True when no sample has arrived for longer than output.stale_after_s.
+  [[nodiscard]] virtual bool stale() const = 0;
+  /// Carries out an allowed control command; returns an error message when it cannot.
+  virtual std::optional<std::string> control(const Command& command) = 0;
+  /// A client sent an enabled watch command (for --wait-clients).
+  virtual void on_watch() = 0;
+};
+
+struct PublisherSettings {
+  QueueLimits queue;                            ///< per-client queue limits
+  EarthFrame default_frame = EarthFrame::kEnu;  ///< frame of a watch without "frame"
+  std::size_t max_clients = 64;                 ///< further connections get an ERROR and close
+  ControlPolicy control;
+  std::string release = "0.0.0";  ///< VERSION greeting
+};
+
+class Publisher {
+ public:
+  Publisher(EventLoop& loop, PublisherHost& host, PublisherSettings settings,
+            std::shared_ptr<spdlog::logger> log);
+  ~Publisher();
+  Publisher(const Publisher&) = delete;
+  Publisher& operator=(const Publisher&) = delete;
+
+  /// Takes a listening socket (made non-blocking here) and accepts on it.
+  void add_listener(Fd listener, Transport transport);
+
+  /// Sends `snap` to every watching client whose decimator lets it through.
+  void publish(const Snapshot& snap);
+
+  /// SIGHUP: new limits, default frame and control policy; clients keep their streams.
+  void set_settings(const PublisherSettings& settings);
+
+  [[nodiscard]] std::size_t clients() const noexcept { return clients_.size(); }
+  [[nodiscard]] std::size_t watching() const noexcept;
+  /// True when every client's queue is empty (used to drain before exit).
+  [[nodiscard]] bool flushed() const noexcept;
+  /// Records dropped for clients, summed over all connections since start.
+  [[nodiscard]] std::uint64_t dropped_total() const noexcept;
+  /// Closes every client connection and stops listening.
+  void close_all() noexcept;
+  /// Stops accepting new connections (draining at exit).
+  void stop_listening() noexcept;
+
+ private:
+  struct Client {
+    std::uint64_t id = 0;
+    Fd fd;
+    Transport transport = Transport::kUnix;
+    std::optional<PeerCredentials> peer;
+    std::string inbuf;
+    OutputQueue queue;
+    bool watching = false;
+    StreamSettings settings;
+    Decimator decimator;
+    bool read_closed = false;
+    bool out_armed = false;
+    bool dead = false;  ///< a write found the peer gone
+  };
+  struct Listener {
+    Fd fd;
+    Transport transport;
+  };
+
+  void accept_on(Listener& l);
+  void on_client_event(std::uint64_t id, std::uint32_t events);
+  /// Returns false when the client must be closed.
+  bool read_from(Client& c);
+  void handle_line(Client& c, std::string_view line);
+  void send(Client& c, std::string record, bool droppable);
+  /// Writes what the socket takes and arms/disarms EPOLLOUT; false when the peer is gone.
+  bool flush(Client& c);
+  void close_client(std::uint64_t id, std::string_view why);
+  std::uint32_t events_for(const Client& c) const noexcept;
+
+  EventLoop& loop_;
+  PublisherHost& host_;
+  PublisherSettings settings_;
+  std::shared_ptr<spdlog::logger> log_;
+  std::vector<std::unique_ptr<Listener>> listeners_;
+  std::map<std::uint64_t, std::unique_ptr<Client>> clients_;
+  std::uint64_t next_id_ = 1;
+  std::uint64_t dropped_closed_ = 0;  // dropped counts of clients already gone
+};
+
+}  // namespace quatd::daemon

@@ -1,0 +1,20 @@
+// SPDX-License-Identifier: MIT
+// Snapshot: what the pipeline knows after one sample — the record every client format is
+// encoded from.
+#pragma once
+
+#include <cstdint>
+
+#include "quatd/drivers/sample.hpp"
+#include "quatd/fusion/quaternion.hpp"
+
+namespace quatd::daemon {
+
+struct Snapshot {
+  std::uint64_t seq = 0;      ///< 0 for the first sample since the daemon started, then +1
+  drivers::Sample raw;        ///< the sample as the source delivered it (before calibration)
+  fusion::Quaternion q;       ///< body → ENU after calibration, fusion and tare
+  std::uint16_t flags = 0;    ///< client::FrameFlag bits (kFlagStale is added at send time)
+};
+
+}  // namespace quatd::daemon

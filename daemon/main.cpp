@@ -1,0 +1,108 @@
+// SPDX-License-Identifier: MIT
+// quatd: the composition root. Reads the command line and the configuration, fills the table
+// of source kinds, builds the daemon and runs it. Exit status: 0 success, 2 bad usage or bad
+// configuration, 1 runtime failure (DESIGN.md §3).
+#include <signal.h>
+#include <unistd.h>
+
+#include <exception>
+#include <system_error>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "quatd/daemon/command_line.hpp"
+#include "quatd/daemon/daemon.hpp"
+#include "quatd/daemon/listeners.hpp"
+#include "quatd/daemon/logging.hpp"
+#include "quatd/daemon/notifier.hpp"
+#include "quatd/daemon/source_factory.hpp"
+#include "quatd/drivers/clock.hpp"
+#include "quatd/recording/format_error.hpp"
+
+namespace {
+
+quatd::daemon::SourceFactory make_source_factory() {
+  quatd::daemon::SourceFactory f;
+  // One line per kind of source.
+  return f;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace quatd;
+  CLI::App app{"quatd: IMU samples in, orientation out (socket protocol v1)"};
+  app.set_version_flag("--version", QUATD_VERSION);
+  daemon::CommandLine cli;
+  cli.add_to(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+
+  // Signals are taken through the daemon's signalfd; blocked before any thread could exist.
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
+  sigprocmask(SIG_BLOCK, &set, nullptr);
+  ::signal(SIGPIPE, SIG_IGN);
+
+  daemon::Config config;
+  try {
+    config = cli.build();
+  } catch (const daemon::ConfigError& e) {
+    fmt::print(stderr, "quatd: {}\n", e.what());
+    return 2;
+  }
+  if (::geteuid() == 0 && !config.allow_root) {
+    fmt::print(stderr,
+               "quatd: daemon.allow_root: refusing to run as root (use a dedicated user, or set "
+               "daemon.allow_root = true / --allow-root)\n");
+    return 2;
+  }
+  auto sink = daemon::make_log_sink(config.log_target);
+  auto log = daemon::make_logger("daemon", sink, config.log_level);
+  auto publisher_log = daemon::make_logger("daemon.publisher", sink, config.log_level);
+
+  const drivers::MonotonicClock clock;
+  const daemon::SourceFactory factory = make_source_factory();
+  daemon::DaemonParts parts;
+  try {
+    const auto uri = drivers::SourceUri::parse(config.source_uri);
+    parts.source = factory.make(uri, clock);
+    parts.remake_source = [&factory, uri, &clock] { return factory.make(uri, clock); };
+  } catch (const drivers::UriError& e) {
+    fmt::print(stderr, "quatd: source.uri: {}\n", e.what());
+    return 2;
+  } catch (const recording::FormatError& e) {
+    fmt::print(stderr, "quatd: source.uri: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "quatd: opening the source: {}\n", e.what());
+    return 1;
+  }
+
+  daemon::SystemdNotifier notifier;
+  parts.config = config;
+  parts.clock = &clock;
+  parts.notifier = &notifier;
+  parts.sockets = daemon::activated_sockets();
+  parts.log = log;
+  parts.publisher_log = publisher_log;
+  parts.release = QUATD_VERSION;
+  if (!cli.config_path.empty()) parts.reload = [&cli] { return cli.build(); };
+  try {
+    daemon::Daemon d(std::move(parts));
+    return d.run();
+  } catch (const std::exception& e) {
+    log->critical("{}", e.what());
+    if (config.log_target == "auto" && !std::getenv("JOURNAL_STREAM")) return 1;
+    fmt::print(stderr, "quatd: {}\n", e.what());
+    return 1;
+  }
+}

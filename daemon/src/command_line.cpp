@@ -1,0 +1,61 @@
+// SPDX-License-Identifier: MIT
+#include "quatd/daemon/command_line.hpp"
+
+namespace quatd::daemon {
+
+void CommandLine::add_to(CLI::App& app) {
+  app.add_option("--source", source, "source URI: replay:PATH?speed=1, serial:, i2c:, sim:");
+  app.add_option("-c,--config", config_path, "TOML configuration file");
+  app.add_option("--socket", socket, "Unix socket path (default /run/quatd/quatd.sock)");
+  app.add_option("--socket-mode", socket_mode, "Unix socket file mode, octal (default 0660)");
+  app.add_option("--socket-group", socket_group, "group owning the Unix socket");
+  app.add_option("--listen", listen, "also listen on TCP IPv4 HOST:PORT (default off)");
+  app.add_option("--max-clients", max_clients, "connections accepted at once (default 64)");
+  app.add_option("--frame", frame, "default output earth frame: ENU, NED or NWU");
+  app.add_option("--queue-bytes", queue_bytes, "per-client output queue limit in bytes");
+  app.add_option("--queue-records", queue_records, "per-client output queue limit in records");
+  app.add_option("--state-file", state_file, "file that keeps the gyro bias across restarts");
+  app.add_option("--bias-policy", bias_policy, "saved gyro bias: trust or relearn");
+  app.add_option("--wait-clients", wait_clients,
+                 "start the source only once N clients have sent a watch command");
+  app.add_option("--drain-timeout", drain_timeout_s,
+                 "seconds to wait for client queues to flush before exiting (default 5)");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
+  app.add_option("--log-target", log_target, "auto, stderr or journal");
+  app.add_flag("--allow-root", allow_root, "run even as root (not recommended)");
+}
+
+void CommandLine::apply(Config& c) const {
+  if (source) c.source_uri = *source;
+  if (socket) c.socket_path = *socket;
+  if (socket_mode) c.socket_mode = parse_octal_mode(*socket_mode, "--socket-mode");
+  if (socket_group) c.socket_group = *socket_group;
+  if (listen) c.listen = *listen;
+  if (max_clients) {
+    if (*max_clients == 0) throw ConfigError("--max-clients: must be at least 1");
+    c.max_clients = *max_clients;
+  }
+  if (frame) c.default_frame = parse_frame_option(*frame, "--frame");
+  if (queue_bytes) c.queue.max_bytes = *queue_bytes;
+  if (queue_records) c.queue.max_records = *queue_records;
+  if (state_file) c.state_file = *state_file;
+  if (bias_policy) c.bias_policy = parse_bias_policy(*bias_policy, "--bias-policy");
+  if (wait_clients) c.wait_clients = *wait_clients;
+  if (drain_timeout_s) {
+    if (!(*drain_timeout_s >= 0.0 && *drain_timeout_s <= 3600.0))
+      throw ConfigError("--drain-timeout: must be in [0, 3600] s");
+    c.drain_timeout_s = *drain_timeout_s;
+  }
+  if (log_level) c.log_level = *log_level;
+  if (log_target) c.log_target = *log_target;
+  if (allow_root) c.allow_root = true;
+}
+
+Config CommandLine::build() const {
+  Config c = config_path.empty() ? Config{} : load_config_file(config_path);
+  apply(c);
+  validate(c);
+  return c;
+}
+
+}  // namespace quatd::daemon

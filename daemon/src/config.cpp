@@ -1,0 +1,294 @@
+// SPDX-License-Identifier: MIT
+// Each key is read by a typed getter that knows the key's full dotted name, so every message
+// can start with it; tables are checked against their known keys after reading.
+#include "quatd/daemon/config.hpp"
+
+#include <arpa/inet.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+namespace quatd::daemon {
+namespace {
+
+[[noreturn]] void fail(std::string_view key, const std::string& what) {
+  throw ConfigError(fmt::format("{}: {}", key, what));
+}
+
+class Section {
+ public:
+  Section(const toml::table* table, std::string name) : table_(table), name_(std::move(name)) {}
+
+  [[nodiscard]] std::string key(std::string_view k) const { return fmt::format("{}.{}", name_, k); }
+  [[nodiscard]] const toml::node* node(std::string_view k) {
+    seen_.insert(std::string(k));
+    return table_ ? table_->get(k) : nullptr;
+  }
+
+  void get(std::string_view k, std::string& out) {
+    if (const auto* n = node(k)) {
+      if (!n->is_string()) fail(key(k), "expected a string");
+      out = *n->value<std::string>();
+    }
+  }
+  void get(std::string_view k, bool& out) {
+    if (const auto* n = node(k)) {
+      if (!n->is_boolean()) fail(key(k), "expected true or false");
+      out = *n->value<bool>();
+    }
+  }
+  static double number(const toml::node& n, const std::string& key_name) {
+    if (n.is_integer()) return static_cast<double>(*n.value<std::int64_t>());
+    if (n.is_floating_point()) return *n.value<double>();
+    fail(key_name, "expected a number");
+  }
+  void get(std::string_view k, double& out, double min, double max) {
+    if (const auto* n = node(k)) {
+      const double v = number(*n, key(k));
+      if (!std::isfinite(v) || v < min || v > max)
+        fail(key(k), fmt::format("{} is out of range [{}, {}]", v, min, max));
+      out = v;
+    }
+  }
+  template <class Int>
+  void get_int(std::string_view k, Int& out, std::int64_t min, std::int64_t max) {
+    if (const auto* n = node(k)) {
+      if (!n->is_integer()) fail(key(k), "expected an integer");
+      const std::int64_t v = *n->value<std::int64_t>();
+      if (v < min || v > max) fail(key(k), fmt::format("{} is out of range [{}, {}]", v, min, max));
+      out = static_cast<Int>(v);
+    }
+  }
+  std::optional<std::vector<double>> numbers(std::string_view k, std::size_t count) {
+    const auto* n = node(k);
+    if (!n) return std::nullopt;
+    const auto* arr = n->as_array();
+    if (!arr || arr->size() != count)
+      fail(key(k), fmt::format("expected an array of {} numbers", count));
+    std::vector<double> v;
+    for (const auto& e : *arr) {
+      const double x = number(e, key(k));
+      if (!std::isfinite(x)) fail(key(k), "values must be finite");
+      v.push_back(x);
+    }
+    return v;
+  }
+  void get(std::string_view k, fusion::Vec3& out) {
+    if (auto v = numbers(k, 3)) out = {(*v)[0], (*v)[1], (*v)[2]};
+  }
+  void get(std::string_view k, fusion::Mat3& out) {
+    if (auto v = numbers(k, 9)) {
+      fusion::Mat3 m;
+      for (int i = 0; i < 9; ++i)
+        m.m[i / 3][i % 3] = (*v)[static_cast<std::size_t>(i)];
+      if (std::abs(fusion::determinant(m)) < 1e-9) fail(key(k), "matrix is singular");
+      out = m;
+    }
+  }
+  template <class Id>
+  void get_ids(std::string_view k, std::vector<Id>& out) {
+    const auto* n = node(k);
+    if (!n) return;
+    const auto* arr = n->as_array();
+    if (!arr) fail(key(k), "expected an array of integers");
+    out.clear();
+    for (const auto& e : *arr) {
+      if (!e.is_integer() || *e.value<std::int64_t>() < 0 ||
+          *e.value<std::int64_t>() > std::numeric_limits<std::uint32_t>::max())
+        fail(key(k), "expected an array of non-negative integers");
+      out.push_back(static_cast<Id>(*e.value<std::int64_t>()));
+    }
+  }
+  void check_unknown() const {
+    if (!table_) return;
+    for (const auto& [k, v] : *table_) {
+      if (!seen_.count(std::string(k.str()))) fail(key(k.str()), "unknown key");
+    }
+  }
+
+ private:
+  const toml::table* table_;
+  std::string name_;
+  std::set<std::string> seen_;
+};
+
+mode_t parse_mode(const toml::node& n, const std::string& key) {
+  if (n.is_integer()) {
+    const auto v = *n.value<std::int64_t>();
+    if (v < 0 || v > 07777) fail(key, fmt::format("{:o} is not a file mode", v));
+    return static_cast<mode_t>(v);
+  }
+  if (!n.is_string()) fail(key, "expected an octal string such as \"0660\"");
+  return parse_octal_mode(*n.value<std::string>(), key);
+}
+
+}  // namespace
+
+std::string_view to_string(BiasPolicy p) noexcept {
+  return p == BiasPolicy::kRelearn ? "relearn" : "trust";
+}
+
+mode_t parse_octal_mode(const std::string& s, std::string_view key) {
+  if (s.empty() || s.size() > 5 || s.find_first_not_of("01234567") != std::string::npos)
+    fail(key, fmt::format("'{}' is not an octal file mode", s));
+  const auto v = std::stoul(s, nullptr, 8);
+  if (v > 07777) fail(key, fmt::format("'{}' is not an octal file mode", s));
+  return static_cast<mode_t>(v);
+}
+
+BiasPolicy parse_bias_policy(const std::string& text, std::string_view key) {
+  if (text == "trust") return BiasPolicy::kTrust;
+  if (text == "relearn") return BiasPolicy::kRelearn;
+  fail(key, fmt::format("'{}' is not trust or relearn", text));
+}
+
+EarthFrame parse_frame_option(const std::string& text, std::string_view key) {
+  const auto f = parse_earth_frame(text);
+  if (!f) fail(key, fmt::format("'{}' is not ENU, NED or NWU", text));
+  return *f;
+}
+
+HostPort parse_host_port(const std::string& text, std::string_view key) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos)
+    fail(key, fmt::format("'{}' is not HOST:PORT (e.g. 127.0.0.1:2947)", text));
+  HostPort hp;
+  hp.host = text.substr(0, colon);
+  in_addr addr{};
+  if (::inet_pton(AF_INET, hp.host.c_str(), &addr) != 1)
+    fail(key, fmt::format("'{}' is not an IPv4 address", hp.host));
+  const std::string port = text.substr(colon + 1);
+  if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos)
+    fail(key, fmt::format("'{}' is not a port number", port));
+  const unsigned long p = std::stoul(port);
+  if (p == 0 || p > 65535) fail(key, fmt::format("port {} is out of range [1, 65535]", p));
+  hp.port = static_cast<unsigned short>(p);
+  return hp;
+}
+
+Config parse_config(std::string_view text, std::string_view origin) {
+  toml::table root;
+  try {
+    root = toml::parse(text, origin);
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    throw ConfigError(fmt::format("{}:{}:{}: {}", origin, where.line, where.column,
+                                  e.description()));
+  }
+  static const std::set<std::string> kTables{"source",  "socket",  "output", "filter",
+                                             "calibration", "control", "state",  "daemon"};
+  for (const auto& [k, v] : root) {
+    const std::string name(k.str());
+    if (!kTables.count(name)) fail(name, "unknown table");
+    if (!v.is_table()) fail(name, "expected a table ([" + name + "])");
+  }
+  auto section = [&](const char* name) { return Section(root[name].as_table(), name); };
+
+  Config c;
+  {
+    Section s = section("source");
+    s.get("uri", c.source_uri);
+    s.check_unknown();
+  }
+  {
+    Section s = section("socket");
+    s.get("path", c.socket_path);
+    if (const auto* n = s.node("mode")) c.socket_mode = parse_mode(*n, s.key("mode"));
+    s.get("group", c.socket_group);
+    s.get("listen", c.listen);
+    s.get_int("max_clients", c.max_clients, 1, 100000);
+    s.check_unknown();
+  }
+  {
+    Section s = section("output");
+    s.get_int("queue_bytes", c.queue.max_bytes, 0, std::int64_t{1} << 32);
+    s.get_int("queue_records", c.queue.max_records, 0, 10'000'000);
+    std::string frame;
+    s.get("frame", frame);
+    if (s.node("frame")) c.default_frame = parse_frame_option(frame, "output.frame");
+    s.get("stale_after_s", c.stale_after_s, 0.001, 3600.0);
+    s.check_unknown();
+  }
+  {
+    Section s = section("filter");
+    s.get("tau_acc_s", c.filter.tau_acc_s, 0.001, 1e6);
+    s.get("tau_mag_s", c.filter.tau_mag_s, 0.001, 1e6);
+    s.get("use_mag", c.filter.use_mag);
+    s.get("max_gap_s", c.filter.max_gap_s, 0.0001, 3600.0);
+    s.get("init_duration_s", c.filter.init_duration_s, 0.0, 3600.0);
+    s.check_unknown();
+  }
+  {
+    Section s = section("calibration");
+    if (auto v = s.numbers("mounting", 4)) {
+      const fusion::Quaternion q{(*v)[0], (*v)[1], (*v)[2], (*v)[3]};
+      const double n = fusion::norm(q);
+      if (std::abs(n - 1.0) > 1e-6)
+        fail("calibration.mounting", fmt::format("not a unit quaternion (norm {})", n));
+      c.calibration.mounting = fusion::normalized(q);
+    }
+    s.get("gyro_bias", c.calibration.gyro_bias);
+    s.get("accel_offset", c.calibration.accel_offset);
+    s.get("accel_matrix", c.calibration.accel_matrix);
+    s.get("mag_hard_iron", c.calibration.mag_hard_iron);
+    s.get("mag_soft_iron", c.calibration.mag_soft_iron);
+    s.check_unknown();
+  }
+  {
+    Section s = section("control");
+    s.get("enabled", c.control.enabled);
+    s.get_ids("allow_uids", c.control.uids);
+    s.get_ids("allow_gids", c.control.gids);
+    s.check_unknown();
+  }
+  {
+    Section s = section("state");
+    s.get("file", c.state_file);
+    std::string policy;
+    s.get("bias_policy", policy);
+    if (s.node("bias_policy")) c.bias_policy = parse_bias_policy(policy, "state.bias_policy");
+    s.check_unknown();
+  }
+  {
+    Section s = section("daemon");
+    s.get("allow_root", c.allow_root);
+    s.get_int("wait_clients", c.wait_clients, 0, 100000);
+    s.get("drain_timeout_s", c.drain_timeout_s, 0.0, 3600.0);
+    s.get("log_level", c.log_level);
+    s.get("log_target", c.log_target);
+    s.check_unknown();
+  }
+  return c;
+}
+
+Config load_config_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(fmt::format("config file '{}': cannot be read", path));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path);
+}
+
+void validate(const Config& c) {
+  if (c.source_uri.empty()) fail("source.uri", "no source given (use --source URI or [source] uri)");
+  if (c.socket_path.empty()) fail("socket.path", "must not be empty");
+  if (c.socket_path.size() >= 108)
+    fail("socket.path", fmt::format("'{}' is longer than a Unix socket path may be", c.socket_path));
+  if (!c.listen.empty()) parse_host_port(c.listen, "socket.listen");
+  if (c.queue.max_bytes == 0 && c.queue.max_records == 0)
+    fail("output.queue_bytes", "output.queue_bytes and output.queue_records may not both be 0");
+  static const std::set<std::string> kLevels{"trace", "debug", "info", "warn", "error", "off"};
+  if (!kLevels.count(c.log_level))
+    fail("daemon.log_level", fmt::format("'{}' is not trace, debug, info, warn, error or off",
+                                         c.log_level));
+  if (c.log_target != "auto" && c.log_target != "stderr" && c.log_target != "journal")
+    fail("daemon.log_target", fmt::format("'{}' is not auto, stderr or journal", c.log_target));
+}
+
+}  // namespace quatd::daemon

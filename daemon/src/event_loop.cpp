@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: MIT
+#include "quatd/daemon/event_loop.hpp"
+
+#include <sys/epoll.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <system_error>
+#include <vector>
+
+namespace quatd::daemon {
+
+Fd& Fd::operator=(Fd&& o) noexcept {
+  if (this != &o) {
+    reset();
+    fd_ = o.release();
+  }
+  return *this;
+}
+Fd::~Fd() {
+  reset();
+}
+void Fd::reset() noexcept {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
+EventLoop::EventLoop() : epfd_(::epoll_create1(EPOLL_CLOEXEC)) {
+  if (epfd_ < 0) throw std::system_error(errno, std::generic_category(), "epoll_create1");
+}
+
+EventLoop::~EventLoop() {
+  ::close(epfd_);
+}
+
+void EventLoop::add(int fd, std::uint32_t events, Handler handler) {
+  const std::uint64_t id = next_id_++;
+  epoll_event ev{};
+  ev.events = events;
+  ev.data.u64 = id;
+  if (::epoll_ctl(epfd_, EPOLL_CTL_ADD, fd, &ev) != 0)
+    throw std::system_error(errno, std::generic_category(), "epoll_ctl add");
+  entries_.emplace(id, Entry{fd, std::move(handler)});
+  by_fd_[fd] = id;
+}
+
+void EventLoop::modify(int fd, std::uint32_t events) {
+  const auto it = by_fd_.find(fd);
+  if (it == by_fd_.end()) return;
+  epoll_event ev{};
+  ev.events = events;
+  ev.data.u64 = it->second;
+  if (::epoll_ctl(epfd_, EPOLL_CTL_MOD, fd, &ev) != 0)
+    throw std::system_error(errno, std::generic_category(), "epoll_ctl mod");
+}
+
+void EventLoop::remove(int fd) noexcept {
+  const auto it = by_fd_.find(fd);
+  if (it == by_fd_.end()) return;
+  ::epoll_ctl(epfd_, EPOLL_CTL_DEL, fd, nullptr);
+  entries_.erase(it->second);
+  by_fd_.erase(it);
+}
+
+int EventLoop::run_once(int timeout_ms) {
+  epoll_event events[64];
+  const int n = ::epoll_wait(epfd_, events, 64, timeout_ms);
+  if (n < 0) {
+    if (errno == EINTR) return 0;
+    throw std::system_error(errno, std::generic_category(), "epoll_wait");
+  }
+  for (int i = 0; i < n; ++i) {
+    const auto it = entries_.find(events[i].data.u64);
+    if (it == entries_.end()) continue;  // removed by an earlier handler of this batch
+    // Copy: the handler may remove its own entry.
+    Handler h = it->second.handler;
+    h(events[i].events);
+  }
+  return n;
+}
+
+}  // namespace quatd::daemon

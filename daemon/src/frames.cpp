@@ -1,0 +1,48 @@
+// SPDX-License-Identifier: MIT
+// NED: (N, E, D) = (y, x, −z) of ENU, a half turn about (x + y)/√2.
+// NWU: (N, W, U) = (y, −x, z) of ENU, a quarter turn of −90° about z.
+#include "quatd/daemon/frames.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <numbers>
+#include <string>
+
+namespace quatd::daemon {
+
+std::string_view to_string(EarthFrame f) noexcept {
+  switch (f) {
+    case EarthFrame::kEnu:
+      return "ENU";
+    case EarthFrame::kNed:
+      return "NED";
+    case EarthFrame::kNwu:
+      return "NWU";
+  }
+  return "ENU";
+}
+
+std::optional<EarthFrame> parse_earth_frame(std::string_view s) noexcept {
+  std::string u(s);
+  std::transform(u.begin(), u.end(), u.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  if (u == "ENU") return EarthFrame::kEnu;
+  if (u == "NED") return EarthFrame::kNed;
+  if (u == "NWU") return EarthFrame::kNwu;
+  return std::nullopt;
+}
+
+fusion::Quaternion enu_to(EarthFrame f) noexcept {
+  constexpr double h = std::numbers::sqrt2 / 2.0;
+  switch (f) {
+    case EarthFrame::kEnu:
+      return fusion::Quaternion::identity();
+    case EarthFrame::kNed:
+      return {0.0, h, h, 0.0};
+    case EarthFrame::kNwu:
+      return {h, 0.0, 0.0, -h};
+  }
+  return fusion::Quaternion::identity();
+}
+
+}  // namespace quatd::daemon

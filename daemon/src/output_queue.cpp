@@ -1,0 +1,73 @@
+// SPDX-License-Identifier: MIT
+// Writes gather up to kIov records into one sendmsg() so that a client that has fallen behind
+// catches up in few system calls; MSG_NOSIGNAL keeps a vanished peer from raising SIGPIPE.
+#include "quatd/daemon/output_queue.hpp"
+
+#include <sys/socket.h>
+#include <sys/uio.h>
+
+#include <cerrno>
+
+namespace quatd::daemon {
+namespace {
+constexpr std::size_t kIov = 64;
+}
+
+bool OutputQueue::over_limit() const noexcept {
+  return (limits_.max_bytes != 0 && bytes_ > limits_.max_bytes) ||
+         (limits_.max_records != 0 && items_.size() > limits_.max_records);
+}
+
+void OutputQueue::push(std::string record, bool droppable) {
+  bytes_ += record.size();
+  items_.push_back({std::move(record), droppable});
+  if (!over_limit()) return;
+  // Oldest first; the front is kept if partly sent (the stream must stay framed), and the
+  // newest is always kept.
+  std::size_t i = front_sent_ > 0 ? 1 : 0;
+  while (over_limit() && i + 1 < items_.size()) {
+    if (!items_[i].droppable) {
+      ++i;
+      continue;
+    }
+    bytes_ -= items_[i].data.size();
+    items_.erase(items_.begin() + static_cast<std::ptrdiff_t>(i));
+    ++dropped_;
+  }
+}
+
+bool OutputQueue::write_to(int fd) {
+  while (!items_.empty()) {
+    iovec iov[kIov];
+    std::size_t n = 0;
+    for (auto it = items_.begin(); it != items_.end() && n < kIov; ++it, ++n) {
+      const std::size_t skip = n == 0 ? front_sent_ : 0;
+      iov[n].iov_base = it->data.data() + skip;
+      iov[n].iov_len = it->data.size() - skip;
+    }
+    msghdr msg{};
+    msg.msg_iov = iov;
+    msg.msg_iovlen = n;
+    const ssize_t sent = ::sendmsg(fd, &msg, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (sent < 0) {
+      if (errno == EINTR) continue;
+      return errno == EAGAIN || errno == EWOULDBLOCK;
+    }
+    auto left = static_cast<std::size_t>(sent);
+    bytes_ -= left;
+    while (left > 0) {
+      const std::size_t rest = items_.front().data.size() - front_sent_;
+      if (left >= rest) {
+        left -= rest;
+        items_.pop_front();
+        front_sent_ = 0;
+      } else {
+        front_sent_ += left;
+        left = 0;
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace quatd::daemon

@@ -1,0 +1,314 @@
+// SPDX-License-Identifier: MIT
+// Commands are parsed strictly (unknown keys and wrong types are errors that name the key),
+// because a typo such as "fromat" silently ignored would give a client a stream it did not
+// ask for. Records are formatted with fmt, whose shortest round-trip doubles keep every bit
+// of the filter's output.
+#include "quatd/daemon/protocol.hpp"
+
+#include <cmath>
+#include <initializer_list>
+#include <iterator>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "quatd/client/binary_frame.hpp"
+
+namespace quatd::daemon {
+namespace {
+
+using nlohmann::json;
+using Unexpected = tl::unexpected<std::string>;
+
+constexpr std::array<std::string_view, 7> kFlagNames{
+    "initializing", "rest", "accel_rejected", "mag_rejected", "no_mag", "stale", "rejected"};
+
+std::optional<std::string> check_keys(const json& j, std::string_view cmd,
+                                      std::initializer_list<std::string_view> known) {
+  for (const auto& [key, value] : j.items()) {
+    if (key == "cmd") continue;
+    bool ok = false;
+    for (const auto k : known)
+      ok = ok || key == k;
+    if (!ok) return fmt::format("{}: unknown key '{}'", cmd, key);
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> get_string(const json& j, std::string_view cmd, const char* key,
+                                      std::string& out) {
+  if (!j.contains(key)) return std::nullopt;
+  if (!j[key].is_string()) return fmt::format("{}: '{}' must be a string", cmd, key);
+  out = j[key].get<std::string>();
+  return std::nullopt;
+}
+
+tl::expected<Command, std::string> parse_watch(const json& j) {
+  if (auto e = check_keys(j, "watch", {"enable", "format", "encoding", "rate", "frame"}))
+    return Unexpected(*e);
+  WatchCommand w;
+  if (j.contains("enable")) {
+    if (!j["enable"].is_boolean()) return Unexpected("watch: 'enable' must be true or false");
+    w.enable = j["enable"].get<bool>();
+  }
+  std::string s;
+  if (j.contains("format")) {
+    if (auto e = get_string(j, "watch", "format", s)) return Unexpected(*e);
+    if (s == "quaternion") {
+      w.format = Format::kQuaternion;
+    } else if (s == "matrix") {
+      w.format = Format::kMatrix;
+    } else if (s == "euler") {
+      w.format = Format::kEuler;
+    } else if (s == "raw") {
+      w.format = Format::kRaw;
+    } else {
+      return Unexpected(fmt::format(
+          "watch: unknown format '{}' (expected quaternion, matrix, euler or raw)", s));
+    }
+  }
+  if (j.contains("encoding")) {
+    if (auto e = get_string(j, "watch", "encoding", s)) return Unexpected(*e);
+    if (s == "json") {
+      w.encoding = Encoding::kJson;
+    } else if (s == "binary") {
+      w.encoding = Encoding::kBinary;
+    } else {
+      return Unexpected(
+          fmt::format("watch: unknown encoding '{}' (expected json or binary)", s));
+    }
+  }
+  if (j.contains("rate")) {
+    const json& r = j["rate"];
+    if (!r.is_number()) return Unexpected("watch: 'rate' must be a number (Hz)");
+    const double hz = r.get<double>();
+    if (!std::isfinite(hz) || hz < 0.0 || hz > 1e6)
+      return Unexpected(fmt::format("watch: 'rate' {} out of range [0, 1e6] Hz", hz));
+    w.rate_hz = hz;
+  }
+  if (j.contains("frame")) {
+    if (auto e = get_string(j, "watch", "frame", s)) return Unexpected(*e);
+    w.frame = parse_earth_frame(s);
+    if (!w.frame)
+      return Unexpected(fmt::format("watch: unknown frame '{}' (expected ENU, NED or NWU)", s));
+  }
+  return w;
+}
+
+void append_number(std::string& out, double v) {
+  if (std::isfinite(v)) {
+    fmt::format_to(std::back_inserter(out), "{}", v);
+  } else {
+    out += "null";
+  }
+}
+
+void append_array(std::string& out, std::initializer_list<double> values) {
+  out += '[';
+  bool first = true;
+  for (const double v : values) {
+    if (!first) out += ',';
+    first = false;
+    append_number(out, v);
+  }
+  out += ']';
+}
+
+client::FrameFormat frame_format(Format f) {
+  switch (f) {
+    case Format::kQuaternion:
+      return client::FrameFormat::kQuaternion;
+    case Format::kMatrix:
+      return client::FrameFormat::kMatrix;
+    case Format::kEuler:
+      return client::FrameFormat::kEuler;
+    case Format::kRaw:
+      return client::FrameFormat::kRaw;
+  }
+  return client::FrameFormat::kQuaternion;
+}
+
+}  // namespace
+
+std::string_view to_string(Format f) noexcept {
+  switch (f) {
+    case Format::kQuaternion:
+      return "quaternion";
+    case Format::kMatrix:
+      return "matrix";
+    case Format::kEuler:
+      return "euler";
+    case Format::kRaw:
+      return "raw";
+  }
+  return "quaternion";
+}
+
+std::string_view to_string(Encoding e) noexcept {
+  return e == Encoding::kBinary ? "binary" : "json";
+}
+
+tl::expected<Command, std::string> parse_command(std::string_view line) {
+  json j;
+  try {
+    j = json::parse(line);
+  } catch (const json::parse_error& e) {
+    return Unexpected(fmt::format("not a JSON object: parse error at byte {}", e.byte));
+  }
+  if (!j.is_object()) return Unexpected("not a JSON object");
+  if (!j.contains("cmd")) return Unexpected("missing 'cmd'");
+  if (!j["cmd"].is_string()) return Unexpected("'cmd' must be a string");
+  const std::string cmd = j["cmd"].get<std::string>();
+  if (cmd == "watch") return parse_watch(j);
+  if (cmd == "poll" || cmd == "status" || cmd == "reset" || cmd == "tare") {
+    if (auto e = check_keys(j, cmd, {})) return Unexpected(*e);
+    if (cmd == "poll") return PollCommand{};
+    if (cmd == "status") return StatusCommand{};
+    if (cmd == "reset") return ResetCommand{};
+    return TareCommand{};
+  }
+  if (cmd == "set_heading") {
+    if (auto e = check_keys(j, cmd, {"deg"})) return Unexpected(*e);
+    if (!j.contains("deg") || !j["deg"].is_number())
+      return Unexpected("set_heading: 'deg' must be a number (degrees)");
+    const double deg = j["deg"].get<double>();
+    if (!std::isfinite(deg) || std::abs(deg) > 360.0)
+      return Unexpected(fmt::format("set_heading: 'deg' {} out of range [-360, 360]", deg));
+    return SetHeadingCommand{deg};
+  }
+  return Unexpected(fmt::format(
+      "unknown cmd '{}' (expected watch, poll, status, reset, set_heading or tare)", cmd));
+}
+
+std::string_view command_name(const Command& c) noexcept {
+  static constexpr std::array<std::string_view, 6> kNames{"watch", "poll",        "status",
+                                                          "reset", "set_heading", "tare"};
+  return kNames[c.index()];
+}
+
+bool is_control(const Command& c) noexcept {
+  return std::holds_alternative<ResetCommand>(c) || std::holds_alternative<SetHeadingCommand>(c) ||
+         std::holds_alternative<TareCommand>(c);
+}
+
+std::string version_line(std::string_view release) {
+  return json{{"class", "VERSION"}, {"release", release}, {"proto", kProtocolVersion}}.dump() +
+         "\n";
+}
+
+std::string error_line(std::string_view message) {
+  // dump() with replacement: a client's invalid UTF-8 quoted back must not throw.
+  return json{{"class", "ERROR"}, {"message", message}}.dump(
+             -1, ' ', false, json::error_handler_t::replace) +
+         "\n";
+}
+
+std::string watch_line(bool enable, const StreamSettings& s) {
+  json j{{"class", "WATCH"}, {"enable", enable}};
+  if (enable) {
+    j["format"] = to_string(s.format);
+    j["encoding"] = to_string(s.encoding);
+    j["rate"] = s.rate_hz;
+    j["frame"] = to_string(s.frame);
+  }
+  return j.dump() + "\n";
+}
+
+std::string flags_json(std::uint16_t flags) {
+  std::string out = "[";
+  bool first = true;
+  for (std::size_t i = 0; i < kFlagNames.size(); ++i) {
+    if (!(flags & (1u << i))) continue;
+    if (!first) out += ',';
+    first = false;
+    out += '"';
+    out += kFlagNames[i];
+    out += '"';
+  }
+  out += ']';
+  return out;
+}
+
+std::string encode_record(const Snapshot& snap, Format format, Encoding encoding,
+                          EarthFrame frame, std::uint16_t extra_flags) {
+  const std::uint16_t flags = snap.flags | extra_flags;
+  const fusion::Quaternion q = orientation_in(frame, snap.q);
+  const drivers::Sample& r = snap.raw;
+  if (encoding == Encoding::kBinary) {
+    client::Frame f;
+    f.format = frame_format(format);
+    f.flags = flags;
+    f.seq = snap.seq;
+    f.t_ns = r.t_ns;
+    switch (format) {
+      case Format::kQuaternion:
+        f.values = {q.w, q.x, q.y, q.z};
+        break;
+      case Format::kMatrix: {
+        const fusion::Mat3 m = fusion::to_matrix(q);
+        for (int i = 0; i < 9; ++i)
+          f.values[static_cast<std::size_t>(i)] = m.m[i / 3][i % 3];
+        break;
+      }
+      case Format::kEuler: {
+        const auto e = fusion::to_euler(q);
+        f.values = {e.yaw, e.pitch, e.roll};
+        break;
+      }
+      case Format::kRaw: {
+        const double nan = std::nan("");
+        const fusion::Vec3 m = r.mag.value_or(fusion::Vec3{nan, nan, nan});
+        f.values = {r.gyro.x, r.gyro.y, r.gyro.z, r.accel.x, r.accel.y,
+                    r.accel.z, m.x,      m.y,      m.z};
+        break;
+      }
+    }
+    std::string out(client::frame_size(static_cast<std::uint8_t>(f.format)), '\0');
+    client::encode_frame(
+        f, std::span<std::uint8_t>(reinterpret_cast<std::uint8_t*>(out.data()), out.size()));
+    return out;
+  }
+
+  std::string out;
+  out.reserve(192);
+  const double t_s = static_cast<double>(r.t_ns) * 1e-9;
+  if (format == Format::kRaw) {
+    fmt::format_to(std::back_inserter(out), R"({{"class":"SAMPLE","seq":{},"t":)", snap.seq);
+    append_number(out, t_s);
+    out += R"(,"g":)";
+    append_array(out, {r.gyro.x, r.gyro.y, r.gyro.z});
+    out += R"(,"a":)";
+    append_array(out, {r.accel.x, r.accel.y, r.accel.z});
+    if (r.mag) {
+      out += R"(,"m":)";
+      append_array(out, {r.mag->x, r.mag->y, r.mag->z});
+    }
+    if (r.temp_c) {
+      out += R"(,"temp":)";
+      append_number(out, *r.temp_c);
+    }
+  } else {
+    fmt::format_to(std::back_inserter(out), R"({{"class":"ORIENTATION","seq":{},"t":)",
+                   snap.seq);
+    append_number(out, t_s);
+    if (format == Format::kQuaternion) {
+      out += R"(,"q":)";
+      append_array(out, {q.w, q.x, q.y, q.z});
+    } else if (format == Format::kMatrix) {
+      const fusion::Mat3 m = fusion::to_matrix(q);
+      out += R"(,"R":)";
+      append_array(out, {m.m[0][0], m.m[0][1], m.m[0][2], m.m[1][0], m.m[1][1], m.m[1][2],
+                         m.m[2][0], m.m[2][1], m.m[2][2]});
+    } else {
+      const auto e = fusion::to_euler(q);
+      out += R"(,"euler":)";
+      append_array(out, {e.yaw, e.pitch, e.roll});
+    }
+  }
+  out += R"(,"flags":)";
+  out += flags_json(flags);
+  out += "}\n";
+  return out;
+}
+
+}  // namespace quatd::daemon
