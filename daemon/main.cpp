@@ -8,8 +8,8 @@
 #include <exception>
 #include <system_error>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include "quatd/daemon/command_line.hpp"
 #include "quatd/daemon/daemon.hpp"

@@ -11,8 +11,8 @@
 #include <time.h>
 #include <unistd.h>
 
-#include <cerrno>
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 #include <stdexcept>
 #include <system_error>
@@ -79,7 +79,11 @@ Connection Connection::connect_tcp(const std::string& host_port) {
 }
 
 Connection::Connection(Connection&& o) noexcept
-    : fd_(o.fd_), buf_(std::move(o.buf_)), pos_(o.pos_), received_(o.received_), closed_(o.closed_) {
+    : fd_(o.fd_),
+      buf_(std::move(o.buf_)),
+      pos_(o.pos_),
+      received_(o.received_),
+      closed_(o.closed_) {
   o.fd_ = -1;
 }
 

@@ -178,10 +178,10 @@ Config parse_config(std::string_view text, std::string_view origin) {
     root = toml::parse(text, origin);
   } catch (const toml::parse_error& e) {
     const auto& where = e.source().begin;
-    throw ConfigError(fmt::format("{}:{}:{}: {}", origin, where.line, where.column,
-                                  e.description()));
+    throw ConfigError(
+        fmt::format("{}:{}:{}: {}", origin, where.line, where.column, e.description()));
   }
-  static const std::set<std::string> kTables{"source",  "socket",  "output", "filter",
+  static const std::set<std::string> kTables{"source",      "socket",  "output", "filter",
                                              "calibration", "control", "state",  "daemon"};
   for (const auto& [k, v] : root) {
     const std::string name(k.str());
@@ -276,17 +276,19 @@ Config load_config_file(const std::string& path) {
 }
 
 void validate(const Config& c) {
-  if (c.source_uri.empty()) fail("source.uri", "no source given (use --source URI or [source] uri)");
+  if (c.source_uri.empty())
+    fail("source.uri", "no source given (use --source URI or [source] uri)");
   if (c.socket_path.empty()) fail("socket.path", "must not be empty");
   if (c.socket_path.size() >= 108)
-    fail("socket.path", fmt::format("'{}' is longer than a Unix socket path may be", c.socket_path));
+    fail("socket.path",
+         fmt::format("'{}' is longer than a Unix socket path may be", c.socket_path));
   if (!c.listen.empty()) parse_host_port(c.listen, "socket.listen");
   if (c.queue.max_bytes == 0 && c.queue.max_records == 0)
     fail("output.queue_bytes", "output.queue_bytes and output.queue_records may not both be 0");
   static const std::set<std::string> kLevels{"trace", "debug", "info", "warn", "error", "off"};
   if (!kLevels.count(c.log_level))
-    fail("daemon.log_level", fmt::format("'{}' is not trace, debug, info, warn, error or off",
-                                         c.log_level));
+    fail("daemon.log_level",
+         fmt::format("'{}' is not trace, debug, info, warn, error or off", c.log_level));
   if (c.log_target != "auto" && c.log_target != "stderr" && c.log_target != "journal")
     fail("daemon.log_target", fmt::format("'{}' is not auto, stderr or journal", c.log_target));
 }

@@ -22,10 +22,10 @@ std::optional<std::string> control_refusal(const ControlPolicy& policy, Transpor
   if (!policy.enabled) return "control commands are disabled ([control] enabled = false)";
   if (transport != Transport::kUnix) return "control commands are refused over TCP";
   if (!peer) return "control refused: peer credentials unavailable";
-  const bool uid_ok = std::find(policy.uids.begin(), policy.uids.end(), peer->uid) !=
-                      policy.uids.end();
-  const bool gid_ok = std::find(policy.gids.begin(), policy.gids.end(), peer->gid) !=
-                      policy.gids.end();
+  const bool uid_ok =
+      std::find(policy.uids.begin(), policy.uids.end(), peer->uid) != policy.uids.end();
+  const bool gid_ok =
+      std::find(policy.gids.begin(), policy.gids.end(), peer->gid) != policy.gids.end();
   if (uid_ok || gid_ok) return std::nullopt;
   return fmt::format("control refused: uid {} / gid {} not in [control] allow_uids/allow_gids",
                      peer->uid, peer->gid);

@@ -70,8 +70,9 @@ Daemon::Daemon(DaemonParts parts)
       config_(parts_.config),
       log_(parts_.log),
       pipeline_(config_.calibration, config_.filter) {
-  publisher_ = std::make_unique<Publisher>(loop_, *this, publisher_settings(config_, parts_.release),
-                                           parts_.publisher_log ? parts_.publisher_log : log_);
+  publisher_ =
+      std::make_unique<Publisher>(loop_, *this, publisher_settings(config_, parts_.release),
+                                  parts_.publisher_log ? parts_.publisher_log : log_);
   batch_.reserve(kBatchReserve);
   open_listeners();
 
@@ -140,9 +141,9 @@ void Daemon::open_listeners() {
                s.tcp_fds.size());
     return;
   }
-  publisher_->add_listener(listen_unix(config_.socket_path, config_.socket_mode,
-                                       config_.socket_group),
-                           Transport::kUnix);
+  publisher_->add_listener(
+      listen_unix(config_.socket_path, config_.socket_mode, config_.socket_group),
+      Transport::kUnix);
   own_socket_path_ = config_.socket_path;
   log_->info("listening on {} (mode {:04o})", config_.socket_path, config_.socket_mode);
   if (!config_.listen.empty()) {
@@ -159,8 +160,7 @@ void Daemon::request_stop() noexcept {
 int Daemon::run() {
   started_ns_ = parts_.clock->now_ns();
   last_status_ns_ = started_ns_;
-  set_timer(housekeeping_timer_.get(), started_ns_ + kHousekeepingPeriodNs,
-            kHousekeepingPeriodNs);
+  set_timer(housekeeping_timer_.get(), started_ns_ + kHousekeepingPeriodNs, kHousekeepingPeriodNs);
   log_->info("source {}", parts_.source->describe());
   if (config_.wait_clients > 0) {
     log_->info("waiting for {} client(s) to watch before starting the source",
@@ -379,8 +379,8 @@ nlohmann::json Daemon::status() const {
   const auto b = pipeline_.gyro_bias();
   const std::int64_t now = parts_.clock->now_ns();
   const bool quiet = stale();
-  std::uint16_t flags = pipeline_.last() ? pipeline_.last()->flags
-                                         : std::uint16_t{client::kFlagInitializing};
+  std::uint16_t flags =
+      pipeline_.last() ? pipeline_.last()->flags : std::uint16_t{client::kFlagInitializing};
   if (quiet) flags |= client::kFlagStale;
   return json{
       {"class", "STATUS"},

@@ -49,7 +49,7 @@ Fd listen_unix(const std::string& path, mode_t mode, const std::string& group) {
       throw RuntimeError(
           fmt::format("creating socket directory '{}': {}", parent.string(), ec.message()));
   }
-  struct stat st{};
+  struct stat st {};
   if (::lstat(path.c_str(), &st) == 0) {
     if (!S_ISSOCK(st.st_mode))
       throw RuntimeError(fmt::format("'{}' exists and is not a socket; not removing it", path));

@@ -63,8 +63,8 @@ tl::expected<Command, std::string> parse_watch(const json& j) {
     } else if (s == "raw") {
       w.format = Format::kRaw;
     } else {
-      return Unexpected(fmt::format(
-          "watch: unknown format '{}' (expected quaternion, matrix, euler or raw)", s));
+      return Unexpected(
+          fmt::format("watch: unknown format '{}' (expected quaternion, matrix, euler or raw)", s));
     }
   }
   if (j.contains("encoding")) {
@@ -74,8 +74,7 @@ tl::expected<Command, std::string> parse_watch(const json& j) {
     } else if (s == "binary") {
       w.encoding = Encoding::kBinary;
     } else {
-      return Unexpected(
-          fmt::format("watch: unknown encoding '{}' (expected json or binary)", s));
+      return Unexpected(fmt::format("watch: unknown encoding '{}' (expected json or binary)", s));
     }
   }
   if (j.contains("rate")) {
@@ -198,8 +197,8 @@ std::string version_line(std::string_view release) {
 
 std::string error_line(std::string_view message) {
   // dump() with replacement: a client's invalid UTF-8 quoted back must not throw.
-  return json{{"class", "ERROR"}, {"message", message}}.dump(
-             -1, ' ', false, json::error_handler_t::replace) +
+  return json{{"class", "ERROR"}, {"message", message}}.dump(-1, ' ', false,
+                                                             json::error_handler_t::replace) +
          "\n";
 }
 
@@ -229,8 +228,8 @@ std::string flags_json(std::uint16_t flags) {
   return out;
 }
 
-std::string encode_record(const Snapshot& snap, Format format, Encoding encoding,
-                          EarthFrame frame, std::uint16_t extra_flags) {
+std::string encode_record(const Snapshot& snap, Format format, Encoding encoding, EarthFrame frame,
+                          std::uint16_t extra_flags) {
   const std::uint16_t flags = snap.flags | extra_flags;
   const fusion::Quaternion q = orientation_in(frame, snap.q);
   const drivers::Sample& r = snap.raw;
@@ -258,8 +257,7 @@ std::string encode_record(const Snapshot& snap, Format format, Encoding encoding
       case Format::kRaw: {
         const double nan = std::nan("");
         const fusion::Vec3 m = r.mag.value_or(fusion::Vec3{nan, nan, nan});
-        f.values = {r.gyro.x, r.gyro.y, r.gyro.z, r.accel.x, r.accel.y,
-                    r.accel.z, m.x,      m.y,      m.z};
+        f.values = {r.gyro.x, r.gyro.y, r.gyro.z, r.accel.x, r.accel.y, r.accel.z, m.x, m.y, m.z};
         break;
       }
     }
@@ -288,8 +286,7 @@ std::string encode_record(const Snapshot& snap, Format format, Encoding encoding
       append_number(out, *r.temp_c);
     }
   } else {
-    fmt::format_to(std::back_inserter(out), R"({{"class":"ORIENTATION","seq":{},"t":)",
-                   snap.seq);
+    fmt::format_to(std::back_inserter(out), R"({{"class":"ORIENTATION","seq":{},"t":)", snap.seq);
     append_number(out, t_s);
     if (format == Format::kQuaternion) {
       out += R"(,"q":)";

@@ -104,8 +104,8 @@ void Publisher::accept_on(Listener& l) {
     }
     Fd owned(fd);
     if (clients_.size() >= settings_.max_clients) {
-      const std::string msg =
-          error_line(fmt::format("too many clients (socket.max_clients = {})", settings_.max_clients));
+      const std::string msg = error_line(
+          fmt::format("too many clients (socket.max_clients = {})", settings_.max_clients));
       [[maybe_unused]] const auto n = ::send(fd, msg.data(), msg.size(), MSG_NOSIGNAL);
       log_->warn("refused a connection: {} clients already", clients_.size());
       continue;
@@ -209,49 +209,48 @@ void Publisher::handle_line(Client& c, std::string_view line) {
     send(c, nlohmann::json{{"class", "ACK"}, {"cmd", command_name(*cmd)}}.dump() + "\n", false);
     return;
   }
-  std::visit(
-      Overloaded{
-          [&](const WatchCommand& w) {
-            if (!w.enable) {
-              c.watching = false;
-              send(c, watch_line(false, c.settings), false);
-              return;
-            }
-            StreamSettings s;
-            s.format = w.format.value_or(Format::kQuaternion);
-            s.encoding = w.encoding.value_or(Encoding::kJson);
-            s.rate_hz = w.rate_hz.value_or(0.0);
-            s.frame = w.frame.value_or(settings_.default_frame);
-            c.settings = s;
-            c.decimator = Decimator(s.rate_hz);
-            send(c, watch_line(true, s), false);
-            const bool was = c.watching;
-            c.watching = true;
-            if (!was) host_.on_watch();
-          },
-          [&](const PollCommand&) {
-            const auto& cur = host_.current();
-            if (!cur) {
-              send(c, error_line("poll: no sample yet"), false);
-              return;
-            }
-            send(c,
-                 encode_record(*cur, c.settings.format, Encoding::kJson, c.settings.frame,
-                               host_.stale() ? client::kFlagStale : 0),
-                 false);
-          },
-          [&](const StatusCommand&) {
-            nlohmann::json j = host_.status();
-            j["clients"] = clients_.size();
-            j["watching"] = watching();
-            j["dropped"] = c.queue.dropped();
-            j["dropped_all_clients"] = dropped_total();
-            send(c, j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
-                 false);
-          },
-          [&](const auto&) {},
-      },
-      *cmd);
+  std::visit(Overloaded{
+                 [&](const WatchCommand& w) {
+                   if (!w.enable) {
+                     c.watching = false;
+                     send(c, watch_line(false, c.settings), false);
+                     return;
+                   }
+                   StreamSettings s;
+                   s.format = w.format.value_or(Format::kQuaternion);
+                   s.encoding = w.encoding.value_or(Encoding::kJson);
+                   s.rate_hz = w.rate_hz.value_or(0.0);
+                   s.frame = w.frame.value_or(settings_.default_frame);
+                   c.settings = s;
+                   c.decimator = Decimator(s.rate_hz);
+                   send(c, watch_line(true, s), false);
+                   const bool was = c.watching;
+                   c.watching = true;
+                   if (!was) host_.on_watch();
+                 },
+                 [&](const PollCommand&) {
+                   const auto& cur = host_.current();
+                   if (!cur) {
+                     send(c, error_line("poll: no sample yet"), false);
+                     return;
+                   }
+                   send(c,
+                        encode_record(*cur, c.settings.format, Encoding::kJson, c.settings.frame,
+                                      host_.stale() ? client::kFlagStale : 0),
+                        false);
+                 },
+                 [&](const StatusCommand&) {
+                   nlohmann::json j = host_.status();
+                   j["clients"] = clients_.size();
+                   j["watching"] = watching();
+                   j["dropped"] = c.queue.dropped();
+                   j["dropped_all_clients"] = dropped_total();
+                   send(c, j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+                        false);
+                 },
+                 [&](const auto&) {},
+             },
+             *cmd);
 }
 
 void Publisher::send(Client& c, std::string record, bool droppable) {
@@ -287,10 +286,9 @@ void Publisher::publish(const Snapshot& snap) {
     Client& c = *cp;
     if (!c.watching || !c.decimator.accept(snap.raw.t_ns)) continue;
     const auto& s = c.settings;
-    const std::size_t k = (static_cast<std::size_t>(s.format) * 2 +
-                           static_cast<std::size_t>(s.encoding)) *
-                              3 +
-                          static_cast<std::size_t>(s.frame);
+    const std::size_t k =
+        (static_cast<std::size_t>(s.format) * 2 + static_cast<std::size_t>(s.encoding)) * 3 +
+        static_cast<std::size_t>(s.frame);
     if (!cache[k]) cache[k] = encode_record(snap, s.format, s.encoding, s.frame);
     c.queue.push(*cache[k], true);
     if (!c.out_armed && !flush(c)) gone.push_back(id);

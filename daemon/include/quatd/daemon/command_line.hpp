@@ -15,8 +15,8 @@ namespace quatd::daemon {
 /// What was given on the command line; unset options leave the config file's value.
 struct CommandLine {
   std::string config_path;  ///< --config FILE; "" = defaults only
-  std::optional<std::string> source, socket, socket_mode, socket_group, listen, frame,
-      state_file, bias_policy, log_level, log_target;
+  std::optional<std::string> source, socket, socket_mode, socket_group, listen, frame, state_file,
+      bias_policy, log_level, log_target;
   std::optional<std::size_t> max_clients, queue_bytes, queue_records;
   std::optional<unsigned> wait_clients;
   std::optional<double> drain_timeout_s;

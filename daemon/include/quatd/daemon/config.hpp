@@ -39,13 +39,13 @@ struct Config {
 
   // [socket]
   std::string socket_path = "/run/quatd/quatd.sock";  ///< socket.path / --socket
-  mode_t socket_mode = 0660;                           ///< socket.mode / --socket-mode
-  std::string socket_group;   ///< socket.group / --socket-group; "" keeps the daemon's group
-  std::string listen;         ///< socket.listen / --listen, IPv4 "HOST:PORT"; "" = no TCP
+  mode_t socket_mode = 0660;                          ///< socket.mode / --socket-mode
+  std::string socket_group;      ///< socket.group / --socket-group; "" keeps the daemon's group
+  std::string listen;            ///< socket.listen / --listen, IPv4 "HOST:PORT"; "" = no TCP
   std::size_t max_clients = 64;  ///< socket.max_clients / --max-clients
 
   // [output]
-  QueueLimits queue;                       ///< output.queue_bytes, output.queue_records
+  QueueLimits queue;                            ///< output.queue_bytes, output.queue_records
   EarthFrame default_frame = EarthFrame::kEnu;  ///< output.frame / --frame
   double stale_after_s = 0.5;  ///< output.stale_after_s: no sample for this long → `stale`
 
@@ -63,10 +63,10 @@ struct Config {
   BiasPolicy bias_policy = BiasPolicy::kTrust;  ///< state.bias_policy
 
   // [daemon]
-  bool allow_root = false;        ///< daemon.allow_root / --allow-root
-  unsigned wait_clients = 0;      ///< daemon.wait_clients / --wait-clients
-  double drain_timeout_s = 5.0;   ///< daemon.drain_timeout_s / --drain-timeout
-  std::string log_level = "info"; ///< daemon.log_level / --log-level
+  bool allow_root = false;          ///< daemon.allow_root / --allow-root
+  unsigned wait_clients = 0;        ///< daemon.wait_clients / --wait-clients
+  double drain_timeout_s = 5.0;     ///< daemon.drain_timeout_s / --drain-timeout
+  std::string log_level = "info";   ///< daemon.log_level / --log-level
   std::string log_target = "auto";  ///< daemon.log_target / --log-target: auto|stderr|journal
 };
 

@@ -59,9 +59,7 @@ class Daemon final : public PublisherHost {
 
   // PublisherHost
   [[nodiscard]] nlohmann::json status() const override;
-  [[nodiscard]] const std::optional<Snapshot>& current() const override {
-    return pipeline_.last();
-  }
+  [[nodiscard]] const std::optional<Snapshot>& current() const override { return pipeline_.last(); }
   [[nodiscard]] bool stale() const override;
   std::optional<std::string> control(const Command& command) override;
   void on_watch() override;

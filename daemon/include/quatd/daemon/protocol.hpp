@@ -72,8 +72,8 @@ std::string watch_line(bool enable, const StreamSettings& s);
 
 /// One record of `snap` as the client asked for it: a JSON line ending in '\n', or a binary
 /// frame (docs/protocol.md). `extra_flags` are OR-ed in (kFlagStale).
-std::string encode_record(const Snapshot& snap, Format format, Encoding encoding,
-                          EarthFrame frame, std::uint16_t extra_flags = 0);
+std::string encode_record(const Snapshot& snap, Format format, Encoding encoding, EarthFrame frame,
+                          std::uint16_t extra_flags = 0);
 
 /// The names of the set flag bits, in bit order ("initializing", "rest", …).
 std::string flags_json(std::uint16_t flags);

@@ -12,8 +12,8 @@
 #include <optional>
 #include <string>
 
-#include <nlohmann/json_fwd.hpp>
 #include <spdlog/logger.h>
+#include <nlohmann/json_fwd.hpp>
 
 #include "quatd/daemon/control_policy.hpp"
 #include "quatd/daemon/decimator.hpp"

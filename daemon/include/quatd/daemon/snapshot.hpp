@@ -11,10 +11,10 @@
 namespace quatd::daemon {
 
 struct Snapshot {
-  std::uint64_t seq = 0;      ///< 0 for the first sample since the daemon started, then +1
-  drivers::Sample raw;        ///< the sample as the source delivered it (before calibration)
-  fusion::Quaternion q;       ///< body → ENU after calibration, fusion and tare
-  std::uint16_t flags = 0;    ///< client::FrameFlag bits (kFlagStale is added at send time)
+  std::uint64_t seq = 0;    ///< 0 for the first sample since the daemon started, then +1
+  drivers::Sample raw;      ///< the sample as the source delivered it (before calibration)
+  fusion::Quaternion q;     ///< body → ENU after calibration, fusion and tare
+  std::uint16_t flags = 0;  ///< client::FrameFlag bits (kFlagStale is added at send time)
 };
 
 }  // namespace quatd::daemon

@@ -1,0 +1,259 @@
+// SPDX-License-Identifier: MIT
+// Configuration: every key read, every bad value rejected with the key named.
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "../recording/temp_file.hpp"
+#include "quatd/daemon/command_line.hpp"
+#include "quatd/daemon/config.hpp"
+
+namespace quatd::daemon {
+namespace {
+
+TEST(Config, DefaultsWhenEmpty) {
+  const Config c = parse_config("", "test");
+  EXPECT_EQ(c.socket_path, "/run/quatd/quatd.sock");
+  EXPECT_EQ(c.socket_mode, 0660u);
+  EXPECT_TRUE(c.listen.empty());
+  EXPECT_EQ(c.default_frame, EarthFrame::kEnu);
+  EXPECT_FALSE(c.control.enabled);
+  EXPECT_EQ(c.bias_policy, BiasPolicy::kTrust);
+  EXPECT_FALSE(c.allow_root);
+  EXPECT_EQ(c.wait_clients, 0u);
+  EXPECT_EQ(c.filter.tau_acc_s, fusion::Params{}.tau_acc_s);
+}
+
+TEST(Config, EveryKeyIsRead) {
+  const Config c = parse_config(R"(
+[source]
+uri = "replay:x.csv?speed=0"
+[socket]
+path = "/tmp/q.sock"
+mode = "0600"
+group = "quatd"
+listen = "127.0.0.1:2947"
+max_clients = 5
+[output]
+queue_bytes = 1000
+queue_records = 10
+frame = "NED"
+stale_after_s = 2
+[filter]
+tau_acc_s = 1.5
+tau_mag_s = 4
+use_mag = false
+max_gap_s = 0.25
+init_duration_s = 2
+[calibration]
+mounting = [0.0, 1.0, 0.0, 0.0]
+gyro_bias = [0.1, 0.2, 0.3]
+accel_offset = [1, 2, 3]
+accel_matrix = [2, 0, 0, 0, 2, 0, 0, 0, 2]
+mag_hard_iron = [4, 5, 6]
+mag_soft_iron = [1, 0, 0, 0, 1, 0, 0, 0, 3]
+[control]
+enabled = true
+allow_uids = [0, 1000]
+allow_gids = [27]
+[state]
+file = "/var/lib/quatd/bias.json"
+bias_policy = "relearn"
+[daemon]
+allow_root = true
+wait_clients = 2
+drain_timeout_s = 1.5
+log_level = "debug"
+log_target = "stderr"
+)",
+                                "test");
+  EXPECT_EQ(c.source_uri, "replay:x.csv?speed=0");
+  EXPECT_EQ(c.socket_path, "/tmp/q.sock");
+  EXPECT_EQ(c.socket_mode, 0600u);
+  EXPECT_EQ(c.socket_group, "quatd");
+  EXPECT_EQ(c.listen, "127.0.0.1:2947");
+  EXPECT_EQ(c.max_clients, 5u);
+  EXPECT_EQ(c.queue.max_bytes, 1000u);
+  EXPECT_EQ(c.queue.max_records, 10u);
+  EXPECT_EQ(c.default_frame, EarthFrame::kNed);
+  EXPECT_EQ(c.stale_after_s, 2.0);
+  EXPECT_EQ(c.filter.tau_acc_s, 1.5);
+  EXPECT_EQ(c.filter.tau_mag_s, 4.0);
+  EXPECT_FALSE(c.filter.use_mag);
+  EXPECT_EQ(c.filter.max_gap_s, 0.25);
+  EXPECT_EQ(c.filter.init_duration_s, 2.0);
+  EXPECT_EQ(c.calibration.mounting, (fusion::Quaternion{0, 1, 0, 0}));
+  EXPECT_EQ(c.calibration.gyro_bias, (fusion::Vec3{0.1, 0.2, 0.3}));
+  EXPECT_EQ(c.calibration.accel_offset, (fusion::Vec3{1, 2, 3}));
+  EXPECT_EQ(c.calibration.accel_matrix(1, 1), 2.0);
+  EXPECT_EQ(c.calibration.mag_hard_iron, (fusion::Vec3{4, 5, 6}));
+  EXPECT_EQ(c.calibration.mag_soft_iron(2, 2), 3.0);
+  EXPECT_TRUE(c.control.enabled);
+  EXPECT_EQ(c.control.uids, (std::vector<uid_t>{0, 1000}));
+  EXPECT_EQ(c.control.gids, (std::vector<gid_t>{27}));
+  EXPECT_EQ(c.state_file, "/var/lib/quatd/bias.json");
+  EXPECT_EQ(c.bias_policy, BiasPolicy::kRelearn);
+  EXPECT_TRUE(c.allow_root);
+  EXPECT_EQ(c.wait_clients, 2u);
+  EXPECT_EQ(c.drain_timeout_s, 1.5);
+  EXPECT_EQ(c.log_level, "debug");
+  EXPECT_EQ(c.log_target, "stderr");
+  EXPECT_NO_THROW(validate(c));
+}
+
+TEST(Config, OctalModeAsTomlInteger) {
+  EXPECT_EQ(parse_config("[socket]\nmode = 0o640\n", "t").socket_mode, 0640u);
+}
+
+std::string error_of(const std::string& toml) {
+  try {
+    Config c = parse_config(toml, "test.toml");
+    if (c.source_uri.empty()) c.source_uri = "replay:x";
+    validate(c);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, EveryBadValueNamesItsKey) {
+  struct Case {
+    std::string toml;
+    const char* key;
+  };
+  const Case cases[] = {
+      {"[sokcet]\npath = \"x\"", "sokcet"},
+      {"source = 3", "source"},
+      {"[source]\nuri = 3", "source.uri"},
+      {"[source]\nur = \"x\"", "source.ur"},
+      {"[socket]\npath = 1", "socket.path"},
+      {"[socket]\npath = \"\"", "socket.path"},
+      {"[socket]\npath = \"/" + std::string(200, 'a') + "\"", "socket.path"},
+      {"[socket]\nmode = \"0999\"", "socket.mode"},
+      {"[socket]\nmode = \"rw\"", "socket.mode"},
+      {"[socket]\nmode = true", "socket.mode"},
+      {"[socket]\nlisten = \"localhost\"", "socket.listen"},
+      {"[socket]\nlisten = \"example.com:80\"", "socket.listen"},
+      {"[socket]\nlisten = \"127.0.0.1:0\"", "socket.listen"},
+      {"[socket]\nlisten = \"127.0.0.1:70000\"", "socket.listen"},
+      {"[socket]\nmax_clients = 0", "socket.max_clients"},
+      {"[socket]\nmax_clients = 1.5", "socket.max_clients"},
+      {"[output]\nqueue_bytes = -1", "output.queue_bytes"},
+      {"[output]\nqueue_bytes = 0\nqueue_records = 0", "output.queue_bytes"},
+      {"[output]\nframe = \"NEU\"", "output.frame"},
+      {"[output]\nstale_after_s = 0", "output.stale_after_s"},
+      {"[filter]\ntau_acc_s = -1", "filter.tau_acc_s"},
+      {"[filter]\ntau_acc_s = \"3\"", "filter.tau_acc_s"},
+      {"[filter]\ntau_mag_s = 0", "filter.tau_mag_s"},
+      {"[filter]\nuse_mag = 1", "filter.use_mag"},
+      {"[filter]\nmax_gap_s = nan", "filter.max_gap_s"},
+      {"[filter]\ninit_duration_s = inf", "filter.init_duration_s"},
+      {"[filter]\ntau = 1", "filter.tau"},
+      {"[calibration]\nmounting = [1, 0, 0]", "calibration.mounting"},
+      {"[calibration]\nmounting = [2, 0, 0, 0]", "calibration.mounting"},
+      {"[calibration]\ngyro_bias = [0, 0, \"x\"]", "calibration.gyro_bias"},
+      {"[calibration]\naccel_offset = 1", "calibration.accel_offset"},
+      {"[calibration]\naccel_matrix = [0,0,0, 0,0,0, 0,0,0]", "calibration.accel_matrix"},
+      {"[calibration]\nmag_hard_iron = [1, 2]", "calibration.mag_hard_iron"},
+      {"[calibration]\nmag_soft_iron = [1, 2, 3]", "calibration.mag_soft_iron"},
+      {"[control]\nenabled = \"yes\"", "control.enabled"},
+      {"[control]\nallow_uids = [-1]", "control.allow_uids"},
+      {"[control]\nallow_gids = \"wheel\"", "control.allow_gids"},
+      {"[state]\nbias_policy = \"forget\"", "state.bias_policy"},
+      {"[state]\nfile = false", "state.file"},
+      {"[daemon]\nallow_root = \"no\"", "daemon.allow_root"},
+      {"[daemon]\nwait_clients = -2", "daemon.wait_clients"},
+      {"[daemon]\ndrain_timeout_s = -1", "daemon.drain_timeout_s"},
+      {"[daemon]\nlog_level = \"loud\"", "daemon.log_level"},
+      {"[daemon]\nlog_target = \"syslog\"", "daemon.log_target"},
+  };
+  for (const auto& c : cases) {
+    const std::string msg = error_of(c.toml);
+    ASSERT_FALSE(msg.empty()) << c.toml;
+    EXPECT_EQ(msg.rfind(c.key, 0), 0u) << c.toml << " -> " << msg;
+  }
+}
+
+TEST(Config, TomlSyntaxErrorNamesFileAndLine) {
+  const std::string msg = error_of("[socket]\npath = \n");
+  EXPECT_NE(msg.find("test.toml:2"), std::string::npos) << msg;
+}
+
+TEST(Config, MissingSourceIsAnError) {
+  try {
+    validate(parse_config("", "t"));
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("source.uri", 0), 0u);
+  }
+}
+
+int parse_cli(CommandLine& cli, std::vector<std::string> args) {
+  CLI::App app;
+  cli.add_to(app);
+  args.insert(args.begin(), "quatd");
+  std::vector<char*> argv;
+  for (auto& a : args)
+    argv.push_back(a.data());
+  app.parse(static_cast<int>(argv.size()), argv.data());
+  return 0;
+}
+
+TEST(CommandLine, FlagsOverrideTheFile) {
+  testing::TempDir dir;
+  const auto file = dir.write("q.toml", R"(
+[source]
+uri = "replay:a.csv"
+[socket]
+path = "/tmp/a.sock"
+[output]
+frame = "NED"
+[filter]
+tau_acc_s = 7
+)");
+  CommandLine cli;
+  parse_cli(cli, {"--config", file, "--source", "replay:b.csv", "--socket", "/tmp/b.sock",
+                  "--listen", "127.0.0.1:5000", "--frame", "nwu", "--wait-clients", "3",
+                  "--allow-root", "--queue-records", "99"});
+  const Config c = cli.build();
+  EXPECT_EQ(c.source_uri, "replay:b.csv");
+  EXPECT_EQ(c.socket_path, "/tmp/b.sock");
+  EXPECT_EQ(c.listen, "127.0.0.1:5000");
+  EXPECT_EQ(c.default_frame, EarthFrame::kNwu);
+  EXPECT_EQ(c.wait_clients, 3u);
+  EXPECT_TRUE(c.allow_root);
+  EXPECT_EQ(c.queue.max_records, 99u);
+  EXPECT_EQ(c.filter.tau_acc_s, 7.0);  // from the file: no flag for it
+}
+
+TEST(CommandLine, BadFlagValuesNameTheFlag) {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--source", "replay:x", "--socket-mode", "8"}, "--socket-mode"},
+      {{"--source", "replay:x", "--frame", "up"}, "--frame"},
+      {{"--source", "replay:x", "--bias-policy", "maybe"}, "--bias-policy"},
+      {{"--source", "replay:x", "--max-clients", "0"}, "--max-clients"},
+      {{"--source", "replay:x", "--drain-timeout", "-3"}, "--drain-timeout"},
+      {{"--source", "replay:x", "--listen", "nowhere"}, "socket.listen"},
+      {{"--source", "replay:x", "--log-level", "chatty"}, "daemon.log_level"},
+      {{}, "source.uri"},
+  };
+  for (const auto& [args, key] : cases) {
+    CommandLine cli;
+    parse_cli(cli, args);
+    try {
+      (void)cli.build();
+      ADD_FAILURE() << key;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(key, 0), 0u) << e.what();
+    }
+  }
+}
+
+TEST(CommandLine, MissingConfigFileIsAConfigError) {
+  CommandLine cli;
+  parse_cli(cli, {"--config", "/nonexistent/quatd.toml", "--source", "replay:x"});
+  EXPECT_THROW((void)cli.build(), ConfigError);
+}
+
+}  // namespace
+}  // namespace quatd::daemon

@@ -1,0 +1,98 @@
+// SPDX-License-Identifier: MIT
+// The per-client queue: drop-oldest under pressure, replies never dropped, framing kept.
+#include <fcntl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "quatd/daemon/output_queue.hpp"
+
+namespace quatd::daemon {
+namespace {
+
+std::string drain(int fd) {
+  std::string out;
+  char buf[4096];
+  for (;;) {
+    const ssize_t n = ::recv(fd, buf, sizeof(buf), MSG_DONTWAIT);
+    if (n <= 0) return out;
+    out.append(buf, static_cast<std::size_t>(n));
+  }
+}
+
+TEST(OutputQueue, RecordLimitDropsTheOldestAndKeepsTheNewest) {
+  OutputQueue q({0, 3});
+  for (int i = 0; i < 10; ++i)
+    q.push("r" + std::to_string(i) + "\n", true);
+  EXPECT_EQ(q.records(), 3u);
+  EXPECT_EQ(q.dropped(), 7u);
+  int sv[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+  ASSERT_TRUE(q.write_to(sv[0]));
+  EXPECT_EQ(drain(sv[1]), "r7\nr8\nr9\n");
+  ::close(sv[0]);
+  ::close(sv[1]);
+}
+
+TEST(OutputQueue, ByteLimitDropsTheOldest) {
+  OutputQueue q({10, 0});
+  q.push("aaaa", true);
+  q.push("bbbb", true);
+  q.push("cccc", true);  // 12 bytes > 10: "aaaa" goes
+  EXPECT_EQ(q.bytes(), 8u);
+  EXPECT_EQ(q.dropped(), 1u);
+}
+
+TEST(OutputQueue, RepliesAreNeverDropped) {
+  OutputQueue q({0, 2});
+  q.push("reply\n", false);
+  q.push("s1\n", true);
+  q.push("s2\n", true);
+  q.push("s3\n", true);
+  int sv[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+  ASSERT_TRUE(q.write_to(sv[0]));
+  EXPECT_EQ(drain(sv[1]), "reply\ns3\n");
+  EXPECT_EQ(q.dropped(), 2u);
+  ::close(sv[0]);
+  ::close(sv[1]);
+}
+
+TEST(OutputQueue, PartlySentRecordIsFinishedBeforeAnythingIsDropped) {
+  int sv[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+  int small = 4096;
+  ::setsockopt(sv[0], SOL_SOCKET, SO_SNDBUF, &small, sizeof(small));
+  OutputQueue q({0, 2});
+  const std::string big(1 << 20, 'x');
+  q.push(big + "\n", true);
+  ASSERT_TRUE(q.write_to(sv[0]));  // only part of it fits in the socket
+  ASSERT_FALSE(q.empty());
+  for (int i = 0; i < 5; ++i)
+    q.push("n" + std::to_string(i) + "\n", true);
+  std::string got;
+  for (int i = 0; i < 10000 && !q.empty(); ++i) {
+    got += drain(sv[1]);
+    ASSERT_TRUE(q.write_to(sv[0]));
+  }
+  got += drain(sv[1]);
+  EXPECT_EQ(got, big + "\nn4\n");  // the big record whole, then only the newest
+  ::close(sv[0]);
+  ::close(sv[1]);
+}
+
+TEST(OutputQueue, PeerGoneIsReported) {
+  int sv[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+  ::close(sv[1]);
+  OutputQueue q;
+  q.push("x\n", true);
+  EXPECT_FALSE(q.write_to(sv[0]));
+  ::close(sv[0]);
+}
+
+}  // namespace
+}  // namespace quatd::daemon

@@ -1,0 +1,230 @@
+// SPDX-License-Identifier: MIT
+// Command parsing and record formatting of socket protocol v1, byte by byte.
+#include <cmath>
+#include <cstring>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "quatd/client/binary_frame.hpp"
+#include "quatd/daemon/protocol.hpp"
+
+namespace quatd::daemon {
+namespace {
+
+using nlohmann::json;
+
+TEST(CommandParsing, WatchWithEveryFieldIsParsed) {
+  const auto c = parse_command(
+      R"({"cmd":"watch","format":"euler","encoding":"binary","rate":50,"frame":"NED"})");
+  ASSERT_TRUE(c) << c.error();
+  const auto& w = std::get<WatchCommand>(*c);
+  EXPECT_TRUE(w.enable);
+  EXPECT_EQ(w.format, Format::kEuler);
+  EXPECT_EQ(w.encoding, Encoding::kBinary);
+  EXPECT_EQ(w.rate_hz, 50.0);
+  EXPECT_EQ(w.frame, EarthFrame::kNed);
+}
+
+TEST(CommandParsing, WatchDisableAndBareCommands) {
+  const auto w = parse_command(R"({"cmd":"watch","enable":false})");
+  ASSERT_TRUE(w);
+  EXPECT_FALSE(std::get<WatchCommand>(*w).enable);
+  EXPECT_TRUE(std::holds_alternative<PollCommand>(*parse_command(R"({"cmd":"poll"})")));
+  EXPECT_TRUE(std::holds_alternative<StatusCommand>(*parse_command(R"( {"cmd":"status"} )")));
+  EXPECT_TRUE(std::holds_alternative<ResetCommand>(*parse_command(R"({"cmd":"reset"})")));
+  EXPECT_TRUE(std::holds_alternative<TareCommand>(*parse_command(R"({"cmd":"tare"})")));
+  const auto h = parse_command(R"({"cmd":"set_heading","deg":-90.5})");
+  ASSERT_TRUE(h);
+  EXPECT_EQ(std::get<SetHeadingCommand>(*h).deg, -90.5);
+}
+
+TEST(CommandParsing, ControlCommandsAreMarkedAsSuch) {
+  EXPECT_TRUE(is_control(*parse_command(R"({"cmd":"reset"})")));
+  EXPECT_TRUE(is_control(*parse_command(R"({"cmd":"tare"})")));
+  EXPECT_TRUE(is_control(*parse_command(R"({"cmd":"set_heading","deg":1})")));
+  EXPECT_FALSE(is_control(*parse_command(R"({"cmd":"poll"})")));
+  EXPECT_FALSE(is_control(*parse_command(R"({"cmd":"watch"})")));
+}
+
+TEST(CommandParsing, BadCommandsNameWhatIsWrong) {
+  struct Case {
+    const char* line;
+    const char* expected_in_message;
+  };
+  const Case cases[] = {
+      {"", "not a JSON object"},
+      {"hello", "not a JSON object"},
+      {"[1,2]", "not a JSON object"},
+      {R"({"cmd":"watch")", "not a JSON object"},
+      {R"({"format":"raw"})", "missing 'cmd'"},
+      {R"({"cmd":7})", "'cmd' must be a string"},
+      {R"({"cmd":"fly"})", "unknown cmd 'fly'"},
+      {R"({"cmd":"watch","fromat":"raw"})", "unknown key 'fromat'"},
+      {R"({"cmd":"watch","format":"quat"})", "unknown format 'quat'"},
+      {R"({"cmd":"watch","format":3})", "'format' must be a string"},
+      {R"({"cmd":"watch","encoding":"xml"})", "unknown encoding 'xml'"},
+      {R"({"cmd":"watch","rate":"fast"})", "'rate' must be a number"},
+      {R"({"cmd":"watch","rate":-1})", "'rate' -1 out of range"},
+      {R"({"cmd":"watch","frame":"XYZ"})", "unknown frame 'XYZ'"},
+      {R"({"cmd":"watch","enable":"no"})", "'enable' must be true or false"},
+      {R"({"cmd":"poll","x":1})", "poll: unknown key 'x'"},
+      {R"({"cmd":"set_heading"})", "'deg' must be a number"},
+      {R"({"cmd":"set_heading","deg":1e9})", "out of range"},
+  };
+  for (const auto& c : cases) {
+    const auto r = parse_command(c.line);
+    ASSERT_FALSE(r) << c.line;
+    EXPECT_NE(r.error().find(c.expected_in_message), std::string::npos)
+        << c.line << " -> " << r.error();
+  }
+}
+
+TEST(CommandParsing, ArbitraryBytesNeverThrow) {
+  std::string s;
+  for (int i = 0; i < 2000; ++i) {
+    s.push_back(static_cast<char>((i * 7919) % 256));
+    EXPECT_NO_THROW((void)parse_command(s));
+  }
+  EXPECT_NO_THROW((void)error_line(s));  // invalid UTF-8 quoted back
+}
+
+Snapshot sample_snapshot() {
+  Snapshot s;
+  s.seq = 42;
+  s.raw.t_ns = 1'500'000'000;
+  s.raw.gyro = {0.1, -0.2, 0.3};
+  s.raw.accel = {0.0, 0.0, 9.81};
+  s.raw.mag = fusion::Vec3{20.0, 0.0, -40.0};
+  // 90° about z: sensor x points north.
+  s.q = fusion::from_axis_angle({0, 0, 1}, std::numbers::pi / 2);
+  s.flags = client::kFlagRest | client::kFlagNoMag;
+  return s;
+}
+
+TEST(RecordFormatting, JsonQuaternionRecordHasTheContractFields) {
+  const auto line =
+      encode_record(sample_snapshot(), Format::kQuaternion, Encoding::kJson, EarthFrame::kEnu);
+  ASSERT_EQ(line.back(), '\n');
+  const auto j = json::parse(line);
+  EXPECT_EQ(j["class"], "ORIENTATION");
+  EXPECT_EQ(j["seq"], 42);
+  EXPECT_DOUBLE_EQ(j["t"].get<double>(), 1.5);
+  const auto q = sample_snapshot().q;
+  EXPECT_EQ(j["q"], json::array({q.w, q.x, q.y, q.z}));  // exact: shortest round trip
+  EXPECT_EQ(j["flags"], json::array({"rest", "no_mag"}));
+}
+
+TEST(RecordFormatting, JsonMatrixAndEulerFollowTheConventions) {
+  const auto m = json::parse(
+      encode_record(sample_snapshot(), Format::kMatrix, Encoding::kJson, EarthFrame::kEnu));
+  // R of +90° about z: row-major [[0,-1,0],[1,0,0],[0,0,1]].
+  const double expected[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
+  ASSERT_EQ(m["R"].size(), 9u);
+  for (int i = 0; i < 9; ++i)
+    EXPECT_NEAR(m["R"][i].get<double>(), expected[i], 1e-15) << i;
+  const auto e = json::parse(
+      encode_record(sample_snapshot(), Format::kEuler, Encoding::kJson, EarthFrame::kEnu));
+  EXPECT_NEAR(e["euler"][0].get<double>(), std::numbers::pi / 2, 1e-12);  // yaw
+  EXPECT_NEAR(e["euler"][1].get<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(e["euler"][2].get<double>(), 0.0, 1e-12);
+  EXPECT_FALSE(e.contains("q"));
+}
+
+TEST(RecordFormatting, JsonRawRecordIsASample) {
+  const auto j = json::parse(
+      encode_record(sample_snapshot(), Format::kRaw, Encoding::kJson, EarthFrame::kNed));
+  EXPECT_EQ(j["class"], "SAMPLE");
+  EXPECT_EQ(j["g"], json::array({0.1, -0.2, 0.3}));
+  EXPECT_EQ(j["a"], json::array({0.0, 0.0, 9.81}));
+  EXPECT_EQ(j["m"], json::array({20.0, 0.0, -40.0}));
+  Snapshot no_mag = sample_snapshot();
+  no_mag.raw.mag.reset();
+  EXPECT_FALSE(json::parse(encode_record(no_mag, Format::kRaw, Encoding::kJson, EarthFrame::kEnu))
+                   .contains("m"));
+}
+
+TEST(RecordFormatting, StaleFlagIsAddedOnRequest) {
+  const auto j = json::parse(encode_record(sample_snapshot(), Format::kQuaternion, Encoding::kJson,
+                                           EarthFrame::kEnu, client::kFlagStale));
+  EXPECT_EQ(j["flags"], json::array({"rest", "no_mag", "stale"}));
+}
+
+std::uint64_t le64(const std::string& b, std::size_t off) {
+  std::uint64_t v = 0;
+  for (int i = 7; i >= 0; --i)
+    v = (v << 8) | static_cast<std::uint8_t>(b[off + static_cast<std::size_t>(i)]);
+  return v;
+}
+
+TEST(RecordFormatting, BinaryQuaternionFrameLayoutByteByByte) {
+  const Snapshot s = sample_snapshot();
+  const auto b = encode_record(s, Format::kQuaternion, Encoding::kBinary, EarthFrame::kEnu);
+  ASSERT_EQ(b.size(), 24u + 4 * 8);
+  EXPECT_EQ(b.substr(0, 4), "QATD");
+  EXPECT_EQ(b[4], 1);  // version
+  EXPECT_EQ(b[5], 1);  // quaternion
+  EXPECT_EQ(static_cast<std::uint8_t>(b[6]), client::kFlagRest | client::kFlagNoMag);
+  EXPECT_EQ(b[7], 0);
+  EXPECT_EQ(le64(b, 8), 42u);
+  EXPECT_EQ(le64(b, 16), 1'500'000'000u);
+  const double q[4] = {s.q.w, s.q.x, s.q.y, s.q.z};
+  for (std::size_t i = 0; i < 4; ++i) {
+    double v;
+    const std::uint64_t bits = le64(b, 24 + 8 * i);
+    std::memcpy(&v, &bits, 8);
+    EXPECT_EQ(v, q[i]) << i;
+  }
+  // 1.0 in IEEE-754 binary64 is 0x3FF0000000000000: check one value against the standard.
+  Snapshot one = s;
+  one.q = fusion::Quaternion::identity();
+  const auto b1 = encode_record(one, Format::kQuaternion, Encoding::kBinary, EarthFrame::kEnu);
+  EXPECT_EQ(le64(b1, 24), 0x3FF0000000000000u);
+}
+
+TEST(RecordFormatting, BinaryFramesHaveFixedSizesAndDecode) {
+  const Snapshot s = sample_snapshot();
+  EXPECT_EQ(encode_record(s, Format::kMatrix, Encoding::kBinary, EarthFrame::kEnu).size(), 96u);
+  EXPECT_EQ(encode_record(s, Format::kEuler, Encoding::kBinary, EarthFrame::kEnu).size(), 48u);
+  const auto raw = encode_record(s, Format::kRaw, Encoding::kBinary, EarthFrame::kEnu);
+  ASSERT_EQ(raw.size(), 96u);
+  const auto f =
+      client::decode_frame({reinterpret_cast<const std::uint8_t*>(raw.data()), raw.size()});
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->format, client::FrameFormat::kRaw);
+  EXPECT_EQ(f->values[0], 0.1);
+  EXPECT_EQ(f->values[5], 9.81);
+  EXPECT_EQ(f->values[8], -40.0);
+  Snapshot no_mag = s;
+  no_mag.raw.mag.reset();
+  const auto r2 = encode_record(no_mag, Format::kRaw, Encoding::kBinary, EarthFrame::kEnu);
+  const auto f2 =
+      client::decode_frame({reinterpret_cast<const std::uint8_t*>(r2.data()), r2.size()});
+  EXPECT_TRUE(std::isnan(f2->values[6]));
+  // A wrong magic or a truncated frame does not decode.
+  std::string bad = raw;
+  bad[0] = 'X';
+  EXPECT_FALSE(
+      client::decode_frame({reinterpret_cast<const std::uint8_t*>(bad.data()), bad.size()}));
+  EXPECT_FALSE(
+      client::decode_frame({reinterpret_cast<const std::uint8_t*>(raw.data()), raw.size() - 1}));
+}
+
+TEST(RecordFormatting, GreetingAndWatchReply) {
+  const auto v = json::parse(version_line("1.2.3"));
+  EXPECT_EQ(v, (json{{"class", "VERSION"}, {"release", "1.2.3"}, {"proto", 1}}));
+  StreamSettings s;
+  s.format = Format::kMatrix;
+  s.rate_hz = 10;
+  s.frame = EarthFrame::kNwu;
+  const auto w = json::parse(watch_line(true, s));
+  EXPECT_EQ(w["class"], "WATCH");
+  EXPECT_EQ(w["format"], "matrix");
+  EXPECT_EQ(w["encoding"], "json");
+  EXPECT_EQ(w["rate"], 10.0);
+  EXPECT_EQ(w["frame"], "NWU");
+  EXPECT_EQ(json::parse(error_line("x"))["class"], "ERROR");
+}
+
+}  // namespace
+}  // namespace quatd::daemon
