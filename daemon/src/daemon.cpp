@@ -174,6 +174,8 @@ int Daemon::run() {
     loop_.run_once(-1);
   save_bias();
   publisher_->close_all();
+  if (!own_socket_path_.empty()) ::unlink(own_socket_path_.c_str());
+  own_socket_path_.clear();
   log_->info("stopped after {} samples", pipeline_.samples());
   return 0;
 }
@@ -215,6 +217,8 @@ void Daemon::step_source() {
   }
   for (const auto& s : batch_)
     publisher_->publish(pipeline_.process(s));
+  // One write per client per batch: a backlog goes out in large sendmsg() calls.
+  publisher_->flush_all();
   if (!batch_.empty()) {
     last_sample_ns_ = now;
     if (!ready_sent_) {

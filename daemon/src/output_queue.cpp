@@ -18,10 +18,15 @@ bool OutputQueue::over_limit() const noexcept {
          (limits_.max_records != 0 && items_.size() > limits_.max_records);
 }
 
-void OutputQueue::push(std::string record, bool droppable) {
+bool OutputQueue::push(std::string record, bool droppable) {
   bytes_ += record.size();
-  items_.push_back({std::move(record), droppable});
-  if (!over_limit()) return;
+  if (!droppable) {
+    reply_bytes_ += record.size();
+    items_.push_back({std::move(record), false});
+    return reply_bytes_ <= kMaxReplyBytes;
+  }
+  items_.push_back({std::move(record), true});
+  if (!over_limit()) return true;
   // Oldest first; the front is kept if partly sent (the stream must stay framed), and the
   // newest is always kept.
   std::size_t i = front_sent_ > 0 ? 1 : 0;
@@ -34,6 +39,7 @@ void OutputQueue::push(std::string record, bool droppable) {
     items_.erase(items_.begin() + static_cast<std::ptrdiff_t>(i));
     ++dropped_;
   }
+  return true;
 }
 
 bool OutputQueue::write_to(int fd) {
@@ -59,6 +65,7 @@ bool OutputQueue::write_to(int fd) {
       const std::size_t rest = items_.front().data.size() - front_sent_;
       if (left >= rest) {
         left -= rest;
+        if (!items_.front().droppable) reply_bytes_ -= items_.front().data.size();
         items_.pop_front();
         front_sent_ = 0;
       } else {

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Each sample is encoded at most once per (format, encoding, frame) however many clients ask
-// for it; clients are written right after the push so that an idle client sees its record
-// without waiting for another loop turn, and only a full socket leaves bytes queued.
+// for it; clients are written right after each batch of samples (flush_all), so an idle client
+// sees its record without waiting for another loop turn, and only a full socket leaves bytes
+// queued (then EPOLLOUT is armed until the queue is empty).
 #include "quatd/daemon/publisher.hpp"
 
 #include <fcntl.h>
@@ -254,7 +255,11 @@ void Publisher::handle_line(Client& c, std::string_view line) {
 }
 
 void Publisher::send(Client& c, std::string record, bool droppable) {
-  c.queue.push(std::move(record), droppable);
+  if (!c.queue.push(std::move(record), droppable)) {
+    log_->warn("client {}: sends commands without reading the answers, closing", c.id);
+    c.dead = true;
+    return;
+  }
   if (!c.out_armed) {
     // Try at once; only arm EPOLLOUT when the socket could not take everything.
     if (!c.queue.write_to(c.fd.get())) {
@@ -281,7 +286,6 @@ bool Publisher::flush(Client& c) {
 void Publisher::publish(const Snapshot& snap) {
   // [format][encoding][frame]
   std::array<std::optional<std::string>, 4 * 2 * 3> cache;
-  std::vector<std::uint64_t> gone;
   for (auto& [id, cp] : clients_) {
     Client& c = *cp;
     if (!c.watching || !c.decimator.accept(snap.raw.t_ns)) continue;
@@ -291,7 +295,14 @@ void Publisher::publish(const Snapshot& snap) {
         static_cast<std::size_t>(s.frame);
     if (!cache[k]) cache[k] = encode_record(snap, s.format, s.encoding, s.frame);
     c.queue.push(*cache[k], true);
-    if (!c.out_armed && !flush(c)) gone.push_back(id);
+  }
+}
+
+void Publisher::flush_all() {
+  std::vector<std::uint64_t> gone;
+  for (auto& [id, cp] : clients_) {
+    Client& c = *cp;
+    if (!c.out_armed && !c.queue.empty() && !flush(c)) gone.push_back(id);
   }
   for (const auto id : gone)
     close_client(id, "peer gone");

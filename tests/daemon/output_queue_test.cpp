@@ -46,17 +46,18 @@ TEST(OutputQueue, ByteLimitDropsTheOldest) {
   EXPECT_EQ(q.dropped(), 1u);
 }
 
-TEST(OutputQueue, RepliesAreNeverDropped) {
+TEST(OutputQueue, RepliesAreNeverDroppedAndNeverEvictRecords) {
   OutputQueue q({0, 2});
   q.push("reply\n", false);
   q.push("s1\n", true);
   q.push("s2\n", true);
   q.push("s3\n", true);
+  q.push("reply2\n", false);  // over the limit, but a reply makes no room
+  EXPECT_EQ(q.dropped(), 2u);
   int sv[2];
   ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
   ASSERT_TRUE(q.write_to(sv[0]));
-  EXPECT_EQ(drain(sv[1]), "reply\ns3\n");
-  EXPECT_EQ(q.dropped(), 2u);
+  EXPECT_EQ(drain(sv[1]), "reply\ns3\nreply2\n");
   ::close(sv[0]);
   ::close(sv[1]);
 }
@@ -82,6 +83,16 @@ TEST(OutputQueue, PartlySentRecordIsFinishedBeforeAnythingIsDropped) {
   EXPECT_EQ(got, big + "\nn4\n");  // the big record whole, then only the newest
   ::close(sv[0]);
   ::close(sv[1]);
+}
+
+TEST(OutputQueue, UnreadRepliesBeyondTheirLimitAreReported) {
+  OutputQueue q;
+  const std::string reply(1000, 'r');
+  bool ok = true;
+  for (int i = 0; i < 2000 && ok; ++i)
+    ok = q.push(reply, false);
+  EXPECT_FALSE(ok);
+  EXPECT_GT(q.bytes(), OutputQueue::kMaxReplyBytes);
 }
 
 TEST(OutputQueue, PeerGoneIsReported) {

@@ -20,9 +20,12 @@ class OutputQueue {
  public:
   explicit OutputQueue(QueueLimits limits = {}) : limits_(limits) {}
 
-  /// Queues `record`. Stream records (`droppable`) may later be dropped to make room; replies
-  /// to commands are never dropped.
-  void push(std::string record, bool droppable);
+  /// Queues `record`. A stream record (`droppable`) over the limits makes room by dropping
+  /// the oldest stream records. Replies to commands are never dropped and never make room;
+  /// returns false when more than kMaxReplyBytes of replies are waiting (a client that sends
+  /// commands without reading the answers), and the caller closes that client.
+  bool push(std::string record, bool droppable);
+  static constexpr std::size_t kMaxReplyBytes = 1u << 20;
 
   [[nodiscard]] bool empty() const noexcept { return items_.empty(); }
   [[nodiscard]] std::size_t bytes() const noexcept { return bytes_; }
@@ -46,8 +49,9 @@ class OutputQueue {
 
   QueueLimits limits_;
   std::deque<Item> items_;
-  std::size_t front_sent_ = 0;  // bytes of items_.front() already written
-  std::size_t bytes_ = 0;       // unsent bytes
+  std::size_t front_sent_ = 0;   // bytes of items_.front() already written
+  std::size_t bytes_ = 0;        // unsent bytes
+  std::size_t reply_bytes_ = 0;  // of which replies (approximate once partly sent)
   std::uint64_t dropped_ = 0;
 };
 

@@ -58,8 +58,10 @@ class Publisher {
   /// Takes a listening socket (made non-blocking here) and accepts on it.
   void add_listener(Fd listener, Transport transport);
 
-  /// Sends `snap` to every watching client whose decimator lets it through.
+  /// Queues `snap` for every watching client whose decimator lets it through.
   void publish(const Snapshot& snap);
+  /// Writes every client's queue as far as its socket takes it (after a batch of publish()).
+  void flush_all();
 
   /// SIGHUP: new limits, default frame and control policy; clients keep their streams.
   void set_settings(const PublisherSettings& settings);

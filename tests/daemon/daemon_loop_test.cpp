@@ -1,0 +1,433 @@
+// SPDX-License-Identifier: MIT
+// The daemon's loop and protocol through real sockets, with a scripted source on a thread.
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <sys/stat.h>
+#include <cmath>
+
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "daemon_harness.hpp"
+#include "quatd/client/binary_frame.hpp"
+#include "quatd/daemon/bias_store.hpp"
+#include "quatd/daemon/frames.hpp"
+#include "quatd/daemon/listeners.hpp"
+#include "quatd/fusion/filter.hpp"
+
+namespace quatd::daemon {
+namespace {
+
+using client::Connection;
+using client::Message;
+using nlohmann::json;
+using testing::RunningDaemon;
+using testing::ScriptedSource;
+using testing::TempDir;
+
+constexpr int kTimeoutMs = 5000;
+
+json read_json(Connection& c) {
+  const Message m = c.read_line(kTimeoutMs);
+  if (m.kind != Message::Kind::kLine) return json{{"class", "NOTHING"}};
+  return json::parse(m.data);
+}
+
+/// Connects, checks the greeting, sends `watch` and checks the WATCH answer.
+Connection watcher(RunningDaemon& d, const std::string& watch) {
+  Connection c = d.connect();
+  const json v = read_json(c);
+  EXPECT_EQ(v["class"], "VERSION");
+  EXPECT_EQ(v["proto"], 1);
+  EXPECT_EQ(v["release"], "9.8.7");
+  c.send_line(watch);
+  EXPECT_EQ(read_json(c)["class"], "WATCH");
+  return c;
+}
+
+std::vector<fusion::Quaternion> expected_orientations(const std::vector<drivers::Sample>& in) {
+  fusion::Filter f;
+  std::vector<fusion::Quaternion> out;
+  for (const auto& s : in) {
+    f.update(s.imu());
+    out.push_back(f.orientation());
+  }
+  return out;
+}
+
+std::unique_ptr<drivers::Source> scripted(const std::vector<drivers::Sample>& s, bool end = true,
+                                          std::size_t batch = 256) {
+  return std::make_unique<ScriptedSource>(s, batch, end);
+}
+
+TEST(DaemonLoop, StreamsEverySampleInOrderThenDrainsAndExits) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.wait_clients = 1;
+  const auto samples = testing::turning_samples(2000);
+  const auto expected = expected_orientations(samples);
+  RunningDaemon d(cfg, scripted(samples));
+  Connection c = watcher(d, R"({"cmd":"watch"})");
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const json r = read_json(c);
+    ASSERT_EQ(r["class"], "ORIENTATION") << i;
+    ASSERT_EQ(r["seq"].get<std::uint64_t>(), i);
+    EXPECT_DOUBLE_EQ(r["t"].get<double>(), static_cast<double>(samples[i].t_ns) * 1e-9);
+    const auto& q = expected[i];
+    EXPECT_EQ(r["q"], json::array({q.w, q.x, q.y, q.z}));
+  }
+  EXPECT_EQ(c.read(kTimeoutMs).kind, Message::Kind::kClosed);
+  EXPECT_EQ(d.wait(10), 0);
+  EXPECT_NE(d.notifier().count_starting("READY=1"), 0u);
+}
+
+TEST(DaemonLoop, EveryFormatAndEncodingCarriesTheSameOrientation) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.wait_clients = 5;
+  const auto samples = testing::turning_samples(500);
+  const auto expected = expected_orientations(samples);
+  RunningDaemon d(cfg, scripted(samples));
+  Connection qj = watcher(d, R"({"cmd":"watch","format":"quaternion","frame":"NED"})");
+  Connection mb = watcher(d, R"({"cmd":"watch","format":"matrix","encoding":"binary"})");
+  Connection ej = watcher(d, R"({"cmd":"watch","format":"euler","frame":"NWU"})");
+  Connection rb = watcher(d, R"({"cmd":"watch","format":"raw","encoding":"binary"})");
+  Connection rj = watcher(d, R"({"cmd":"watch","format":"raw"})");
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const auto q_ned = orientation_in(EarthFrame::kNed, expected[i]);
+    const json a = read_json(qj);
+    ASSERT_EQ(a["seq"].get<std::uint64_t>(), i);
+    EXPECT_EQ(a["q"], json::array({q_ned.w, q_ned.x, q_ned.y, q_ned.z}));
+
+    const Message m = mb.read(kTimeoutMs);
+    ASSERT_EQ(m.kind, Message::Kind::kFrame);
+    const auto f =
+        client::decode_frame({reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size()});
+    ASSERT_TRUE(f);
+    EXPECT_EQ(f->seq, i);
+    EXPECT_EQ(f->t_ns, samples[i].t_ns);
+    const auto r = fusion::to_matrix(expected[i]);
+    for (int k = 0; k < 9; ++k)
+      EXPECT_EQ(f->values[static_cast<std::size_t>(k)], r.m[k / 3][k % 3]);
+
+    const json e = read_json(ej);
+    const auto eu = fusion::to_euler(orientation_in(EarthFrame::kNwu, expected[i]));
+    EXPECT_EQ(e["euler"], json::array({eu.yaw, eu.pitch, eu.roll}));
+
+    const Message rm = rb.read(kTimeoutMs);
+    ASSERT_EQ(rm.kind, Message::Kind::kFrame);
+    const auto rf = client::decode_frame(
+        {reinterpret_cast<const std::uint8_t*>(rm.data.data()), rm.data.size()});
+    ASSERT_TRUE(rf);
+    EXPECT_EQ(rf->values[2], samples[i].gyro.z);
+    EXPECT_EQ(rf->values[8], samples[i].mag->z);
+
+    const json s = read_json(rj);
+    EXPECT_EQ(s["class"], "SAMPLE");
+    EXPECT_EQ(s["a"], json::array({samples[i].accel.x, samples[i].accel.y, samples[i].accel.z}));
+  }
+  EXPECT_EQ(d.wait(10), 0);
+}
+
+TEST(DaemonLoop, RateDecimatesToAtMostTheRequestedRate) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.wait_clients = 2;
+  const auto samples = testing::turning_samples(3000, 1000.0);  // 3 s of sample time
+  RunningDaemon d(cfg, scripted(samples));
+  Connection slow = watcher(d, R"({"cmd":"watch","rate":50})");
+  Connection all = watcher(d, R"({"cmd":"watch","rate":0})");
+  // Read the full-rate client first: the daemon closes unread clients after its drain timeout.
+  std::size_t n = 0;
+  while (n < samples.size() && all.read_line(kTimeoutMs).kind == Message::Kind::kLine)
+    ++n;
+  EXPECT_EQ(n, samples.size());
+  std::vector<std::uint64_t> seqs;
+  for (;;) {
+    const Message m = slow.read_line(kTimeoutMs);
+    if (m.kind != Message::Kind::kLine) break;
+    seqs.push_back(json::parse(m.data)["seq"].get<std::uint64_t>());
+  }
+  EXPECT_GE(seqs.size(), 149u);
+  EXPECT_LE(seqs.size(), 151u);
+  for (std::size_t i = 1; i < seqs.size(); ++i)
+    EXPECT_EQ(seqs[i] - seqs[i - 1], 20u);  // 1000 Hz / 50 Hz
+  EXPECT_EQ(d.wait(10), 0);
+}
+
+TEST(DaemonLoop, ClientThatNeverReadsLosesItsOldestRecordsOnly) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.wait_clients = 2;
+  cfg.queue.max_records = 100;
+  cfg.queue.max_bytes = 0;
+  const std::size_t n = 20000;
+  // The source runs at most `ahead` samples ahead of the reading client, so that client can
+  // never fall behind by more than its socket holds, however loaded the machine is.
+  constexpr std::size_t ahead = 300;
+  std::atomic<std::size_t> gate{ahead};
+  RunningDaemon d(cfg,
+                  std::make_unique<ScriptedSource>(testing::turning_samples(n), 100, true, &gate));
+  Connection stuck = watcher(d, R"({"cmd":"watch"})");
+  Connection fast = watcher(d, R"({"cmd":"watch","encoding":"binary"})");
+  std::size_t got = 0;
+  for (;;) {
+    const Message m = fast.read(kTimeoutMs);
+    if (m.kind != Message::Kind::kFrame) break;
+    const auto f =
+        client::decode_frame({reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size()});
+    ASSERT_EQ(f->seq, got);
+    ++got;
+    gate = got + ahead;
+    if (got == n) break;
+  }
+  EXPECT_EQ(got, n);
+  // Now the stuck client asks for its status and reads its whole backlog.
+  stuck.send_line(R"({"cmd":"status"})");
+  std::vector<std::uint64_t> seqs;
+  json status;
+  for (;;) {
+    const Message m = stuck.read_line(kTimeoutMs);
+    ASSERT_EQ(m.kind, Message::Kind::kLine);
+    const json j = json::parse(m.data);
+    if (j["class"] == "STATUS") {
+      status = j;
+      break;
+    }
+    seqs.push_back(j["seq"].get<std::uint64_t>());
+  }
+  ASSERT_FALSE(seqs.empty());
+  EXPECT_EQ(seqs.back(), n - 1);  // the newest record is never dropped
+  EXPECT_LT(seqs.size(), n);
+  for (std::size_t i = 1; i < seqs.size(); ++i)
+    ASSERT_GT(seqs[i], seqs[i - 1]);
+  EXPECT_EQ(status["dropped"].get<std::uint64_t>(), n - seqs.size());
+  EXPECT_EQ(status["samples"].get<std::uint64_t>(), n);
+  EXPECT_EQ(d.wait(10), 0);
+}
+
+TEST(DaemonLoop, BadCommandsGetAnErrorAndTheConnectionStaysOpen) {
+  TempDir dir;
+  RunningDaemon d(testing::test_config(dir), scripted(testing::turning_samples(10), false));
+  Connection c = d.connect();
+  EXPECT_EQ(read_json(c)["class"], "VERSION");
+  for (const char* bad : {"nonsense", R"({"cmd":"launch"})", R"({"cmd":"watch","rate":"x"})",
+                          "\xff\xfe{}", R"({"cmd":"poll","now":true})"}) {
+    c.send_line(bad);
+    const json e = read_json(c);
+    EXPECT_EQ(e["class"], "ERROR") << bad;
+    EXPECT_FALSE(e["message"].get<std::string>().empty());
+  }
+  c.send_line("");  // blank lines are ignored
+  c.send_line(R"({"cmd":"status"})");
+  const json s = read_json(c);
+  EXPECT_EQ(s["class"], "STATUS");
+  EXPECT_EQ(s["source"]["description"], "scripted test source");
+  EXPECT_EQ(s["source"]["counters"]["bad_frames"], 3);
+  EXPECT_EQ(s["bad_frames"], 3);
+  EXPECT_EQ(s["clients"], 1);
+  EXPECT_TRUE(s.contains("uptime_s"));
+  EXPECT_TRUE(s.contains("rate_hz"));
+  EXPECT_TRUE(s.contains("gyro_bias"));
+  EXPECT_TRUE(s["filter"].contains("initializing"));
+  c.send_line(R"({"cmd":"poll"})");
+  const json p = read_json(c);
+  EXPECT_EQ(p["class"], "ORIENTATION");
+  EXPECT_EQ(p["seq"], 9);
+  EXPECT_EQ(d.stop(), 0);
+}
+
+TEST(DaemonLoop, OverlongLineClosesOnlyThatConnection) {
+  TempDir dir;
+  RunningDaemon d(testing::test_config(dir), scripted(testing::turning_samples(10), false));
+  Connection good = d.connect();
+  Connection bad = d.connect();
+  EXPECT_EQ(read_json(bad)["class"], "VERSION");
+  bad.send_raw(std::string(5000, 'x'));
+  EXPECT_EQ(bad.read(kTimeoutMs).kind, Message::Kind::kClosed);
+  Connection bad2 = d.connect();
+  EXPECT_EQ(read_json(bad2)["class"], "VERSION");
+  bad2.send_line(R"({"cmd":"status","pad":")" + std::string(4100, 'p') + "\"}");
+  EXPECT_EQ(bad2.read(kTimeoutMs).kind, Message::Kind::kClosed);
+  EXPECT_EQ(read_json(good)["class"], "VERSION");
+  good.send_line(R"({"cmd":"status"})");
+  EXPECT_EQ(read_json(good)["class"], "STATUS");
+  EXPECT_EQ(d.stop(), 0);
+}
+
+TEST(DaemonLoop, ControlCommandsAreRefusedUnlessEnabledAndAllowed) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  {
+    RunningDaemon d(cfg, scripted(testing::turning_samples(10), false));
+    Connection c = d.connect();
+    read_json(c);
+    c.send_line(R"({"cmd":"reset"})");
+    const json e = read_json(c);
+    EXPECT_EQ(e["class"], "ERROR");
+    EXPECT_NE(e["message"].get<std::string>().find("disabled"), std::string::npos);
+  }
+  cfg.control.enabled = true;
+  cfg.control.uids = {::geteuid() + 1};
+  {
+    RunningDaemon d(cfg, scripted(testing::turning_samples(10), false));
+    Connection c = d.connect();
+    read_json(c);
+    c.send_line(R"({"cmd":"tare"})");
+    const json e = read_json(c);
+    EXPECT_EQ(e["class"], "ERROR");
+    EXPECT_NE(e["message"].get<std::string>().find("not in"), std::string::npos);
+  }
+  cfg.control.uids = {::geteuid()};
+  {
+    RunningDaemon d(cfg, scripted(testing::turning_samples(50), false));
+    Connection c = d.connect();
+    read_json(c);
+    // Wait for the samples so that tare has an orientation to work on.
+    for (int i = 0; i < 200; ++i) {
+      c.send_line(R"({"cmd":"poll"})");
+      if (read_json(c)["class"] == "ORIENTATION") break;
+    }
+    c.send_line(R"({"cmd":"tare"})");
+    EXPECT_EQ(read_json(c), (json{{"class", "ACK"}, {"cmd", "tare"}}));
+    c.send_line(R"({"cmd":"set_heading","deg":30})");
+    EXPECT_EQ(read_json(c)["class"], "ACK");
+    c.send_line(R"({"cmd":"reset"})");
+    EXPECT_EQ(read_json(c)["class"], "ACK");
+  }
+}
+
+TEST(DaemonLoop, ControlOverTcpIsRefusedEvenWhenEnabled) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.control.enabled = true;
+  cfg.control.uids = {::geteuid()};
+  cfg.control.gids = {::getegid()};
+  cfg.listen = "127.0.0.1:" + std::to_string(testing::free_tcp_port());
+  RunningDaemon d(cfg, scripted(testing::turning_samples(10), false));
+  Connection tcp = Connection::connect_tcp(cfg.listen);
+  EXPECT_EQ(read_json(tcp)["class"], "VERSION");
+  tcp.send_line(R"({"cmd":"reset"})");
+  const json e = read_json(tcp);
+  EXPECT_EQ(e["class"], "ERROR");
+  EXPECT_NE(e["message"].get<std::string>().find("TCP"), std::string::npos);
+  // The same command over the Unix socket from the same user is accepted.
+  Connection unix_client = d.connect();
+  read_json(unix_client);
+  unix_client.send_line(R"({"cmd":"reset"})");
+  EXPECT_EQ(read_json(unix_client)["class"], "ACK");
+  // TCP clients get the stream like any other.
+  tcp.send_line(R"({"cmd":"status"})");
+  EXPECT_EQ(read_json(tcp)["class"], "STATUS");
+}
+
+TEST(DaemonLoop, QuietSourceMakesRecordsStaleAndStopsTheWatchdog) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.stale_after_s = 0.05;
+  RunningDaemon d(cfg, scripted(testing::turning_samples(20), false), std::int64_t{20'000'000});
+  Connection c = d.connect();
+  read_json(c);
+  json p;
+  for (int i = 0; i < 400; ++i) {
+    c.send_line(R"({"cmd":"poll"})");
+    p = read_json(c);
+    if (p["class"] == "ORIENTATION" &&
+        std::find(p["flags"].begin(), p["flags"].end(), "stale") != p["flags"].end())
+      break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_NE(std::find(p["flags"].begin(), p["flags"].end(), "stale"), p["flags"].end()) << p;
+  c.send_line(R"({"cmd":"status"})");
+  const json s = read_json(c);
+  EXPECT_EQ(s["stale"], true);
+  EXPECT_EQ(s["state"], "stale");
+  const std::size_t pings = d.notifier().count_starting("WATCHDOG=1");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(d.notifier().count_starting("WATCHDOG=1"), pings);
+  EXPECT_EQ(d.notifier().count_starting("READY=1"), 1u);
+  EXPECT_EQ(d.stop(), 0);
+}
+
+TEST(DaemonLoop, RefusesToStartWhereAnotherDaemonListens) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  RunningDaemon first(cfg, scripted(testing::turning_samples(10), false));
+  testing::RecordingNotifier n;
+  drivers::MonotonicClock clock;
+  DaemonParts parts;
+  parts.config = cfg;
+  parts.source = scripted(testing::turning_samples(10));
+  parts.clock = &clock;
+  parts.notifier = &n;
+  parts.log = spdlog::null_logger_mt("second");
+  parts.handle_signals = false;
+  try {
+    Daemon second(std::move(parts));
+    FAIL() << "a second daemon started on the same socket";
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find("another quatd is listening"), std::string::npos);
+  }
+  // The first is unharmed.
+  Connection c = first.connect();
+  EXPECT_EQ(read_json(c)["class"], "VERSION");
+}
+
+TEST(DaemonLoop, StaleSocketFileIsReplacedAndDirectoryCreated) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.socket_path = dir.file("sub/dir/quatd.sock");
+  std::filesystem::create_directories(dir.file("sub/dir"));
+  {
+    // A socket file nobody listens on, as a crashed daemon leaves it.
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::strcpy(a.sun_path, cfg.socket_path.c_str());
+    ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)), 0);
+    ::close(fd);
+  }
+  cfg.socket_mode = 0600;
+  RunningDaemon d(cfg, scripted(testing::turning_samples(10), false));
+  Connection c = d.connect();
+  EXPECT_EQ(read_json(c)["class"], "VERSION");
+  struct stat st {};
+  ASSERT_EQ(::stat(cfg.socket_path.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 07777, 0600u);
+  EXPECT_EQ(d.stop(), 0);
+  EXPECT_FALSE(std::filesystem::exists(cfg.socket_path));  // removed at exit
+}
+
+TEST(DaemonLoop, GyroBiasIsLoadedWhenTrustedAndSavedAtStop) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.state_file = dir.file("bias.json");
+  save_gyro_bias(cfg.state_file, {0.01, -0.02, 0.03});
+  {
+    RunningDaemon d(cfg, scripted({}, false));
+    Connection c = d.connect();
+    read_json(c);
+    c.send_line(R"({"cmd":"status"})");
+    EXPECT_EQ(read_json(c)["gyro_bias"], json::array({0.01, -0.02, 0.03}));
+  }
+  EXPECT_EQ(load_gyro_bias(cfg.state_file), (fusion::Vec3{0.01, -0.02, 0.03}));
+  cfg.bias_policy = BiasPolicy::kRelearn;
+  {
+    RunningDaemon d(cfg, scripted({}, false));
+    Connection c = d.connect();
+    read_json(c);
+    c.send_line(R"({"cmd":"status"})");
+    EXPECT_EQ(read_json(c)["gyro_bias"], json::array({0.0, 0.0, 0.0}));
+  }
+  // Relearned (here: zero, the filter learned nothing) and saved.
+  EXPECT_EQ(load_gyro_bias(cfg.state_file), (fusion::Vec3{0, 0, 0}));
+}
+
+}  // namespace
+}  // namespace quatd::daemon
