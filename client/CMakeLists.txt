@@ -3,4 +3,4 @@
 # a binary frame), shared by quatctl, the tests and the benchmarks.
 quatd_library(client
   SOURCES src/connection.cpp src/binary_frame.cpp
-  PRIVATE_DEPS fmt::fmt)
+  PRIVATE_DEPS fmt::fmt nlohmann_json::nlohmann_json)

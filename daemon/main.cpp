@@ -19,12 +19,16 @@
 #include "quatd/daemon/source_factory.hpp"
 #include "quatd/drivers/clock.hpp"
 #include "quatd/recording/format_error.hpp"
+#include "quatd/sim/replay_source.hpp"
+#include "quatd/sim/sim_source.hpp"
 
 namespace {
 
 quatd::daemon::SourceFactory make_source_factory() {
   quatd::daemon::SourceFactory f;
   // One line per kind of source.
+  f.add("replay", quatd::sim::make_replay_source);
+  f.add("sim", quatd::sim::make_sim_source);
   return f;
 }
 

@@ -4,11 +4,14 @@ add_executable(quatctl
   main.cpp
   fuse.cpp
   plot.cpp
+  query.cpp
+  record.cpp
   simulate.cpp
   svg_plot.cpp)
 quatd_target_defaults(quatctl)
 target_compile_definitions(quatctl PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
-target_link_libraries(quatctl PRIVATE quatd::fusion quatd::recording quatd::drivers quatd::sim
+target_link_libraries(quatctl PRIVATE quatd::fusion quatd::recording quatd::drivers quatd::sim quatd::client
+                                      nlohmann_json::nlohmann_json
                                       CLI11::CLI11
                                       fmt::fmt)
 install(TARGETS quatctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -18,5 +18,8 @@ class UsageError : public std::runtime_error {
 void add_fuse_command(CLI::App& app);
 void add_plot_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
+void add_record_command(CLI::App& app);
+/// `get` and `status`.
+void add_query_commands(CLI::App& app);
 
 }  // namespace quatd::quatctl

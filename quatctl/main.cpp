@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   quatd::quatctl::add_fuse_command(app);
   quatd::quatctl::add_plot_command(app);
   quatd::quatctl::add_simulate_command(app);
+  quatd::quatctl::add_record_command(app);
+  quatd::quatctl::add_query_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

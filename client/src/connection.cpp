@@ -18,6 +18,7 @@
 #include <system_error>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "quatd/client/binary_frame.hpp"
 
@@ -189,6 +190,41 @@ Message Connection::read_line(int timeout_ms) {
     const auto left = static_cast<int>(std::max<std::int64_t>(0, deadline - now_ms()));
     Message m = read(left);
     if (m.kind != Message::Kind::kFrame) return m;
+  }
+}
+
+}  // namespace quatd::client
+
+namespace quatd::client {
+
+std::string Connection::expect_greeting(int timeout_ms) {
+  const Message m = read_line(timeout_ms);
+  if (m.kind == Message::Kind::kTimeout) throw std::runtime_error("no greeting from quatd");
+  if (m.kind == Message::Kind::kClosed)
+    throw std::runtime_error("quatd closed the connection (too many clients?)");
+  const auto j = nlohmann::json::parse(m.data, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || j.value("class", "") != "VERSION")
+    throw std::runtime_error(fmt::format("not a quatd greeting: {}", m.data));
+  if (j.value("proto", 0) != 1)
+    throw std::runtime_error(fmt::format("unsupported protocol version in {}", m.data));
+  return m.data;
+}
+
+std::string Connection::request(std::string_view command, std::string_view answer_class,
+                                int timeout_ms) {
+  send_line(command);
+  const std::int64_t deadline = now_ms() + timeout_ms;
+  for (;;) {
+    const auto left = static_cast<int>(std::max<std::int64_t>(0, deadline - now_ms()));
+    const Message m = read_line(left);
+    if (m.kind == Message::Kind::kTimeout)
+      throw std::runtime_error(fmt::format("no {} answer from quatd", answer_class));
+    if (m.kind == Message::Kind::kClosed) throw std::runtime_error("quatd closed the connection");
+    const auto j = nlohmann::json::parse(m.data, nullptr, false);
+    if (j.is_discarded() || !j.is_object()) continue;
+    const std::string cls = j.value("class", "");
+    if (cls == answer_class) return m.data;
+    if (cls == "ERROR") throw std::runtime_error("quatd: " + j.value("message", std::string()));
   }
 }
 

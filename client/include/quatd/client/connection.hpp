@@ -36,6 +36,14 @@ class Connection {
   Connection& operator=(const Connection&) = delete;
   ~Connection();
 
+  /// Reads the server's first line and checks it is a VERSION record of protocol 1; returns
+  /// it. Throws std::runtime_error for anything else (timeout, closed, wrong protocol).
+  std::string expect_greeting(int timeout_ms);
+  /// Sends `command` and returns the first JSON line whose "class" is `answer_class` or
+  /// "ERROR" (streamed records before it are skipped). Throws std::runtime_error on timeout
+  /// or when the server closes the connection.
+  std::string request(std::string_view command, std::string_view answer_class, int timeout_ms);
+
   /// Sends `line` plus '\n' (blocking); throws std::system_error when the peer has gone.
   void send_line(std::string_view line);
   /// Sends raw bytes as they are (tests send malformed input with it).
