@@ -31,4 +31,6 @@ target_link_libraries(quatd PRIVATE quatd::daemon quatd::sim quatd::recording fm
 install(TARGETS quatd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
 install(FILES systemd/quatd.service systemd/quatd.socket
         DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
+install(FILES systemd/quatd.sysusers DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysusers.d
+        RENAME quatd.conf)
 install(FILES quatd.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/quatd)

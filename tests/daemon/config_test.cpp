@@ -2,6 +2,9 @@
 // Configuration: every key read, every bad value rejected with the key named.
 #include <unistd.h>
 
+#include <cctype>
+#include <sstream>
+
 #include <gtest/gtest.h>
 
 #include "../recording/temp_file.hpp"
@@ -247,6 +250,25 @@ TEST(CommandLine, BadFlagValuesNameTheFlag) {
       EXPECT_EQ(std::string(e.what()).rfind(key, 0), 0u) << e.what();
     }
   }
+}
+
+TEST(Config, ExampleFileWithEveryKeyUncommentedIsValid) {
+  // daemon/quatd.toml shows every key commented out: uncomment them all and parse.
+  std::istringstream in(testing::read_file(QUATD_SOURCE_DIR "/daemon/quatd.toml"));
+  std::string text, line;
+  int keys = 0;
+  while (std::getline(in, line)) {
+    if (line.size() > 1 && line[0] == '#' && std::isalpha(static_cast<unsigned char>(line[1])) &&
+        line.find(" = ") != std::string::npos) {
+      line = line.substr(1);
+      ++keys;
+    }
+    text += line + "\n";
+  }
+  EXPECT_GE(keys, 30);
+  const Config c = parse_config(text, "quatd.toml");
+  EXPECT_NO_THROW(validate(c));
+  EXPECT_EQ(c.state_file, "/var/lib/quatd/gyro_bias.json");
 }
 
 TEST(CommandLine, MissingConfigFileIsAConfigError) {
