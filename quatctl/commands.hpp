@@ -21,5 +21,8 @@ void add_plot_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
 void add_read_serial_command(CLI::App& app);
 void add_serve_pty_command(CLI::App& app);
+void add_record_command(CLI::App& app);
+/// `get` and `status`.
+void add_query_commands(CLI::App& app);
 
 }  // namespace quatd::quatctl
