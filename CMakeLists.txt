@@ -15,6 +15,11 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 
+# A system install (prefix /usr, as for the Debian package) puts the configuration in /etc,
+# not /usr/etc.
+if(CMAKE_INSTALL_PREFIX STREQUAL "/usr" AND NOT DEFINED CACHE{CMAKE_INSTALL_SYSCONFDIR})
+  set(CMAKE_INSTALL_SYSCONFDIR /etc CACHE PATH "read-only single-machine data")
+endif()
 include(GNUInstallDirs)
 include(cmake/QuatdTarget.cmake)
 
@@ -37,6 +42,7 @@ add_subdirectory(sim)
 add_subdirectory(client)
 add_subdirectory(daemon)
 add_subdirectory(quatctl)
+add_subdirectory(dist)
 
 if(QUATD_BUILD_TESTS)
   enable_testing()
@@ -63,3 +69,32 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/quatdConfig.cmake
 
 install(FILES README.md LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md")
+
+# Debian package: cpack -G DEB in a build configured with -DCMAKE_INSTALL_PREFIX=/usr
+# (scripts/package.sh). Binaries, units, man pages and the configuration; the static
+# libraries and headers come along for find_package(quatd).
+set(CPACK_PACKAGE_NAME quatd)
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGE_VENDOR "quatd")
+set(CPACK_PACKAGE_CONTACT "quatd maintainers <quatd@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "IMU orientation daemon (serial and I2C IMUs, socket protocol)")
+set(CPACK_PACKAGE_DESCRIPTION
+    "quatd reads an inertial measurement unit (serial IMU, I2C chip, recorded log or simulation), fuses gyroscope, accelerometer and magnetometer into an orientation and publishes it on a Unix socket. quatctl is its client and a set of offline tools for IMU logs.")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_PACKAGE_MAINTAINER "quatd maintainers <quatd@localhost>")
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE amd64)
+execute_process(COMMAND dpkg --print-architecture OUTPUT_VARIABLE _quatd_arch
+                OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(_quatd_arch)
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE ${_quatd_arch})
+endif()
+# The run-time libraries of Debian 12 that quatd and quatctl link.
+set(CPACK_DEBIAN_PACKAGE_DEPENDS
+    "libc6 (>= 2.36), libstdc++6 (>= 12), libfmt9, libspdlog1.10, libserialport0, libgpiod2, libsystemd0, systemd | systemd-standalone-sysusers")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3")
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/dist/debian/conffiles
+                                       ${PROJECT_SOURCE_DIR}/dist/debian/postinst)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+include(CPack)

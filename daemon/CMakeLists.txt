@@ -29,8 +29,7 @@ target_compile_definitions(quatd PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(quatd PRIVATE quatd::daemon quatd::sim quatd::recording fmt::fmt)
 
 install(TARGETS quatd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
-install(FILES systemd/quatd.service systemd/quatd.socket
-        DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
-install(FILES systemd/quatd.sysusers DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysusers.d
-        RENAME quatd.conf)
+# Relative destinations, so that `cmake --install --prefix` and cpack's staging move them too.
+install(FILES systemd/quatd.service systemd/quatd.socket DESTINATION lib/systemd/system)
+install(FILES systemd/quatd.sysusers DESTINATION lib/sysusers.d RENAME quatd.conf)
 install(FILES quatd.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/quatd)

@@ -5,12 +5,14 @@ add_executable(quatctl
   eval.cpp
   fuse.cpp
   plot.cpp
+  daemon_client.cpp
   query.cpp
   read_serial.cpp
   record.cpp
   serve_pty.cpp
   simulate.cpp
-  svg_plot.cpp)
+  svg_plot.cpp
+  watch.cpp)
 quatd_target_defaults(quatctl)
 target_compile_definitions(quatctl PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(quatctl PRIVATE quatd::fusion quatd::recording quatd::drivers quatd::sim

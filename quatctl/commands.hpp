@@ -24,5 +24,6 @@ void add_serve_pty_command(CLI::App& app);
 void add_record_command(CLI::App& app);
 /// `get` and `status`.
 void add_query_commands(CLI::App& app);
+void add_watch_command(CLI::App& app);
 
 }  // namespace quatd::quatctl

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   quatd::quatctl::add_serve_pty_command(app);
   quatd::quatctl::add_record_command(app);
   quatd::quatctl::add_query_commands(app);
+  quatd::quatctl::add_watch_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

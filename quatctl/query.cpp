@@ -1,47 +1,157 @@
 // SPDX-License-Identifier: MIT
-// quatctl get / quatctl status [--socket PATH]: one ORIENTATION record, or the daemon's STATUS
-// record, printed as the JSON the daemon sent (status indented for reading).
+// quatctl get / quatctl status: one record of the latest sample, or the daemon's STATUS, for
+// people by default and as the daemon's own JSON line with --json. `get` subscribes in the
+// binary encoding before it polls so that the poll answer (always JSON) is in the requested
+// format and frame and cannot be confused with a streamed record.
+#include <cmath>
 #include <memory>
+#include <numbers>
 #include <string>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "quatd/client/connection.hpp"
+#include "daemon_client.hpp"
 
 namespace quatd::quatctl {
 namespace {
 
-constexpr int kTimeoutMs = 5000;
+using nlohmann::json;
 
-struct QueryOptions {
-  std::string socket = "/run/quatd/quatd.sock";
-  bool compact = false;
+struct GetOptions {
+  DaemonAddress address;
+  std::string format = "quaternion";
+  std::string frame;
+  bool degrees = false;
+  bool json = false;
 };
 
-std::string ask(const QueryOptions& o, std::string_view command, std::string_view answer) {
-  auto conn = client::Connection::connect_unix(o.socket);
-  conn.expect_greeting(kTimeoutMs);
-  return conn.request(command, answer, kTimeoutMs);
+struct StatusOptions {
+  DaemonAddress address;
+  bool json = false;
+};
+
+/// A tenth of a hertz keeps the subscription's own frames rare; request() skips them anyway.
+constexpr double kGetWatchRateHz = 0.1;
+
+void run_get(const GetOptions& o) {
+  client::WatchOptions w;
+  w.format = format_option(o.format);
+  if (!o.frame.empty()) w.frame = frame_option(o.frame);
+  w.binary = true;
+  w.rate_hz = kGetWatchRateHz;
+  auto conn = connect_to_daemon(o.address);
+  conn.watch(w, kAnswerTimeoutMs);
+  const std::string answer = w.format == client::FrameFormat::kRaw ? "SAMPLE" : "ORIENTATION";
+  const std::string line = conn.request(R"({"cmd":"poll"})", answer, kAnswerTimeoutMs);
+  if (o.json) {
+    fmt::print("{}\n", line);
+    return;
+  }
+  const auto r = client::parse_record(line);
+  if (!r) throw std::runtime_error(fmt::format("unexpected answer from quatd: {}", line));
+  const PrintOptions print{o.degrees};
+  fmt::print("{}\n{}\n", record_header(r->format, print), record_line(*r, print));
+}
+
+std::string num(const json& j, const char* key, const char* unit = "") {
+  const auto it = j.find(key);
+  if (it == j.end() || it->is_null()) return "-";
+  if (it->is_number_float()) return fmt::format("{:.1f}{}", it->get<double>(), unit);
+  return fmt::format("{}{}", it->dump(), unit);
+}
+
+std::string flags_text(const json& j) {
+  std::vector<std::string> out;
+  if (j.is_array())
+    for (const auto& f : j)
+      out.push_back(f.is_string() ? f.get<std::string>() : f.dump());
+  return out.empty() ? "-" : fmt::format("{}", fmt::join(out, ", "));
+}
+
+void print_status(const json& s) {
+  const json source = s.value("source", json::object());
+  const json filter = s.value("filter", json::object());
+  fmt::print("quatd {} (protocol {}), up {}, {}\n", s.value("release", "?"), num(s, "proto"),
+             num(s, "uptime_s", " s"), s.value("state", "?"));
+  fmt::print("source    {}\n", source.value("uri", "?"));
+  fmt::print("          {} — {}\n", source.value("state", "?"),
+             source.value("description", std::string("-")));
+  std::vector<std::string> counters;
+  const json counter_map = source.value("counters", json::object());
+  for (const auto& [k, v] : counter_map.items())
+    counters.push_back(fmt::format("{} {}", k, v.dump()));
+  fmt::print("counters  {}\n",
+             counters.empty() ? "-" : fmt::format("{}", fmt::join(counters, ", ")));
+  fmt::print("input     {} Hz, {} samples, {} bad frames{}\n", num(s, "rate_hz"), num(s, "samples"),
+             num(s, "bad_frames"), s.value("stale", false) ? ", STALE" : "");
+  fmt::print("flags     {}\n", flags_text(s.value("flags", json::array())));
+  std::vector<std::string> state;
+  for (const char* k : {"initializing", "rest", "accel_rejected", "mag_rejected", "mag_used"})
+    if (filter.value(k, false)) state.emplace_back(k);
+  fmt::print("filter    {}; {} samples, {} rejected, {} reinitialisations\n",
+             state.empty() ? "tracking" : fmt::format("{}", fmt::join(state, ", ")),
+             num(filter, "samples"), num(filter, "rejected_samples"),
+             num(filter, "reinitialisations"));
+  const json bias = s.value("gyro_bias", json::array());
+  if (bias.is_array() && bias.size() == 3 && bias[0].is_number() && bias[1].is_number() &&
+      bias[2].is_number()) {
+    constexpr double kDeg = 180.0 / std::numbers::pi;
+    fmt::print("gyro bias {:.5f} {:.5f} {:.5f} rad/s ({:.3f} {:.3f} {:.3f} deg/s)\n",
+               bias[0].get<double>(), bias[1].get<double>(), bias[2].get<double>(),
+               bias[0].get<double>() * kDeg, bias[1].get<double>() * kDeg,
+               bias[2].get<double>() * kDeg);
+  }
+  fmt::print("clients   {} connected, {} watching; dropped {} for this client, {} for all\n",
+             num(s, "clients"), num(s, "watching"), num(s, "dropped"),
+             num(s, "dropped_all_clients"));
+}
+
+void run_status(const StatusOptions& o) {
+  auto conn = connect_to_daemon(o.address);
+  const std::string line = conn.request(R"({"cmd":"status"})", "STATUS", kAnswerTimeoutMs);
+  if (o.json) {
+    fmt::print("{}\n", line);
+    return;
+  }
+  const json s = json::parse(line, nullptr, false);
+  if (s.is_discarded() || !s.is_object())
+    throw std::runtime_error(fmt::format("unexpected answer from quatd: {}", line));
+  print_status(s);
 }
 
 }  // namespace
 
 void add_query_commands(CLI::App& app) {
-  auto get = std::make_shared<QueryOptions>();
-  auto* g = app.add_subcommand("get", "print one orientation record from a running quatd");
-  g->add_option("--socket", get->socket, "quatd's Unix socket (default /run/quatd/quatd.sock)");
-  g->callback([get] { fmt::print("{}\n", ask(*get, R"({"cmd":"poll"})", "ORIENTATION")); });
+  auto get = std::make_shared<GetOptions>();
+  auto* g = app.add_subcommand("get",
+                               "print the latest orientation (or sample) of a running "
+                               "quatd");
+  g->footer(
+      "Columns as for quatctl watch; the flags include 'stale' when no sample arrived "
+      "for output.stale_after_s.\nExit status: 0 ok, 2 bad usage, 1 cannot connect or no "
+      "sample yet.");
+  add_address_options(*g, get->address);
+  g->add_option("--format", get->format, "quaternion, matrix, euler or raw")
+      ->default_str("quaternion");
+  g->add_option("--frame", get->frame,
+                "earth frame ENU, NED or NWU (default: the daemon's "
+                "output.frame)");
+  g->add_flag("--deg", get->degrees, "euler angles in degrees and gyro rates in deg/s");
+  g->add_flag("--json", get->json, "the record as the daemon sent it (one JSON line)");
+  g->callback([get] { run_get(*get); });
 
-  auto st = std::make_shared<QueryOptions>();
+  auto st = std::make_shared<StatusOptions>();
   auto* s = app.add_subcommand("status", "print a running quatd's health and counters");
-  s->add_option("--socket", st->socket, "quatd's Unix socket (default /run/quatd/quatd.sock)");
-  s->add_flag("--compact", st->compact, "one line, as the daemon sent it");
-  s->callback([st] {
-    const std::string line = ask(*st, R"({"cmd":"status"})", "STATUS");
-    fmt::print("{}\n", st->compact ? line : nlohmann::json::parse(line).dump(2));
-  });
+  s->footer(
+      "Fields are described in docs/protocol.md (status).\nExit status: 0 ok, 2 bad "
+      "usage, 1 cannot connect.");
+  add_address_options(*s, st->address);
+  s->add_flag("--json,--compact", st->json,
+              "the STATUS record as the daemon sent it (one JSON "
+              "line)");
+  s->callback([st] { run_status(*st); });
 }
 
 }  // namespace quatd::quatctl

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "daemon_client.hpp"
 #include "quatd/client/binary_frame.hpp"
 #include "quatd/client/connection.hpp"
 #include "quatd/recording/imu_columns.hpp"
@@ -28,7 +29,7 @@ constexpr int kTimeoutMs = 5000;
 
 struct RecordOptions {
   std::string output;
-  std::string socket = "/run/quatd/quatd.sock";
+  DaemonAddress address;
   std::optional<std::uint64_t> count;
   std::optional<double> duration_s;
   bool quiet = false;
@@ -65,14 +66,16 @@ void run_record(const RecordOptions& o) {
   if (o.count && o.duration_s) throw UsageError("--count and --duration exclude each other");
   if (o.duration_s && !(*o.duration_s > 0.0)) throw UsageError("--duration must be > 0 s");
   StopSignals stop;
-  auto conn = client::Connection::connect_unix(o.socket);
-  const auto greeting = nlohmann::json::parse(conn.expect_greeting(kTimeoutMs));
+  std::string greeting_line;
+  auto conn = connect_to_daemon(o.address, &greeting_line);
+  const auto greeting = nlohmann::json::parse(greeting_line);
   const auto status = nlohmann::json::parse(
       conn.request(R"({"cmd":"status"})", "STATUS", kTimeoutMs), nullptr, false);
 
   recording::Header header;
   header.comments.push_back(fmt::format("source=quatctl record from quatd {} at {}",
-                                        greeting.value("release", "?"), o.socket));
+                                        greeting.value("release", "?"),
+                                        o.address.tcp.empty() ? o.address.socket : o.address.tcp));
   if (!status.is_discarded() && status.contains("source"))
     header.comments.push_back(
         fmt::format("device={}", status["source"].value("description", std::string("?"))));
@@ -127,7 +130,7 @@ void add_record_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("record", "record the raw samples a running quatd reads");
   cmd->add_option("output", opts->output, "output log (CSV, DESIGN.md §2; '-' for stdout)")
       ->required();
-  cmd->add_option("--socket", opts->socket, "quatd's Unix socket (default /run/quatd/quatd.sock)");
+  add_address_options(*cmd, opts->address);
   cmd->add_option("--count", opts->count, "stop after N samples");
   cmd->add_option("--duration", opts->duration_s, "stop after S seconds of sample time");
   cmd->add_flag("-q,--quiet", opts->quiet, "print no summary");

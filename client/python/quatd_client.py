@@ -8,14 +8,22 @@
         for rec in c.watch(format="euler", rate=10):
             print(rec["t"], rec["euler"], rec["flags"])
 
-Records are the JSON objects of docs/protocol.md, as dicts. A server ERROR record raises
-QuatdError. Only the standard library is used.
+        for frame in c.watch(encoding="binary"):   # binary frames, as Frame tuples
+            print(frame.seq, frame.t, frame.values, frame.flag_names)
+
+Records are the JSON objects of docs/protocol.md, as dicts; binary frames (docs/protocol.md
+"Binary frames") are decoded into Frame named tuples. A server ERROR record raises QuatdError.
+Only the standard library is used.
 """
 
+import collections
 import json
+import math
 import socket
+import struct
 
-__all__ = ["Client", "QuatdError", "DEFAULT_SOCKET", "MAX_LINE"]
+__all__ = ["Client", "QuatdError", "Frame", "decode_frame", "frame_size", "FLAG_NAMES",
+           "FORMATS", "DEFAULT_SOCKET", "MAX_LINE"]
 
 DEFAULT_SOCKET = "/run/quatd/quatd.sock"
 MAX_LINE = 4096  # the server closes a connection that sends a longer line
@@ -23,6 +31,71 @@ MAX_LINE = 4096  # the server closes a connection that sends a longer line
 
 class QuatdError(Exception):
     """The server answered with an ERROR record, or the connection broke."""
+
+
+# -- binary frames (docs/protocol.md "Binary frames") -----------------------------------------
+
+FRAME_MAGIC = b"QATD"
+FRAME_VERSION = 1
+FRAME_HEADER = struct.Struct("<4sBBHQq")  # magic, version, format, flags, seq, t_ns: 24 bytes
+#: format byte -> (name, number of float64 values)
+FORMATS = {1: ("quaternion", 4), 2: ("matrix", 9), 3: ("euler", 3), 4: ("raw", 9)}
+#: flag names in bit order (bit 0 first), the same as the JSON "flags" array
+FLAG_NAMES = ("initializing", "rest", "accel_rejected", "mag_rejected", "no_mag", "stale",
+              "rejected")
+
+
+class Frame(collections.namedtuple("Frame", "format seq t_ns flags values")):
+    """One binary frame: format name, seq, t in ns (int), flag bits (int), values (tuple of
+    floats: w x y z / r00..r22 / yaw pitch roll / gx gy gz ax ay az mx my mz; NaN when a
+    raw magnetometer value was not measured)."""
+
+    @property
+    def t(self):
+        """Time in seconds (float)."""
+        return self.t_ns * 1e-9
+
+    @property
+    def flag_names(self):
+        """The names of the set flags, in bit order."""
+        return [n for i, n in enumerate(FLAG_NAMES) if self.flags >> i & 1]
+
+    def as_record(self):
+        """The frame as the dict the JSON encoding would carry (mag omitted when NaN)."""
+        rec = {"seq": self.seq, "t": self.t, "flags": self.flag_names}
+        v = list(self.values)
+        if self.format == "raw":
+            rec.update({"class": "SAMPLE", "g": v[0:3], "a": v[3:6]})
+            if not any(math.isnan(x) for x in v[6:9]):
+                rec["m"] = v[6:9]
+        else:
+            key = {"quaternion": "q", "matrix": "R", "euler": "euler"}[self.format]
+            rec.update({"class": "ORIENTATION", key: v})
+        return rec
+
+
+def frame_size(format_byte):
+    """Whole frame size in bytes for a format byte, or None when the format is unknown."""
+    f = FORMATS.get(format_byte)
+    return None if f is None else FRAME_HEADER.size + 8 * f[1]
+
+
+def decode_frame(data):
+    """Decodes one whole frame (bytes); raises ValueError naming what is wrong."""
+    if len(data) < FRAME_HEADER.size:
+        raise ValueError(f"frame of {len(data)} bytes is shorter than its 24-byte header")
+    magic, version, fmt, flags, seq, t_ns = FRAME_HEADER.unpack_from(data)
+    if magic != FRAME_MAGIC:
+        raise ValueError(f"bad frame magic {magic!r}")
+    if version != FRAME_VERSION:
+        raise ValueError(f"unsupported frame version {version}")
+    if fmt not in FORMATS:
+        raise ValueError(f"unknown frame format {fmt}")
+    name, n = FORMATS[fmt]
+    if len(data) != FRAME_HEADER.size + 8 * n:
+        raise ValueError(f"{name} frame of {len(data)} bytes (expected {FRAME_HEADER.size + 8 * n})")
+    values = struct.unpack_from(f"<{n}d", data, FRAME_HEADER.size)
+    return Frame(name, seq, t_ns, flags, values)
 
 
 class Client:
@@ -37,6 +110,7 @@ class Client:
             self._sock.connect(path)
         self._buf = b""
         self._pending = []  # records read while waiting for a command's answer
+        self._streaming_json = False  # a JSON watch runs: a poll answer looks like a record
         self.version = self._read_record()
         if self.version.get("class") != "VERSION":
             raise QuatdError(f"expected a VERSION greeting, got {self.version!r}")
@@ -61,23 +135,42 @@ class Client:
             raise ValueError(f"command longer than {MAX_LINE} bytes")
         self._sock.sendall(line)
 
-    def _read_line(self):
-        while b"\n" not in self._buf:
-            chunk = self._sock.recv(65536)
-            if not chunk:
-                raise QuatdError("connection closed by quatd")
-            self._buf += chunk
-        line, self._buf = self._buf.split(b"\n", 1)
-        return line
+    def _fill(self):
+        chunk = self._sock.recv(65536)
+        if not chunk:
+            raise QuatdError("connection closed by quatd")
+        self._buf += chunk
+
+    def _read_unit(self):
+        """The next JSON line (bytes) or Frame: a unit starting with 'Q' is a frame whose
+        size follows from its format byte, anything else is a line up to its newline."""
+        while True:
+            if self._buf[:1] == FRAME_MAGIC[:1]:
+                if len(self._buf) >= FRAME_HEADER.size:
+                    size = frame_size(self._buf[5])
+                    if size is None:
+                        raise QuatdError(f"unknown frame format {self._buf[5]} from quatd")
+                    if len(self._buf) >= size:
+                        data, self._buf = self._buf[:size], self._buf[size:]
+                        return decode_frame(data)
+            elif b"\n" in self._buf:
+                line, self._buf = self._buf.split(b"\n", 1)
+                return line
+            self._fill()
 
     def _read_record(self):
-        record = json.loads(self._read_line())
-        if record.get("class") == "ERROR":
-            raise QuatdError(record.get("message", "error"))
-        return record
+        while True:
+            unit = self._read_unit()
+            if isinstance(unit, Frame):
+                return unit
+            record = json.loads(unit)
+            if record.get("class") == "ERROR":
+                raise QuatdError(record.get("message", "error"))
+            return record
 
     def read(self):
-        """The next record the server sends (streamed records first, in order)."""
+        """The next record the server sends (streamed records first, in order): a dict for a
+        JSON line, a Frame for a binary frame."""
         if self._pending:
             return self._pending.pop(0)
         return self._read_record()
@@ -88,40 +181,68 @@ class Client:
         self.send(command)
         while True:
             record = self._read_record()
-            if record.get("class") == answer_class:
+            if isinstance(record, dict) and record.get("class") == answer_class:
                 return record
             self._pending.append(record)
 
     # -- commands ---------------------------------------------------------------------------
 
     def poll(self):
-        """One ORIENTATION record, now."""
-        return self.request({"cmd": "poll"}, "ORIENTATION")
+        """One record of the latest sample, now, in the format of the last watch (an
+        ORIENTATION record, or SAMPLE after a raw watch). Not during a JSON watch, whose
+        records look the same: stop_watching() first or watch with encoding="binary"."""
+        if self._streaming_json:
+            raise QuatdError("poll during a JSON watch: its answer cannot be told from the "
+                             "stream (stop_watching() first, or watch with encoding='binary')")
+        self.send({"cmd": "poll"})
+        while True:
+            record = self._read_record()
+            if isinstance(record, dict) and record.get("class") in ("ORIENTATION", "SAMPLE"):
+                return record
+            self._pending.append(record)
 
     def status(self):
         """The STATUS record: source, rates, counters, clients, bias, filter state."""
         return self.request({"cmd": "status"}, "STATUS")
 
-    def watch(self, format="quaternion", rate=0, frame="ENU", count=None):
-        """Subscribes (JSON encoding) and yields records; `count` stops after that many.
-        The WATCH answer is kept in `self.watch_settings`."""
-        cmd = {"cmd": "watch", "format": format, "encoding": "json", "frame": frame}
+    def watch(self, format="quaternion", rate=0, frame=None, count=None, encoding="json"):
+        """Subscribes now and returns an iterator over the records (dicts for encoding "json",
+        Frame tuples for "binary"); `count` stops after that many. `frame` None takes the
+        daemon's output.frame. The WATCH answer is kept in `self.watch_settings`; refused
+        settings raise QuatdError here, not on the first record."""
+        cmd = {"cmd": "watch", "format": format, "encoding": encoding}
+        if frame is not None:
+            cmd["frame"] = frame
         if rate:
             cmd["rate"] = rate
         self.watch_settings = self.request(cmd, "WATCH")
+        self._streaming_json = encoding == "json"
+        return self._records(count)
+
+    def _records(self, count):
         n = 0
         while count is None or n < count:
             yield self.read()
             n += 1
 
     def stop_watching(self):
-        self.send({"cmd": "watch", "enable": False})
+        """Stops the stream; returns the WATCH answer. Records already on their way are kept
+        for read()."""
+        answer = self.request({"cmd": "watch", "enable": False}, "WATCH")
+        self._streaming_json = False
+        return answer
+
+    # Control commands answer {"class":"ACK","cmd":...}; they are refused (QuatdError) unless
+    # [control] enabled = true and this peer's uid/gid is allowed, and never work over TCP.
 
     def reset(self):
-        return self.request({"cmd": "reset"}, "OK")
+        """Forgets the orientation (not the gyro bias) and re-initialises."""
+        return self.request({"cmd": "reset"}, "ACK")
 
     def set_heading(self, deg):
-        return self.request({"cmd": "set_heading", "deg": deg}, "OK")
+        """Rotates about the vertical so that yaw becomes `deg` degrees, in [-360, 360]."""
+        return self.request({"cmd": "set_heading", "deg": deg}, "ACK")
 
     def tare(self):
-        return self.request({"cmd": "tare"}, "OK")
+        """Makes the current orientation the identity."""
+        return self.request({"cmd": "tare"}, "ACK")

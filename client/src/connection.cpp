@@ -229,3 +229,48 @@ std::string Connection::request(std::string_view command, std::string_view answe
 }
 
 }  // namespace quatd::client
+
+namespace quatd::client {
+
+std::string Connection::watch(const WatchOptions& o, int timeout_ms) {
+  nlohmann::json cmd = {{"cmd", "watch"},
+                        {"format", std::string(format_name(o.format))},
+                        {"encoding", o.binary ? "binary" : "json"},
+                        {"rate", o.rate_hz}};
+  if (!o.frame.empty()) cmd["frame"] = o.frame;
+  return request(cmd.dump(), "WATCH", timeout_ms);
+}
+
+std::optional<Record> Connection::next_record(int timeout_ms) {
+  std::string line;
+  return next_record(timeout_ms, line);
+}
+
+std::optional<Record> Connection::next_record(int timeout_ms, std::string& line) {
+  const std::int64_t deadline = now_ms() + timeout_ms;
+  for (;;) {
+    const auto left = static_cast<int>(std::max<std::int64_t>(0, deadline - now_ms()));
+    Message m = read(left);
+    switch (m.kind) {
+      case Message::Kind::kTimeout:
+        return std::nullopt;
+      case Message::Kind::kClosed:
+        throw std::runtime_error("quatd closed the connection");
+      case Message::Kind::kFrame: {
+        const auto f =
+            decode_frame({reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size()});
+        if (!f) throw std::runtime_error("malformed binary frame from quatd");
+        line.clear();
+        return to_record(*f);
+      }
+      case Message::Kind::kLine:
+        if (auto r = parse_record(m.data)) {
+          line = std::move(m.data);
+          return r;
+        }
+        break;
+    }
+  }
+}
+
+}  // namespace quatd::client

@@ -12,3 +12,10 @@ add_dependencies(quatctl_cli_test quatctl)
 quatd_test(svg_plot_test SOURCES svg_plot_test.cpp ${CMAKE_SOURCE_DIR}/quatctl/svg_plot.cpp
            LIBS fmt::fmt)
 target_include_directories(svg_plot_test PRIVATE ${CMAKE_SOURCE_DIR}/quatctl)
+
+quatd_test(quatctl_client_cli_test
+  SOURCES client_cli_test.cpp
+  LIBS quatd::recording quatd_test_support nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(quatctl_client_cli_test PRIVATE QUATCTL_PATH="$<TARGET_FILE:quatctl>"
+                                                           QUATD_PATH="$<TARGET_FILE:quatd>")
+add_dependencies(quatctl_client_cli_test quatctl quatd)

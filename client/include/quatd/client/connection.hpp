@@ -5,11 +5,22 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "quatd/client/record.hpp"
+
 namespace quatd::client {
+
+/// The settings of a `watch` command (docs/protocol.md "watch").
+struct WatchOptions {
+  FrameFormat format = FrameFormat::kQuaternion;
+  bool binary = false;  ///< binary frames instead of JSON lines
+  double rate_hz = 0;   ///< at most this many records per second of sample time; 0: every one
+  std::string frame;    ///< "ENU", "NED" or "NWU"; empty: the daemon's output.frame
+};
 
 /// One unit the server sent: a JSON line (without its '\n') or a whole binary frame.
 struct Message {
@@ -43,6 +54,17 @@ class Connection {
   /// "ERROR" (streamed records before it are skipped). Throws std::runtime_error on timeout
   /// or when the server closes the connection.
   std::string request(std::string_view command, std::string_view answer_class, int timeout_ms);
+
+  /// Sends a watch command and waits for its WATCH answer (returned as sent). Throws
+  /// std::runtime_error with the daemon's message when it refuses the settings.
+  std::string watch(const WatchOptions& options, int timeout_ms);
+  /// The next ORIENTATION or SAMPLE record in either encoding, skipping other lines; nullopt
+  /// when none arrived within `timeout_ms`. Throws std::runtime_error when the server closed
+  /// the connection or sent an ERROR record.
+  std::optional<Record> next_record(int timeout_ms);
+  /// Like next_record(), and also hands back the JSON line the record came in (empty for a
+  /// binary frame), for callers that pass records on as they were received.
+  std::optional<Record> next_record(int timeout_ms, std::string& line);
 
   /// Sends `line` plus '\n' (blocking); throws std::system_error when the peer has gone.
   void send_line(std::string_view line);

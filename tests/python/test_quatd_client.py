@@ -1,0 +1,178 @@
+# SPDX-License-Identifier: MIT
+"""client/python/quatd_client.py against the protocol document and a live quatd replaying the
+bundled BROAD excerpt. Environment: QUATD_PATH (the daemon), QUATD_SOURCE_DIR (the tree).
+Every wait is bounded."""
+
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+SOURCE_DIR = os.environ["QUATD_SOURCE_DIR"]
+QUATD = os.environ["QUATD_PATH"]
+sys.path.insert(0, os.path.join(SOURCE_DIR, "client", "python"))
+import quatd_client  # noqa: E402
+from quatd_client import Client, Frame, QuatdError, decode_frame  # noqa: E402
+
+LOG = os.path.join(SOURCE_DIR, "data", "broad_21_fast_combined_30-60s.csv")
+
+
+class Daemon:
+    """quatd on a replay of the excerpt, on a socket in a temporary directory."""
+
+    def __init__(self, speed, extra=()):
+        self.dir = tempfile.TemporaryDirectory()
+        self.socket = os.path.join(self.dir.name, "q.sock")
+        args = [QUATD, "--source", f"replay:{LOG}?speed={speed}", "--socket", self.socket,
+                "--log-target", "stderr", *extra]
+        if os.geteuid() == 0:
+            args.append("--allow-root")
+        self.log = open(os.path.join(self.dir.name, "quatd.log"), "w")
+        self.proc = subprocess.Popen(args, stdout=self.log, stderr=subprocess.STDOUT)
+        until = time.monotonic() + 10
+        while not os.path.exists(self.socket):
+            if time.monotonic() > until or self.proc.poll() is not None:
+                self.stop()
+                raise RuntimeError("quatd did not create its socket")
+            time.sleep(0.01)
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.log.close()
+        self.dir.cleanup()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+def batch_daemon(clients):
+    """At speed 0 the daemon waits for `clients` watchers and keeps every record for them."""
+    return Daemon(0, ["--wait-clients", str(clients), "--queue-records", "0",
+                      "--queue-bytes", "100000000"])
+
+
+class FrameDecoding(unittest.TestCase):
+    def test_decodes_the_example_of_the_protocol_document(self):
+        # docs/protocol.md: identity quaternion, seq 42, t = 1.5 s, flags rest.
+        data = bytes.fromhex("51415444 01 01 0200 2a00000000000000 002f685900000000"
+                             "000000000000f03f" + "0000000000000000" * 3)
+        f = decode_frame(data)
+        self.assertEqual(f.format, "quaternion")
+        self.assertEqual(f.seq, 42)
+        self.assertEqual(f.t_ns, 1_500_000_000)
+        self.assertEqual(f.t, 1.5)
+        self.assertEqual(f.flag_names, ["rest"])
+        self.assertEqual(f.values, (1.0, 0.0, 0.0, 0.0))
+        self.assertEqual(f.as_record()["q"], [1.0, 0.0, 0.0, 0.0])
+
+    def test_rejects_bad_magic_version_format_and_size_with_a_reason(self):
+        good = bytes.fromhex("51415444 01 03 0000") + bytes(16) + bytes(24)
+        self.assertEqual(decode_frame(good).format, "euler")
+        for bad, reason in ((b"XATD" + good[4:], "magic"), (good[:4] + b"\x02" + good[5:], "version"),
+                            (good[:5] + b"\x09" + good[6:], "format"), (good[:-8], "bytes"),
+                            (good[:10], "header")):
+            with self.assertRaisesRegex(ValueError, reason):
+                decode_frame(bad)
+
+    def test_frame_sizes_follow_the_protocol_table(self):
+        self.assertEqual([quatd_client.frame_size(b) for b in (1, 2, 3, 4, 5)],
+                         [56, 96, 48, 96, None])
+
+
+class LiveDaemon(unittest.TestCase):
+    def test_binary_frames_carry_the_same_numbers_as_json_records(self):
+        with batch_daemon(2) as d, Client(d.socket, timeout=10) as cj, \
+                Client(d.socket, timeout=10) as cb:
+            self.assertEqual(cj.version["proto"], 1)
+            js = cj.watch(format="quaternion")
+            bs = cb.watch(format="quaternion", encoding="binary")
+            n = 0
+            for j, b in zip(js, bs):
+                self.assertIsInstance(b, Frame)
+                self.assertEqual(j["seq"], b.seq)
+                # JSON numbers are the shortest form reading back to the same double.
+                self.assertEqual(tuple(j["q"]), b.values)
+                self.assertEqual(j["flags"], b.flag_names)
+                self.assertAlmostEqual(j["t"], b.t, delta=1e-9)
+                n += 1
+                if n == 500:
+                    break
+            self.assertEqual(n, 500)
+
+    def test_raw_binary_frames_have_no_magnetometer_when_the_log_has_none(self):
+        with batch_daemon(1) as d, Client(d.socket, timeout=10) as c:
+            frames = list(c.watch(format="raw", encoding="binary", count=10))
+            self.assertEqual(len(frames), 10)
+            for f in frames:
+                g = math.sqrt(sum(a * a for a in f.values[3:6]))
+                self.assertGreater(g, 5.0)  # gravity is in there
+                self.assertLess(g, 15.0)
+                self.assertEqual(f.as_record()["class"], "SAMPLE")
+
+    def test_poll_status_and_refused_control_commands(self):
+        with Daemon(1) as d, Client(d.socket, timeout=10) as c:
+            until = time.monotonic() + 20
+            while True:
+                try:
+                    rec = c.poll()
+                    break
+                except QuatdError as e:
+                    self.assertIn("no sample yet", str(e))
+                    self.assertLess(time.monotonic(), until)
+                    time.sleep(0.1)
+            self.assertEqual(rec["class"], "ORIENTATION")
+            self.assertEqual(len(rec["q"]), 4)
+            st = c.status()
+            self.assertEqual(st["class"], "STATUS")
+            self.assertTrue(st["source"]["uri"].startswith("replay:"))
+            self.assertEqual(st["clients"], 1)
+            # Control is off by default: an ERROR naming the reason, as QuatdError.
+            for call in (c.reset, c.tare, lambda: c.set_heading(90)):
+                with self.assertRaises(QuatdError) as e:
+                    call()
+                self.assertTrue(str(e.exception))
+            # A JSON watch and a poll cannot be told apart: refused locally.
+            next(c.watch(format="euler"))
+            with self.assertRaisesRegex(QuatdError, "poll during a JSON watch"):
+                c.poll()
+            self.assertEqual(c.stop_watching()["enable"], False)
+            self.assertEqual(c.poll()["class"], "ORIENTATION")
+
+    def test_an_error_record_raises_with_the_daemons_message(self):
+        with Daemon(1) as d, Client(d.socket, timeout=10) as c:
+            with self.assertRaisesRegex(QuatdError, "unknown format 'quat'"):
+                c.watch(format="quat")
+
+    def test_example_watch_prints_the_requested_records(self):
+        for extra in ([], ["--binary"]):
+            with batch_daemon(1) as d:
+                out = subprocess.run(
+                    [sys.executable, os.path.join(SOURCE_DIR, "client", "python", "example_watch.py"),
+                     "--socket", d.socket, "--count", "5", "--rate", "0", *extra],
+                    capture_output=True, text=True, timeout=60)
+            self.assertEqual(out.returncode, 0, out.stderr)
+            lines = out.stdout.splitlines()
+            self.assertEqual(len(lines), 6, out.stdout)
+            self.assertEqual(lines[0].split(), ["seq", "t_s", "yaw", "pitch", "roll", "flags"])
+            self.assertEqual([int(line.split()[0]) for line in lines[1:]], [0, 1, 2, 3, 4])
+
+    def test_missing_socket_is_an_os_error_naming_no_such_file(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            with self.assertRaises(FileNotFoundError):
+                Client(os.path.join(tmp, "none.sock"))
+
+
+if __name__ == "__main__":
+    unittest.main()
