@@ -10,3 +10,9 @@ function(quatd_benchmark name)
 endfunction()
 
 quatd_benchmark(log_reader_bench SOURCES log_reader_bench.cpp LIBS quatd::recording)
+
+add_executable(daemon_latency_bench daemon_latency_bench.cpp)
+quatd_target_defaults(daemon_latency_bench)
+target_link_libraries(daemon_latency_bench PRIVATE quatd::client fmt::fmt Threads::Threads)
+target_compile_definitions(daemon_latency_bench PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>")
+add_dependencies(daemon_latency_bench quatd)

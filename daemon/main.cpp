@@ -3,6 +3,7 @@
 // of source kinds, builds the daemon and runs it. Exit status: 0 success, 2 bad usage or bad
 // configuration, 1 runtime failure (DESIGN.md §3).
 #include <signal.h>
+#include <sys/prctl.h>
 #include <unistd.h>
 
 #include <exception>
@@ -55,6 +56,9 @@ int main(int argc, char** argv) {
   sigaddset(&set, SIGHUP);
   sigprocmask(SIG_BLOCK, &set, nullptr);
   ::signal(SIGPIPE, SIG_IGN);
+  // Source deadlines are timerfds; the default 50 µs timer slack would add that much latency
+  // to every paced sample.
+  ::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
 
   daemon::Config config;
   try {
