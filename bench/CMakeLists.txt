@@ -10,6 +10,10 @@ function(quatd_benchmark name)
 endfunction()
 
 quatd_benchmark(log_reader_bench SOURCES log_reader_bench.cpp LIBS quatd::recording)
+quatd_benchmark(protocol_parse_bench SOURCES protocol_parse_bench.cpp
+                 LIBS quatd::drivers quatd::recording)
+quatd_benchmark(sim_bench SOURCES sim_bench.cpp LIBS quatd::sim)
+quatd_benchmark(fusion_bench SOURCES fusion_bench.cpp LIBS quatd::fusion quatd::recording)
 
 add_executable(daemon_latency_bench daemon_latency_bench.cpp)
 quatd_target_defaults(daemon_latency_bench)
