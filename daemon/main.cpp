@@ -19,17 +19,27 @@
 #include "quatd/daemon/notifier.hpp"
 #include "quatd/daemon/source_factory.hpp"
 #include "quatd/drivers/clock.hpp"
+#include "quatd/drivers/i2c/i2c_source.hpp"
+#include "quatd/drivers/serial/serial_source.hpp"
 #include "quatd/recording/format_error.hpp"
 #include "quatd/sim/replay_source.hpp"
 #include "quatd/sim/sim_source.hpp"
 
 namespace {
 
-quatd::daemon::SourceFactory make_source_factory() {
-  quatd::daemon::SourceFactory f;
+quatd::daemon::SourceFactory make_source_factory(const std::shared_ptr<spdlog::sinks::sink>& sink,
+                                                 const std::string& level) {
+  using namespace quatd;
+  daemon::SourceFactory f;
   // One line per kind of source.
-  f.add("replay", quatd::sim::make_replay_source);
-  f.add("sim", quatd::sim::make_sim_source);
+  f.add("replay", sim::make_replay_source);
+  f.add("sim", sim::make_sim_source);
+  f.add("serial", [=](const drivers::SourceUri& u, const drivers::Clock& c) {
+    return drivers::make_serial_source(u, c, daemon::make_logger("drivers.serial", sink, level));
+  });
+  f.add("i2c", [=](const drivers::SourceUri& u, const drivers::Clock& c) {
+    return drivers::i2c::make_i2c_source(u, c, daemon::make_logger("drivers.i2c", sink, level));
+  });
   return f;
 }
 
@@ -78,7 +88,7 @@ int main(int argc, char** argv) {
   auto publisher_log = daemon::make_logger("daemon.publisher", sink, config.log_level);
 
   const drivers::MonotonicClock clock;
-  const daemon::SourceFactory factory = make_source_factory();
+  const daemon::SourceFactory factory = make_source_factory(sink, config.log_level);
   daemon::DaemonParts parts;
   try {
     const auto uri = drivers::SourceUri::parse(config.source_uri);
