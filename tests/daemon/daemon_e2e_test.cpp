@@ -43,6 +43,18 @@ std::vector<std::string> quatd_args(const std::string& socket, const std::string
   return a;
 }
 
+/// A replay at speed 0 that starts once `clients` watch. At speed 0 the daemon runs ahead of
+/// any reader: queues big enough for the whole log make runs deterministic (with the default
+/// limits a slow reader would lose its oldest records, as any slow client does).
+std::vector<std::string> batch_replay(const std::string& socket, int clients,
+                                      std::vector<std::string> extra = {}) {
+  std::vector<std::string> a = {"--wait-clients",  std::to_string(clients),
+                                "--queue-records", "0",
+                                "--queue-bytes",   "100000000"};
+  a.insert(a.end(), extra.begin(), extra.end());
+  return quatd_args(socket, "replay:" + kLog + "?speed=0", a);
+}
+
 /// Connects as soon as the daemon accepts (bounded).
 Connection connect_when_ready(const std::string& path) {
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
@@ -108,12 +120,7 @@ TEST(DaemonEndToEnd, ReplayRecordsEqualQuatctlFuseInEveryFormatAndEncoding) {
   const auto expected = fuse_reference(dir);
   ASSERT_GT(expected.size(), 8000u);
   const std::string sock = dir.file("q.sock");
-  // At speed 0 the daemon runs ahead of any reader: queues big enough for the whole log make
-  // the comparison deterministic (with the default limits a slow reader would lose records).
-  ChildProcess d(
-      quatd_args(sock, "replay:" + kLog + "?speed=0",
-                 {"--wait-clients", "5", "--queue-records", "0", "--queue-bytes", "100000000"}),
-      {}, dir.file("quatd.log"));
+  ChildProcess d(batch_replay(sock, 5), {}, dir.file("quatd.log"));
   Connection qj = watch(sock, R"({"cmd":"watch"})");
   Connection qb = watch(sock, R"({"cmd":"watch","encoding":"binary"})");
   Connection mj = watch(sock, R"({"cmd":"watch","format":"matrix","frame":"NED"})");
@@ -163,10 +170,7 @@ TEST(DaemonEndToEnd, ReplayRecordsEqualQuatctlFuseInEveryFormatAndEncoding) {
 TEST(DaemonEndToEnd, RateDecimationOnTheReplay) {
   TempDir dir;
   const std::string sock = dir.file("q.sock");
-  ChildProcess d(
-      quatd_args(sock, "replay:" + kLog + "?speed=0",
-                 {"--wait-clients", "1", "--queue-records", "0", "--queue-bytes", "100000000"}),
-      {}, dir.file("quatd.log"));
+  ChildProcess d(batch_replay(sock, 1), {}, dir.file("quatd.log"));
   Connection c = watch(sock, R"({"cmd":"watch","rate":10})");
   std::size_t n = 0;
   double last_t = -1;
@@ -190,10 +194,7 @@ TEST(DaemonEndToEnd, RateDecimationOnTheReplay) {
 TEST(DaemonEndToEnd, QuatctlRecordWritesTheSamplesOfTheLog) {
   TempDir dir;
   const std::string sock = dir.file("q.sock");
-  ChildProcess d(
-      quatd_args(sock, "replay:" + kLog + "?speed=0",
-                 {"--wait-clients", "1", "--queue-records", "0", "--queue-bytes", "100000000"}),
-      {}, dir.file("quatd.log"));
+  ChildProcess d(batch_replay(sock, 1), {}, dir.file("quatd.log"));
   testing::wait_for_socket(sock, 10);
   const std::string out = dir.file("rec.csv");
   const auto r = testing::run_process({QUATCTL_PATH, "record", out, "--socket", sock}, 60);
@@ -226,10 +227,7 @@ TEST(DaemonEndToEnd, QuatctlRecordWritesTheSamplesOfTheLog) {
 TEST(DaemonEndToEnd, RecordToAFullDiskFailsClearlyAndTheDaemonGoesOn) {
   TempDir dir;
   const std::string sock = dir.file("q.sock");
-  ChildProcess d(
-      quatd_args(sock, "replay:" + kLog + "?speed=0",
-                 {"--wait-clients", "2", "--queue-records", "0", "--queue-bytes", "100000000"}),
-      {}, dir.file("quatd.log"));
+  ChildProcess d(batch_replay(sock, 2), {}, dir.file("quatd.log"));
   Connection other = watch(sock, R"({"cmd":"watch"})");
   const auto r = testing::run_process({QUATCTL_PATH, "record", "/dev/full", "--socket", sock}, 60);
   EXPECT_EQ(r.exit_code, 1);
@@ -303,10 +301,7 @@ TEST(DaemonEndToEnd, TcpListenerServesTheStream) {
   TempDir dir;
   const std::string sock = dir.file("q.sock");
   const std::string listen = "127.0.0.1:" + std::to_string(testing::free_tcp_port());
-  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?speed=0",
-                            {"--wait-clients", "1", "--listen", listen, "--queue-records", "0",
-                             "--queue-bytes", "100000000"}),
-                 {}, dir.file("quatd.log"));
+  ChildProcess d(batch_replay(sock, 1, {"--listen", listen}), {}, dir.file("quatd.log"));
   testing::wait_for_socket(sock, 10);
   Connection c = Connection::connect_tcp(listen);
   EXPECT_EQ(read_json(c)["class"], "VERSION");
