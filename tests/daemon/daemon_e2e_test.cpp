@@ -314,6 +314,43 @@ TEST(DaemonEndToEnd, TcpListenerServesTheStream) {
   EXPECT_EQ(d.wait(20), 0) << d.log();
 }
 
+TEST(DaemonEndToEnd, SerialDeviceOnAPseudoTerminalStreamsThroughTheDaemon) {
+  TempDir dir;
+  ChildProcess device({QUATCTL_PATH, "serve-pty", kLog, "--protocol", "csv", "--loop"}, {},
+                      dir.file("pty.log"));
+  std::string pty;
+  for (int i = 0; i < 1000 && pty.empty(); ++i) {
+    const std::string out = device.log();
+    if (const auto nl = out.find('\n'); nl != std::string::npos) pty = out.substr(0, nl);
+    if (pty.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(pty.rfind("/dev/", 0), 0u) << device.log();
+  const std::string sock = dir.file("q.sock");
+  ChildProcess d(quatd_args(sock, "serial:" + pty + "?protocol=csv"), {}, dir.file("quatd.log"));
+  Connection c = watch(sock, R"({"cmd":"watch","encoding":"binary"})");
+  std::optional<std::uint64_t> last;
+  for (int i = 0; i < 300; ++i) {
+    const Message m = c.read(kTimeoutMs);
+    ASSERT_EQ(m.kind, Message::Kind::kFrame) << d.log();
+    const auto f = frame_of(m);
+    if (last) {
+      EXPECT_EQ(f.seq, *last + 1);
+    }
+    last = f.seq;
+    const double n = std::sqrt(f.values[0] * f.values[0] + f.values[1] * f.values[1] +
+                               f.values[2] * f.values[2] + f.values[3] * f.values[3]);
+    EXPECT_NEAR(n, 1.0, 1e-9);
+  }
+  const json s = json::parse(c.request(R"({"cmd":"status"})", "STATUS", kTimeoutMs));
+  EXPECT_EQ(s["source"]["state"], "streaming");
+  EXPECT_NE(s["source"]["description"].get<std::string>().find("serial:"), std::string::npos);
+  EXPECT_EQ(s["bad_frames"], 0);
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+  device.signal(SIGTERM);
+  device.wait(10);
+}
+
 TEST(DaemonEndToEnd, SocketActivationUsesTheSocketFromSystemd) {
   const std::string activate = "/usr/bin/systemd-socket-activate";
   ASSERT_TRUE(std::filesystem::exists(activate)) << "package systemd provides " << activate;
