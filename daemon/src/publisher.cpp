@@ -89,9 +89,11 @@ void Publisher::set_settings(const PublisherSettings& s) {
 }
 
 std::uint32_t Publisher::events_for(const Client& c) const noexcept {
-  std::uint32_t ev = c.read_closed ? 0u : std::uint32_t{EPOLLIN};
+  // EPOLLRDHUP is level-triggered: once the peer has shut down its side it would fire on every
+  // wait, so it is only asked for while reading. EPOLLHUP and EPOLLERR always come.
+  std::uint32_t ev = c.read_closed ? 0u : std::uint32_t{EPOLLIN | EPOLLRDHUP};
   if (c.out_armed) ev |= std::uint32_t{EPOLLOUT};
-  return ev | std::uint32_t{EPOLLRDHUP};
+  return ev;
 }
 
 void Publisher::accept_on(Listener& l) {

@@ -243,6 +243,48 @@ TEST(DaemonLoop, BadCommandsGetAnErrorAndTheConnectionStaysOpen) {
   EXPECT_EQ(d.stop(), 0);
 }
 
+TEST(DaemonLoop, HalfClosedClientStillGetsItsStream) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.wait_clients = 1;
+  RunningDaemon d(cfg, scripted(testing::turning_samples(1000)));
+  Connection c = d.connect();
+  // Like `echo '{"cmd":"watch"}' | nc -N -U quatd.sock`: send, then close the sending side.
+  c.send_line(R"({"cmd":"watch"})");
+  ::shutdown(c.fd(), SHUT_WR);
+  EXPECT_EQ(read_json(c)["class"], "VERSION");
+  EXPECT_EQ(read_json(c)["class"], "WATCH");
+  std::size_t n = 0;
+  while (c.read_line(kTimeoutMs).kind == Message::Kind::kLine)
+    ++n;
+  EXPECT_EQ(n, 1000u);
+  EXPECT_EQ(d.wait(10), 0);
+}
+
+TEST(DaemonLoop, RandomBytesFromClientsNeverStopTheDaemon) {
+  TempDir dir;
+  RunningDaemon d(testing::test_config(dir), scripted(testing::turning_samples(100), false));
+  std::uint32_t x = 12345;
+  for (int k = 0; k < 20; ++k) {
+    Connection c = d.connect();
+    std::string junk;
+    for (int i = 0; i < 3000; ++i) {
+      x = x * 1664525u + 1013904223u;
+      const auto b = static_cast<char>(x >> 24);
+      junk.push_back(i % 97 == 0 ? '\n' : b);
+    }
+    c.send_raw(junk);
+    // Drain whatever comes back (errors, or a close for a line over 4096 bytes).
+    while (c.read(200).kind == Message::Kind::kLine) {
+    }
+  }
+  Connection ok = d.connect();
+  EXPECT_EQ(read_json(ok)["class"], "VERSION");
+  ok.send_line(R"({"cmd":"status"})");
+  EXPECT_EQ(read_json(ok)["class"], "STATUS");
+  EXPECT_EQ(d.stop(), 0);
+}
+
 TEST(DaemonLoop, OverlongLineClosesOnlyThatConnection) {
   TempDir dir;
   RunningDaemon d(testing::test_config(dir), scripted(testing::turning_samples(10), false));
