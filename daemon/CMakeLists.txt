@@ -30,7 +30,7 @@ target_link_libraries(quatd PRIVATE quatd::daemon quatd::sim quatd::recording fm
 
 install(TARGETS quatd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
 install(FILES systemd/quatd.service systemd/quatd.socket
-        DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
-install(FILES systemd/quatd.sysusers DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysusers.d
+        DESTINATION lib/systemd/system)
+install(FILES systemd/quatd.sysusers DESTINATION lib/sysusers.d
         RENAME quatd.conf)
 install(FILES quatd.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/quatd)

@@ -275,7 +275,7 @@ TEST(DaemonLoop, RandomBytesFromClientsNeverStopTheDaemon) {
     }
     c.send_raw(junk);
     // Drain whatever comes back (errors, or a close for a line over 4096 bytes).
-    while (c.read(200).kind == Message::Kind::kLine) {
+    while (c.read(50).kind == Message::Kind::kLine) {
     }
   }
   Connection ok = d.connect();
