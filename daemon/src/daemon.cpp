@@ -278,6 +278,7 @@ void Daemon::housekeeping() {
     last_status_ns_ = now;
     const char* what = !source_started_ ? "waiting for clients"
                        : draining_      ? "draining"
+                       : !ready_sent_   ? "starting"
                        : quiet          ? "stale"
                                         : "streaming";
     parts_.notifier->notify(fmt::format("STATUS={} {:.1f} Hz, {} clients", what, input_rate_hz(),
@@ -393,6 +394,7 @@ nlohmann::json Daemon::status() const {
       {"uptime_s", static_cast<double>(now - started_ns_) * 1e-9},
       {"state", !source_started_ ? "waiting_for_clients"
                 : draining_      ? "draining"
+                : !ready_sent_   ? "starting"
                 : quiet          ? "stale"
                                  : "streaming"},
       {"source",

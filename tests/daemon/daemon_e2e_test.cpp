@@ -224,6 +224,42 @@ TEST(DaemonEndToEnd, QuatctlRecordWritesTheSamplesOfTheLog) {
   EXPECT_GT(n, 8000u);
 }
 
+TEST(DaemonEndToEnd, QuatctlRecordStopsAfterCountAndDuration) {
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?speed=0&loop=1",
+                            {"--queue-records", "0", "--queue-bytes", "100000000"}),
+                 {}, dir.file("quatd.log"));
+  testing::wait_for_socket(sock, 10);
+  auto rows = [](const std::string& path) {
+    recording::Reader r(path);
+    std::size_t n = 0;
+    double first = 0, last = 0;
+    while (const auto* row = r.next()) {
+      if (n++ == 0) first = row->value(0);
+      last = row->value(0);
+    }
+    return std::pair{n, last - first};
+  };
+  const auto a = testing::run_process(
+      {QUATCTL_PATH, "record", dir.file("a.csv"), "--socket", sock, "--count", "500", "-q"}, 60);
+  EXPECT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_EQ(rows(dir.file("a.csv")).first, 500u);
+  const auto b = testing::run_process(
+      {QUATCTL_PATH, "record", dir.file("b.csv"), "--socket", sock, "--duration", "2", "-q"}, 60);
+  EXPECT_EQ(b.exit_code, 0) << b.err;
+  const auto [n, span] = rows(dir.file("b.csv"));
+  EXPECT_GT(n, 500u);
+  EXPECT_LT(span, 2.0);
+  EXPECT_GT(span, 1.9);  // 2 s of sample time at 285.7 Hz, less one sample period
+  const auto bad = testing::run_process(
+      {QUATCTL_PATH, "record", dir.file("c.csv"), "--socket", dir.file("none.sock")}, 30);
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("none.sock"), std::string::npos) << bad.err;
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
 TEST(DaemonEndToEnd, RecordToAFullDiskFailsClearlyAndTheDaemonGoesOn) {
   TempDir dir;
   const std::string sock = dir.file("q.sock");
