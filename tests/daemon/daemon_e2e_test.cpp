@@ -275,6 +275,47 @@ TEST(DaemonEndToEnd, RecordToAFullDiskFailsClearlyAndTheDaemonGoesOn) {
   EXPECT_EQ(d.wait(20), 0) << d.log();
 }
 
+TEST(DaemonEndToEnd, ClientThatNeverReadsDoesNotHoldUpTheOthers) {
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  // 20 times real time (≈ 5.7 kHz, 1.5 s); the reading client's queue and socket hold seconds
+  // of records, the stuck one overflows its 2000-record queue after well under a second.
+  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?speed=20",
+                            {"--wait-clients", "2", "--queue-records", "2000", "--queue-bytes", "0",
+                             "--drain-timeout", "5"}),
+                 {}, dir.file("quatd.log"));
+  Connection stuck = watch(sock, R"({"cmd":"watch"})");
+  Connection reader = watch(sock, R"({"cmd":"watch","encoding":"binary"})");
+  std::uint64_t expected_seq = 0;
+  for (; expected_seq < 8571; ++expected_seq) {
+    const Message m = reader.read(kTimeoutMs);
+    ASSERT_EQ(m.kind, Message::Kind::kFrame) << expected_seq;
+    ASSERT_EQ(frame_of(m).seq, expected_seq);
+  }
+  const json all = json::parse(reader.request(R"({"cmd":"status"})", "STATUS", kTimeoutMs));
+  EXPECT_EQ(all["dropped"], 0);
+  EXPECT_GT(all["dropped_all_clients"].get<std::uint64_t>(), 0u);
+  // The stuck client's own view: its newest records, and a dropped count that adds up.
+  stuck.send_line(R"({"cmd":"status"})");
+  std::vector<std::uint64_t> seqs;
+  json st;
+  for (;;) {
+    const Message m = stuck.read_line(kTimeoutMs);
+    ASSERT_EQ(m.kind, Message::Kind::kLine);
+    const json j = json::parse(m.data);
+    if (j["class"] == "STATUS") {
+      st = j;
+      break;
+    }
+    seqs.push_back(j["seq"].get<std::uint64_t>());
+  }
+  ASSERT_FALSE(seqs.empty());
+  EXPECT_EQ(seqs.back(), 8570u);
+  EXPECT_EQ(st["dropped"].get<std::uint64_t>(), 8571u - seqs.size());
+  EXPECT_GT(st["dropped"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
 TEST(DaemonEndToEnd, SigtermUnderLoadDrainsAndExitsZero) {
   TempDir dir;
   const std::string sock = dir.file("q.sock");
