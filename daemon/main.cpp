@@ -43,9 +43,7 @@ quatd::daemon::SourceFactory make_source_factory(const std::shared_ptr<spdlog::s
   return f;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run_daemon(int argc, char** argv) {
   using namespace quatd;
   CLI::App app{"quatd: IMU samples in, orientation out (socket protocol v1)"};
   app.set_version_flag("--version", QUATD_VERSION);
@@ -120,6 +118,17 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     log->critical("{}", e.what());
     if (config.log_target == "auto" && !std::getenv("JOURNAL_STREAM")) return 1;
+    fmt::print(stderr, "quatd: {}\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run_daemon(argc, argv);
+  } catch (const std::exception& e) {
     fmt::print(stderr, "quatd: {}\n", e.what());
     return 1;
   }

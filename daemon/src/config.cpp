@@ -181,11 +181,11 @@ Config parse_config(std::string_view text, std::string_view origin) {
     throw ConfigError(
         fmt::format("{}:{}:{}: {}", origin, where.line, where.column, e.description()));
   }
-  static const std::set<std::string> kTables{"source",      "socket",  "output", "filter",
-                                             "calibration", "control", "state",  "daemon"};
+  static const std::set<std::string> known_tables{"source",      "socket",  "output", "filter",
+                                                  "calibration", "control", "state",  "daemon"};
   for (const auto& [k, v] : root) {
     const std::string name(k.str());
-    if (!kTables.count(name)) fail(name, "unknown table");
+    if (!known_tables.count(name)) fail(name, "unknown table");
     if (!v.is_table()) fail(name, "expected a table ([" + name + "])");
   }
   auto section = [&](const char* name) { return Section(root[name].as_table(), name); };
@@ -285,8 +285,8 @@ void validate(const Config& c) {
   if (!c.listen.empty()) parse_host_port(c.listen, "socket.listen");
   if (c.queue.max_bytes == 0 && c.queue.max_records == 0)
     fail("output.queue_bytes", "output.queue_bytes and output.queue_records may not both be 0");
-  static const std::set<std::string> kLevels{"trace", "debug", "info", "warn", "error", "off"};
-  if (!kLevels.count(c.log_level))
+  static const std::set<std::string> levels{"trace", "debug", "info", "warn", "error", "off"};
+  if (!levels.count(c.log_level))
     fail("daemon.log_level",
          fmt::format("'{}' is not trace, debug, info, warn, error or off", c.log_level));
   if (c.log_target != "auto" && c.log_target != "stderr" && c.log_target != "journal")

@@ -33,14 +33,14 @@ std::optional<EarthFrame> parse_earth_frame(std::string_view s) noexcept {
 }
 
 fusion::Quaternion enu_to(EarthFrame f) noexcept {
-  constexpr double h = std::numbers::sqrt2 / 2.0;
+  constexpr double kHalfSqrt2 = std::numbers::sqrt2 / 2.0;
   switch (f) {
     case EarthFrame::kEnu:
       return fusion::Quaternion::identity();
     case EarthFrame::kNed:
-      return {0.0, h, h, 0.0};
+      return {0.0, kHalfSqrt2, kHalfSqrt2, 0.0};
     case EarthFrame::kNwu:
-      return {h, 0.0, 0.0, -h};
+      return {kHalfSqrt2, 0.0, 0.0, -kHalfSqrt2};
   }
   return fusion::Quaternion::identity();
 }

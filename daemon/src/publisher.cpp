@@ -287,13 +287,15 @@ bool Publisher::flush(Client& c) {
 
 void Publisher::publish(const Snapshot& snap) {
   // [format][encoding][frame]
-  std::array<std::optional<std::string>, 4 * 2 * 3> cache;
+  constexpr std::size_t kFormats = 4, kEncodings = 2, kFrames = 3;
+  std::array<std::optional<std::string>, kFormats * kEncodings * kFrames> cache;
   for (auto& [id, cp] : clients_) {
     Client& c = *cp;
     if (!c.watching || !c.decimator.accept(snap.raw.t_ns)) continue;
     const auto& s = c.settings;
     const std::size_t k =
-        (static_cast<std::size_t>(s.format) * 2 + static_cast<std::size_t>(s.encoding)) * 3 +
+        (static_cast<std::size_t>(s.format) * kEncodings + static_cast<std::size_t>(s.encoding)) *
+            kFrames +
         static_cast<std::size_t>(s.frame);
     if (!cache[k]) cache[k] = encode_record(snap, s.format, s.encoding, s.frame);
     c.queue.push(*cache[k], true);
