@@ -15,6 +15,7 @@ quatd_library(drivers
     # I2C chips, one folder each
     src/chips/bmi160/bmi160.cpp
     src/chips/icm42688p/icm42688p.cpp
+    src/chips/lsm6dsox/lsm6dsox.cpp
     src/chips/mpu6xxx/mpu6xxx.cpp
     # Linux buses
     src/linux/gpiod_data_ready_line.cpp

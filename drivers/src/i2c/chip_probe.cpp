@@ -10,6 +10,7 @@
 
 #include "quatd/drivers/chips/bmi160/bmi160.hpp"
 #include "quatd/drivers/chips/icm42688p/icm42688p.hpp"
+#include "quatd/drivers/chips/lsm6dsox/lsm6dsox.hpp"
 #include "quatd/drivers/chips/mpu6xxx/mpu6xxx.hpp"
 
 namespace quatd::drivers::i2c {
@@ -99,6 +100,8 @@ std::unique_ptr<ChipDriver> make_chip_driver(ProbeResult probed, I2cAdapter& ada
                                               options, std::move(logger));
     case ChipFamily::kBmi160:
       return std::make_unique<chips::Bmi160>(std::move(probed.bus), options, std::move(logger));
+    case ChipFamily::kLsm6dsox:
+      return std::make_unique<chips::Lsm6dsox>(std::move(probed.bus), options, std::move(logger));
     case ChipFamily::kIcm42688p:
       return std::make_unique<chips::Icm42688p>(std::move(probed.bus), options, std::move(logger));
   }

@@ -1,0 +1,95 @@
+// SPDX-License-Identifier: MIT
+// LSM6DSOX register semantics (drivers.md §1.6), written from the chip's side.
+#include "quatd/sim/chips/lsm6dsox_model.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace quatd::sim {
+namespace {
+
+constexpr double kG = 9.80665;
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+constexpr std::uint8_t FIFO_CTRL3 = 0x09, FIFO_CTRL4 = 0x0A, INT1_CTRL = 0x0D, WHO_AM_I = 0x0F,
+                       CTRL1_XL = 0x10, CTRL2_G = 0x11, CTRL3_C = 0x12, OUT_TEMP_L = 0x20,
+                       OUTX_L_G = 0x22, OUTX_L_A = 0x28, FIFO_STATUS1 = 0x3A, FIFO_STATUS2 = 0x3B;
+constexpr double kOdrHz[11] = {0, 12.5, 26, 52, 104, 208, 416, 833, 1666, 3332, 6667};
+constexpr double kAccelMg[4] = {0.061, 0.488, 0.122, 0.244};  // FS_XL 0..3
+
+double gyro_mdps(std::uint8_t ctrl2) {
+  if (ctrl2 & 0x02) return 4.375;  // FS_125
+  constexpr double kFs[4] = {8.75, 17.5, 35.0, 70.0};
+  return kFs[(ctrl2 >> 2) & 3];
+}
+
+}  // namespace
+
+Lsm6dsoxModel::Lsm6dsoxModel(const drivers::Clock& clock, SampleFeed feed, ModelParams params)
+    : RegisterModel(clock, std::move(feed), params) {
+  regs_ = Lsm6dsoxModel::reset_values();
+}
+
+std::array<std::uint8_t, 256> Lsm6dsoxModel::reset_values() const {
+  std::array<std::uint8_t, 256> r{};
+  r[WHO_AM_I] = 0x6C;
+  r[CTRL3_C] = 0x04;  // IF_INC
+  return r;
+}
+
+std::int64_t Lsm6dsoxModel::nominal_period_ns() const {
+  const int g = regs_[CTRL2_G] >> 4;
+  const int a = regs_[CTRL1_XL] >> 4;
+  if (g == 0 || a == 0 || g > 10) return 0;
+  return std::llround(1e9 / kOdrHz[g]);
+}
+
+void Lsm6dsoxModel::fifo_frame(const drivers::Sample&, std::vector<std::uint8_t>& frame) {
+  if ((regs_[FIFO_CTRL4] & 0x07) == 0) return;  // bypass
+  if ((regs_[FIFO_CTRL3] & 0x0F) == 0 || (regs_[FIFO_CTRL3] >> 4) == 0) return;
+  // Tag: sensor [7:3], a 2-bit rolling counter [2:1]; parity bit left 0 (not checked).
+  const auto cnt = static_cast<std::uint8_t>((tag_count_++ & 3) << 1);
+  frame.push_back(static_cast<std::uint8_t>(0x01 << 3 | cnt));
+  frame.insert(frame.end(), &regs_[OUTX_L_G], &regs_[OUTX_L_G] + 6);
+  frame.push_back(static_cast<std::uint8_t>(0x02 << 3 | cnt));
+  frame.insert(frame.end(), &regs_[OUTX_L_A], &regs_[OUTX_L_A] + 6);
+}
+
+void Lsm6dsoxModel::latch_data_registers(const drivers::Sample& s) {
+  const double gyro_lsb = 1000.0 / gyro_mdps(regs_[CTRL2_G]) * kRadToDeg;  // LSB per rad/s
+  const double accel_lsb = 1000.0 / kAccelMg[(regs_[CTRL1_XL] >> 2) & 3] / kG;
+  put_le16(&regs_[OUTX_L_G + 0], quantise(s.gyro.x, gyro_lsb));
+  put_le16(&regs_[OUTX_L_G + 2], quantise(s.gyro.y, gyro_lsb));
+  put_le16(&regs_[OUTX_L_G + 4], quantise(s.gyro.z, gyro_lsb));
+  put_le16(&regs_[OUTX_L_A + 0], quantise(s.accel.x, accel_lsb));
+  put_le16(&regs_[OUTX_L_A + 2], quantise(s.accel.y, accel_lsb));
+  put_le16(&regs_[OUTX_L_A + 4], quantise(s.accel.z, accel_lsb));
+  put_le16(&regs_[OUT_TEMP_L], quantise(s.temp_c.value_or(25.0) - 25.0, 256.0));
+}
+
+bool Lsm6dsoxModel::data_ready_enabled() const {
+  return regs_[INT1_CTRL] & 0x02;
+}
+
+std::optional<std::uint8_t> Lsm6dsoxModel::on_read(std::uint8_t reg) {
+  const std::size_t words = fifo_bytes() / 7;
+  switch (reg) {
+    case FIFO_STATUS1:
+      return static_cast<std::uint8_t>(words & 0xFF);
+    case FIFO_STATUS2:
+      return static_cast<std::uint8_t>(((words >> 8) & 0x03) | (overrun_ ? 0x48 : 0));
+    default:
+      return std::nullopt;
+  }
+}
+
+void Lsm6dsoxModel::on_write(std::uint8_t reg, std::uint8_t value) {
+  if (reg == CTRL3_C && (value & 0x01)) {
+    begin_reset(100'000);  // SW_RESET: ~50 µs
+    overrun_ = false;
+  } else if (reg == FIFO_CTRL4 && (value & 0x07) == 0) {
+    flush_fifo();  // bypass mode empties the FIFO
+    overrun_ = false;
+  }
+}
+
+}  // namespace quatd::sim

@@ -1,0 +1,89 @@
+// SPDX-License-Identifier: MIT
+// The LSM6DSOX driver (through I2cSource) against sim's LSM6DSOX register model.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "quatd/drivers/chips/lsm6dsox/lsm6dsox_registers.hpp"
+#include "quatd/sim/chips/lsm6dsox_model.hpp"
+#include "rig.hpp"
+
+namespace quatd::test {
+namespace {
+
+using drivers::i2c::ChipState;
+namespace lsm = drivers::chips::lsm6dsox;
+constexpr std::int64_t kMs = 1'000'000;
+
+struct LsmRig : Rig {
+  std::unique_ptr<sim::Lsm6dsoxModel> model;
+  void make(const std::string& uri, bool drdy = false, sim::ModelParams p = {}) {
+    model = std::make_unique<sim::Lsm6dsoxModel>(clock, motion, p);
+    start(uri, {{0x6A, model.get()}}, drdy);
+  }
+  void run(std::int64_t ns) { run_for(ns, {model.get()}); }
+};
+
+TEST(Lsm6dsox, IsProbedAt0x6AAndConfigured) {
+  LsmRig r;
+  r.make("i2c:/dev/i2c-1?rate=833&gyro_range=500&accel_range=4&drdy=gpiochip0:6", true);
+  EXPECT_NE(r.source->describe().find("LSM6DSOX"), std::string::npos);
+  r.run(300 * kMs);
+  ASSERT_EQ(r.source->chip_state(), ChipState::kFifoRead);
+  const auto& m = *r.model;
+  EXPECT_EQ(m.peek(lsm::reg::CTRL1_XL), (7 << 4) | (2 << 2));  // 833 Hz, FS_XL 2 = ±4 g
+  EXPECT_EQ(m.peek(lsm::reg::CTRL2_G), (7 << 4) | (1 << 2));   // 833 Hz, ±500 dps
+  EXPECT_EQ(m.peek(lsm::reg::CTRL3_C), lsm::CTRL3_C_BDU | lsm::CTRL3_C_IF_INC);
+  EXPECT_EQ(m.peek(lsm::reg::FIFO_CTRL3), 0x77);
+  EXPECT_EQ(m.peek(lsm::reg::FIFO_CTRL4) & 0x07, lsm::FIFO_MODE_CONTINUOUS);
+  EXPECT_EQ(m.peek(lsm::reg::INT1_CTRL), lsm::INT1_CTRL_DRDY_G);
+  EXPECT_EQ(r.counter("bad_register"), 0u);
+}
+
+TEST(Lsm6dsox, SamplesEqualTheFedSamplesWithinStsSensitivities) {
+  LsmRig r;
+  r.make("i2c:/dev/i2c-1?rate=416&gyro_range=2000&accel_range=16");
+  r.run(1500 * kMs);
+  // ±2000 dps is 70 mdps/LSB and ±16 g 0.488 mg/LSB — not full scale / 32768.
+  const double gyro_lsb = 70e-3 * std::numbers::pi / 180.0;
+  const double accel_lsb = 0.488e-3 * 9.80665;
+  expect_samples_match(r, *r.model, gyro_lsb, accel_lsb, 0.5 / 256, 400);
+  EXPECT_EQ(r.counter("unpaired_words"), 0u);
+}
+
+TEST(Lsm6dsox, AnOverrunIsCountedAndTheFifoReset) {
+  LsmRig r;
+  r.make("i2c:/dev/i2c-1?rate=1666");
+  r.run(300 * kMs);
+  r.model->overflow_fifo();
+  const auto before = r.out.size();
+  r.run(300 * kMs);
+  EXPECT_EQ(r.counter("fifo_overflow"), 1u);
+  EXPECT_EQ(r.counter("resets"), 0u);
+  EXPECT_GT(r.out.size(), before + 400);
+}
+
+TEST(Lsm6dsox, ASpontaneousResetIsFoundAndRecovered) {
+  LsmRig r;
+  r.make("i2c:/dev/i2c-1?rate=208&check_ms=5");
+  r.run(300 * kMs);
+  r.model->spontaneous_reset();
+  r.run(400 * kMs);
+  EXPECT_EQ(r.counter("resets"), 1u);
+  EXPECT_EQ(r.source->chip_state(), ChipState::kFifoRead);
+}
+
+TEST(Lsm6dsox, PolledTimestampsTrackAFastOscillator) {
+  LsmRig r;
+  sim::ModelParams p;
+  p.rate_error = 0.02;
+  r.wake_jitter_ns = 500'000;
+  r.make("i2c:/dev/i2c-1?rate=208", false, p);
+  r.run(6000 * kMs);
+  EXPECT_NEAR(r.source->estimator().period_ns() / r.model->true_period_ns(), 1.0, 5e-4);
+  EXPECT_LT(max_time_error(r, *r.model), 0.2 * r.model->true_period_ns());
+}
+
+}  // namespace
+}  // namespace quatd::test
