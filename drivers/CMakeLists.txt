@@ -4,6 +4,17 @@
 quatd_library(drivers
   SOURCES
     src/source_uri.cpp
+    # serial protocols
+    src/protocols/imu_csv.cpp
+    src/protocols/imuf.cpp
+    src/protocols/protocol_table.cpp
+    src/protocols/witmotion.cpp
+    # serial ports and the serial source
+    src/serial/clock_mapper.cpp
+    src/serial/libserialport_port.cpp
+    src/serial/open_serial_port.cpp
+    src/serial/serial_source.cpp
+    src/serial/termios_port.cpp
     # I2C: source, probing, state machine, timestamps
     src/i2c/chip_driver.cpp
     src/i2c/chip_probe.cpp
@@ -21,4 +32,4 @@ quatd_library(drivers
     src/linux/gpiod_data_ready_line.cpp
     src/linux/linux_i2c_adapter.cpp
   PUBLIC_DEPS quatd::fusion tl::expected spdlog::spdlog
-  PRIVATE_DEPS fmt::fmt PkgConfig::LIBGPIOD)
+  PRIVATE_DEPS fmt::fmt PkgConfig::LIBSERIALPORT PkgConfig::LIBGPIOD)
