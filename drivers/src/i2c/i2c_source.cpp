@@ -117,6 +117,12 @@ std::optional<std::int64_t> I2cSource::step(std::int64_t now_ns, std::vector<Sam
       }
     } else if (*r > 0) {
       edge_seen = true;
+      // Edges that never met a sample (the chip was resetting) must not pile up.
+      constexpr std::size_t kMaxPendingEdges = 256;
+      if (edges_.size() > kMaxPendingEdges) {
+        edges_.erase(edges_.begin(), edges_.begin() + static_cast<std::ptrdiff_t>(
+                                                          edges_.size() - kMaxPendingEdges));
+      }
       drdy_edges_ += *r;
       last_edge_ns_ = edges_.back();
       if (edges_.size() > before && drdy_stuck_) {
