@@ -82,6 +82,30 @@ TEST(Mpu6xxx, AChipThatVanishedIsRetriedWithBackoff) {
   EXPECT_EQ(r.source->state(), SourceState::kStreaming);
 }
 
+TEST(Mpu6xxx, ASlowResetIsWaitedForThroughItsNaks) {
+  MpuRig r;
+  sim::ModelParams p;
+  p.reset_time_scale = 3.0;  // 300 ms instead of 100 ms
+  r.make(sim::MpuVariant::kMpu6500, "i2c:/dev/i2c-1?rate=1000", false, p);
+  r.run(1000 * kMs);
+  EXPECT_EQ(r.source->state(), SourceState::kStreaming);
+  EXPECT_GT(r.counter("bad_transfer"), 5u);  // polled every 10 ms while it NAKed
+  EXPECT_EQ(r.counter("resets"), 0u);        // waited for, not reset again
+  EXPECT_GT(r.out.size(), 400u);
+}
+
+TEST(Mpu6xxx, AChipThatAnswersDuringResetWithResetValuesIsWaitedFor) {
+  MpuRig r;
+  sim::ModelParams p;
+  p.nak_during_reset = false;
+  p.reset_time_scale = 2.0;
+  r.make(sim::MpuVariant::kMpu6050, "i2c:/dev/i2c-1?rate=500", false, p);
+  r.run(1000 * kMs);
+  EXPECT_EQ(r.source->state(), SourceState::kStreaming);
+  EXPECT_EQ(r.counter("bad_register"), 0u);
+  EXPECT_GT(r.out.size(), 200u);
+}
+
 TEST(Mpu6xxx, UnsupportedOptionsAreNamed) {
   for (const char* uri : {"i2c:/dev/i2c-1?gyro_range=300", "i2c:/dev/i2c-1?accel_range=32",
                           "i2c:/dev/i2c-1?rate=2000"}) {

@@ -70,7 +70,8 @@ void RegisterModel::begin_reset(std::int64_t duration_ns) {
   regs_ = reset_values();
   if (who_am_i_override_) regs_[who_am_i_register()] = *who_am_i_override_;
   flush_fifo();
-  reset_until_ns_ = clock_.now_ns() + duration_ns;
+  reset_until_ns_ = clock_.now_ns() + static_cast<std::int64_t>(static_cast<double>(duration_ns) *
+                                                                params_.reset_time_scale);
   configured_period_ns_ = 0;
   ++resets_;
 }

@@ -33,6 +33,7 @@ struct ModelParams {
   double rate_error = 0.0;  ///< the oscillator's error: +0.02 = output 2 % faster than nominal
   std::int64_t drdy_latency_ns = 0;  ///< edge time after the sample time
   bool nak_during_reset = true;      ///< reads/writes NAK (ENXIO) while the chip resets
+  double reset_time_scale = 1.0;     ///< the chip's reset takes this times its nominal time
 };
 
 class RegisterModel {
