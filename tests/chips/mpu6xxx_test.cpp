@@ -106,6 +106,18 @@ TEST(Mpu6xxx, AChipThatAnswersDuringResetWithResetValuesIsWaitedFor) {
   EXPECT_GT(r.out.size(), 200u);
 }
 
+TEST(Mpu6xxx, CountersNameEveryFaultKindForStatus) {
+  MpuRig r;
+  r.make(sim::MpuVariant::kMpu9250, "i2c:/dev/i2c-1?rate=100");
+  for (const char* name : {"bad_transfer", "bad_register", "fifo_overflow", "fifo_empty", "resets",
+                           "samples", "drdy_edges", "drdy_timeouts", "drdy_fallbacks",
+                           "drdy_errors", "timestamp_outliers", "mag_errors", "mag_overflow"}) {
+    EXPECT_NE(r.counter(name), ~0ull) << name;
+  }
+  r.run(300 * kMs);
+  EXPECT_EQ(r.counter("samples"), r.out.size());
+}
+
 TEST(Mpu6xxx, UnsupportedOptionsAreNamed) {
   for (const char* uri : {"i2c:/dev/i2c-1?gyro_range=300", "i2c:/dev/i2c-1?accel_range=32",
                           "i2c:/dev/i2c-1?rate=2000"}) {

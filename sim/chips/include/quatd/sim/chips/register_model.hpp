@@ -38,6 +38,7 @@ struct ModelParams {
 
 class RegisterModel {
  public:
+  /// `clock` (not owned) paces the samples; `feed` gives the true values at each sample time.
   RegisterModel(const drivers::Clock& clock, SampleFeed feed, ModelParams params);
   virtual ~RegisterModel();
   RegisterModel(const RegisterModel&) = delete;
@@ -65,6 +66,8 @@ class RegisterModel {
   /// Fills the FIFO past its capacity now (as if the reader had stalled).
   void overflow_fifo();
 
+  /// Pushes an edge per sample to `line` while the chip's data-ready interrupt is enabled (not
+  /// owned; nullptr = no line).
   void attach_data_ready(FakeDataReadyLine* line) noexcept { drdy_ = line; }
 
   // --- inspection ---
