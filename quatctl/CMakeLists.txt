@@ -5,11 +5,15 @@ add_executable(quatctl
   eval.cpp
   fuse.cpp
   plot.cpp
+  query.cpp
+  read_serial.cpp
+  record.cpp
+  serve_pty.cpp
   simulate.cpp
   svg_plot.cpp)
 quatd_target_defaults(quatctl)
 target_compile_definitions(quatctl PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(quatctl PRIVATE quatd::fusion quatd::recording quatd::drivers quatd::sim
-                                      CLI11::CLI11 nlohmann_json::nlohmann_json
+                                      quatd::client nlohmann_json::nlohmann_json CLI11::CLI11
                                       fmt::fmt)
 install(TARGETS quatctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

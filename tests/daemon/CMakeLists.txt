@@ -1,0 +1,15 @@
+# SPDX-License-Identifier: MIT
+quatd_test(daemon_unit_test
+  SOURCES protocol_test.cpp frames_test.cpp decimator_test.cpp output_queue_test.cpp
+          config_test.cpp control_policy_test.cpp calibration_test.cpp
+  LIBS quatd::daemon quatd::client nlohmann_json::nlohmann_json)
+quatd_test(daemon_loop_test
+  SOURCES daemon_loop_test.cpp
+  LIBS quatd::daemon quatd::client nlohmann_json::nlohmann_json Threads::Threads)
+quatd_test(daemon_e2e_test
+  SOURCES daemon_e2e_test.cpp
+  LIBS quatd::daemon quatd::client quatd::recording quatd_test_support
+       nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(daemon_e2e_test PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>"
+                                                   QUATCTL_PATH="$<TARGET_FILE:quatctl>")
+add_dependencies(daemon_e2e_test quatd quatctl)
