@@ -33,10 +33,12 @@ struct ModelParams {
   double rate_error = 0.0;  ///< the oscillator's error: +0.02 = output 2 % faster than nominal
   std::int64_t drdy_latency_ns = 0;  ///< edge time after the sample time
   bool nak_during_reset = true;      ///< reads/writes NAK (ENXIO) while the chip resets
+  double reset_time_scale = 1.0;     ///< the chip's reset takes this times its nominal time
 };
 
 class RegisterModel {
  public:
+  /// `clock` (not owned) paces the samples; `feed` gives the true values at each sample time.
   RegisterModel(const drivers::Clock& clock, SampleFeed feed, ModelParams params);
   virtual ~RegisterModel();
   RegisterModel(const RegisterModel&) = delete;
@@ -64,6 +66,8 @@ class RegisterModel {
   /// Fills the FIFO past its capacity now (as if the reader had stalled).
   void overflow_fifo();
 
+  /// Pushes an edge per sample to `line` while the chip's data-ready interrupt is enabled (not
+  /// owned; nullptr = no line).
   void attach_data_ready(FakeDataReadyLine* line) noexcept { drdy_ = line; }
 
   // --- inspection ---
