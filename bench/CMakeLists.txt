@@ -14,3 +14,9 @@ quatd_benchmark(protocol_parse_bench SOURCES protocol_parse_bench.cpp
                  LIBS quatd::drivers quatd::recording)
 quatd_benchmark(sim_bench SOURCES sim_bench.cpp LIBS quatd::sim)
 quatd_benchmark(fusion_bench SOURCES fusion_bench.cpp LIBS quatd::fusion quatd::recording)
+
+add_executable(daemon_latency_bench daemon_latency_bench.cpp)
+quatd_target_defaults(daemon_latency_bench)
+target_link_libraries(daemon_latency_bench PRIVATE quatd::client fmt::fmt Threads::Threads)
+target_compile_definitions(daemon_latency_bench PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>")
+add_dependencies(daemon_latency_bench quatd)
