@@ -29,7 +29,14 @@ target_compile_definitions(quatd PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(quatd PRIVATE quatd::daemon quatd::sim quatd::recording fmt::fmt)
 
 install(TARGETS quatd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
-install(FILES systemd/quatd.service systemd/quatd.socket
+# The unit names the installed paths of this build (/usr/sbin/quatd and /etc/quatd for the
+# Debian package, /usr/local/... for a default `cmake --install`).
+file(READ systemd/quatd.service _quatd_unit)
+string(REPLACE "/usr/sbin/quatd" "${CMAKE_INSTALL_FULL_SBINDIR}/quatd" _quatd_unit "${_quatd_unit}")
+string(REPLACE "/etc/quatd/" "${CMAKE_INSTALL_FULL_SYSCONFDIR}/quatd/" _quatd_unit "${_quatd_unit}")
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/quatd.service CONTENT "${_quatd_unit}")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS systemd/quatd.service)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/quatd.service systemd/quatd.socket
         DESTINATION lib/systemd/system)
 install(FILES systemd/quatd.sysusers DESTINATION lib/sysusers.d
         RENAME quatd.conf)

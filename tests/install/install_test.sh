@@ -33,8 +33,8 @@ for f in bin/quatctl sbin/quatd \
          include/quatd/client/record.hpp include/quatd/client/binary_frame.hpp; do
   [ -e "$prefix/$f" ] || fail "missing from the install: $f"
 done
-grep -q '^ExecStart=/usr/sbin/quatd ' "$prefix/lib/systemd/system/quatd.service" ||
-  fail "quatd.service does not start /usr/sbin/quatd"
+grep -qE "^ExecStart=/.*/sbin/quatd --config /.*etc/quatd/quatd.toml$" "$prefix/lib/systemd/system/quatd.service" ||
+  fail "quatd.service does not start the installed quatd with the installed configuration"
 grep -q '^d /run/quatd ' "$prefix/lib/tmpfiles.d/quatd.conf" || fail "tmpfiles.d entry for /run/quatd"
 
 # Every installed public header compiles on its own with only the installed include tree.

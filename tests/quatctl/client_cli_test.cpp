@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: MIT
 // quatctl watch, get and status through the real binaries: a live quatd replays the bundled
 // BROAD excerpt, quatctl talks to it. Every wait is bounded; nothing asserts on timing.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -42,8 +45,9 @@ std::vector<std::string> fields_of(const std::string& line) {
 /// for one watching client and keeps every record for it (queues as large as the log).
 class LiveDaemon {
  public:
-  explicit LiveDaemon(const std::string& speed)
-      : socket_(dir_.file("q.sock")), daemon_(args(speed), {}, dir_.file("quatd.log")) {
+  explicit LiveDaemon(const std::string& speed, std::vector<std::string> extra = {})
+      : socket_(dir_.file("q.sock")),
+        daemon_(args(speed, std::move(extra)), {}, dir_.file("quatd.log")) {
     wait_for_socket(socket_, 10);
   }
   [[nodiscard]] const std::string& socket() const { return socket_; }
@@ -51,7 +55,7 @@ class LiveDaemon {
   TempDir& dir() { return dir_; }
 
  private:
-  std::vector<std::string> args(const std::string& speed) const {
+  std::vector<std::string> args(const std::string& speed, std::vector<std::string> extra) const {
     std::vector<std::string> a = {QUATD_PATH, "--source", "replay:" + kExcerpt + "?speed=" + speed,
                                   "--socket", socket_,    "--log-target",
                                   "stderr"};
@@ -59,6 +63,7 @@ class LiveDaemon {
       a.insert(a.end(),
                {"--wait-clients", "1", "--queue-records", "0", "--queue-bytes", "100000000"});
     if (::geteuid() == 0) a.push_back("--allow-root");
+    a.insert(a.end(), extra.begin(), extra.end());
     return a;
   }
   TempDir dir_;
@@ -244,6 +249,31 @@ TEST(QuatctlClient, GetAndStatusReadableAndJsonOnALiveReplay) {
   EXPECT_THAT(r.out, HasSubstr("gyro bias"));
   d.process().signal(SIGTERM);
   EXPECT_EQ(d.process().wait(20), 0);
+}
+
+/// A loopback port that was free a moment ago (the kernel's choice for port 0).
+int free_tcp_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof(a);
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0)
+    ADD_FAILURE() << "no free loopback port";
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+TEST(QuatctlClient, WatchOverTcpGetsTheSameStream) {
+  const std::string tcp = "127.0.0.1:" + std::to_string(free_tcp_port());
+  LiveDaemon d("0", {"--listen", tcp});
+  const auto r = quatctl({"watch", "--tcp", tcp, "--json", "--count", "5"}, 60);
+  ASSERT_EQ(r.exit_code, 0) << r.err << d.process().log();
+  const auto lines = lines_of(r.out);
+  ASSERT_EQ(lines.size(), 5u);
+  for (std::size_t i = 0; i < lines.size(); ++i)
+    EXPECT_EQ(json::parse(lines[i])["seq"].get<std::uint64_t>(), i);
 }
 
 TEST(QuatctlHelp, EverySubcommandDescribesItsOptions) {
