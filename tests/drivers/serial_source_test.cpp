@@ -235,6 +235,36 @@ TEST(SerialSource, CountsGarbageAndCorruptFramesWithoutStopping) {
   }
 }
 
+TEST(SerialSource, SmoothsBurstyArrivalsOfAProtocolWithoutDeviceTime) {
+  // A 100 Hz WitMotion module whose cycles reach the host three at a time every 30 ms.
+  testing::PtyPair pty;
+  Harness h("serial:" + pty.slave_path() + "?protocol=witmotion&rate_hz=100");
+  open_source(h);
+  const auto log = log_excerpt(300);
+  auto enc = protocols::find_protocol("witmotion")->make_encoder({});
+  std::size_t sent = 0;
+  for (int step = 0; step < 2000 && h.samples.size() + 1 < log.size(); ++step) {
+    h.clock.advance(10'000'000);
+    if (step % 3 == 2) {
+      std::vector<std::uint8_t> burst;
+      for (int k = 0; k < 3 && sent < log.size(); ++k)
+        enc->encode(log[sent++], burst);
+      ASSERT_TRUE(pty.write_all(burst));
+      pollfd p{h.source->poll_fd(), POLLIN, 0};
+      ::poll(&p, 1, 100);
+    }
+    h.source->step(h.clock.now_ns(), h.samples);
+  }
+  ASSERT_GE(h.samples.size(), 290u);
+  // Arrival times come in steps of 30 ms; the smoothed ones keep the 10 ms sample spacing
+  // (after the first window, while the minimum settles).
+  for (std::size_t i = 60; i < h.samples.size(); ++i) {
+    const auto dt = h.samples[i].t_ns - h.samples[i - 1].t_ns;
+    ASSERT_NEAR(static_cast<double>(dt), 10e6, 0.5e6) << i;
+    ASSERT_NE(h.samples[i].flags & kSampleTimeEstimated, 0u);
+  }
+}
+
 TEST(SerialSource, CountsAStallOnceAndKeepsAskingToBeCalled) {
   testing::PtyPair pty;
   Harness h("serial:" + pty.slave_path() + "?protocol=imuf&stall_s=0.5");
