@@ -39,6 +39,7 @@ struct ServeOptions {
   bool loop = false;
   std::string link;
   double mag_ut_per_lsb = 0.01;
+  int batch = 1;
 };
 
 class Fd {
@@ -131,6 +132,8 @@ void run_serve_pty(const ServeOptions& o) {
   auto reader = std::make_unique<recording::Reader>(o.log);
   drivers::protocols::ProtocolOptions popts;
   popts.mag_ut_per_lsb = o.mag_ut_per_lsb;
+  if (o.batch < 1 || o.batch > 64) throw UsageError(fmt::format("--batch {}: 1..64", o.batch));
+  popts.imuf_batch = o.batch;
   if (auto r = reader->header().meta("rate_hz")) popts.nominal_rate_hz = std::atof(r->c_str());
   auto encoder = proto->make_encoder(popts);
 
@@ -194,6 +197,9 @@ void run_serve_pty(const ServeOptions& o) {
       send(master.get(), bytes, wait, c);
       ++c.samples;
     }
+    bytes.clear();
+    encoder->flush(bytes);
+    send(master.get(), bytes, wait, c);
     if (!o.loop || rows == 0) break;
     loop_offset_ns += loop_span_ns(first_ns, last_ns, rows);
     reader = std::make_unique<recording::Reader>(o.log);
@@ -224,6 +230,9 @@ void add_serve_pty_command(CLI::App& app) {
                   "also publish the pty as this symlink (re-pointed atomically; removed at exit)");
   cmd->add_option("--mag-ut-per-lsb", opts->mag_ut_per_lsb,
                   "witmotion: magnetometer µT per count (default 0.01)");
+  cmd->add_option("--batch", opts->batch,
+                  "imuf: samples per BATCH message, like a device reading its FIFO (default 1: "
+                  "one SAMPLE message each)");
   cmd->callback([opts] { run_serve_pty(*opts); });
 }
 

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string_view>
 
 #include "parse_harness.hpp"
@@ -294,6 +295,33 @@ TEST(ImufParser, SpreadsBatchSamplesBackwardsFromTheFrameTime) {
   EXPECT_EQ(r.samples[0].t_dev_ns, 7'000'000);
   EXPECT_EQ(r.samples[3].t_dev_ns, 10'000'000);
   EXPECT_EQ(r.samples[2].accel.y, 3.0);
+}
+
+TEST(ImufEncoder, BatchesSamplesAndFlushesWhenTheirFlagsChange) {
+  ProtocolOptions o;
+  o.imuf_batch = 8;
+  auto enc = make_encoder(o);
+  std::vector<DeviceSample> in;
+  for (int i = 0; i < 30; ++i) {
+    DeviceSample s = imu(i);
+    s.t_dev_ns = 5'000'000'000 + i * 2'000'000LL;  // 500 Hz
+    if (i >= 20) s.mag = fusion::Vec3{1.0 * i, 2.0, 3.0};
+    in.push_back(s);
+  }
+  Bytes b;
+  for (const auto& s : in)
+    enc->encode(s, b);
+  enc->flush(b);
+  // Batches: 8, 8, 4 (flags change at 20), 8, 2 (flush): 5 frames.
+  EXPECT_EQ(std::count(b.begin(), b.end(), std::uint8_t{0}), 5);
+  const auto r = parse_every_way(maker(), b);
+  ASSERT_EQ(r.samples.size(), in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    EXPECT_EQ(r.samples[i].t_dev_ns, in[i].t_dev_ns) << i;
+    EXPECT_EQ(r.samples[i].accel.y, static_cast<double>(static_cast<float>(in[i].accel.y)));
+    EXPECT_EQ(r.samples[i].mag.has_value(), i >= 20) << i;
+  }
+  EXPECT_EQ(r.lost_frames, 0u);
 }
 
 TEST(ImufParser, AttachesAMagMessageToTheNextSample) {

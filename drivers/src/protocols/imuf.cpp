@@ -5,6 +5,7 @@
 // spec: COBS, length, CRC, version, type, then the sequence number.
 #include "quatd/drivers/protocols/imuf.hpp"
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cstring>
@@ -359,9 +360,25 @@ class Parser final : public ImufParser {
                 lost_ = 0;
 };
 
+std::uint8_t flags_for(const DeviceSample& s) {
+  return static_cast<std::uint8_t>((s.mag ? kFlagHasMag : 0) | (s.temp_c ? kFlagHasTemp : 0) |
+                                   ((s.flags & kSampleSaturated) ? kFlagSaturated : 0));
+}
+
+std::uint64_t to_us(const DeviceSample& s) {
+  const std::int64_t t_ns = s.t_dev_ns.value_or(0);
+  return t_ns > 0 ? static_cast<std::uint64_t>((t_ns + 500) / 1000) : 0;
+}
+
+// One SAMPLE per sample, or BATCH messages of up to `batch` samples. A batch is sent early
+// when the next sample's flags differ (flags describe every record of a batch) or when it
+// would exceed the payload limit.
 class ImufEncoder final : public Encoder {
  public:
-  explicit ImufEncoder(const ProtocolOptions& o) : rate_hz_(o.nominal_rate_hz) {}
+  explicit ImufEncoder(const ProtocolOptions& o)
+      : rate_hz_(o.nominal_rate_hz),
+        batch_(static_cast<std::size_t>(std::clamp(o.imuf_batch, 1, static_cast<int>(kMaxBatch)))) {
+  }
 
   [[nodiscard]] std::vector<std::uint8_t> describe() override {
     Describe d;
@@ -380,20 +397,43 @@ class ImufEncoder final : public Encoder {
   }
 
   void encode(const DeviceSample& s, std::vector<std::uint8_t>& out) override {
-    FrameHeader h;
-    h.type = kSample;
-    h.flags = static_cast<std::uint8_t>((s.mag ? kFlagHasMag : 0) | (s.temp_c ? kFlagHasTemp : 0) |
-                                        ((s.flags & kSampleSaturated) ? kFlagSaturated : 0));
-    h.seq = seq_++;
-    const std::int64_t t_ns = s.t_dev_ns.value_or(0);
-    h.t_dev_us = t_ns > 0 ? static_cast<std::uint64_t>((t_ns + 500) / 1000) : 0;
-    last_t_dev_us_ = h.t_dev_us;
-    const auto frame = encode_frame(h, sample_payload(s, h.flags));
-    out.insert(out.end(), frame.begin(), frame.end());
+    const std::uint8_t flags = flags_for(s);
+    if (batch_ == 1) {
+      emit(kSample, flags, to_us(s), sample_payload(s, flags), out);
+      return;
+    }
+    const std::size_t limit = std::min(batch_, (kMaxPayload - 6) / record_size(flags));
+    if (!pending_.empty() && flags_for(pending_.front()) != flags) flush(out);
+    pending_.push_back(s);
+    if (pending_.size() >= limit) flush(out);
+  }
+
+  void flush(std::vector<std::uint8_t>& out) override {
+    if (pending_.empty()) return;
+    const std::uint64_t first = to_us(pending_.front()), last = to_us(pending_.back());
+    const auto n = static_cast<std::uint64_t>(pending_.size());
+    const auto dt = static_cast<std::uint32_t>(n > 1 ? (last - first + (n - 1) / 2) / (n - 1) : 0);
+    emit(kBatch, flags_for(pending_.front()), last,
+         batch_payload(pending_, dt, flags_for(pending_.front())), out);
+    pending_.clear();
   }
 
  private:
+  void emit(std::uint8_t type, std::uint8_t flags, std::uint64_t t_us,
+            const std::vector<std::uint8_t>& payload, std::vector<std::uint8_t>& out) {
+    FrameHeader h;
+    h.type = type;
+    h.flags = flags;
+    h.seq = seq_++;
+    h.t_dev_us = t_us;
+    last_t_dev_us_ = t_us;
+    const auto frame = encode_frame(h, payload);
+    out.insert(out.end(), frame.begin(), frame.end());
+  }
+
   double rate_hz_;
+  std::size_t batch_;
+  std::vector<DeviceSample> pending_;
   std::uint16_t seq_ = 0;
   std::uint64_t last_t_dev_us_ = 0;
 };

@@ -104,7 +104,8 @@ class ImufParser : public Parser {
 };
 
 std::unique_ptr<ImufParser> make_imuf_parser();
-/// Encoder: one SAMPLE message per sample (mag and temperature inline when present), sequence
+/// Encoder: one SAMPLE message per sample (mag and temperature inline when present), or BATCH
+/// messages of `imuf_batch` samples (the record spacing is the batch's mean spacing); sequence
 /// numbers from 0; describe() returns a DESCRIBE frame with the nominal rate from the options.
 std::unique_ptr<Encoder> make_encoder(const ProtocolOptions& options);
 std::unique_ptr<Parser> make_parser(const ProtocolOptions& options);

@@ -42,6 +42,7 @@ struct ProtocolOptions {
   double mag_ut_per_lsb = 1.0;     ///< WitMotion: magnetometer scale, µT per count (see docs)
   double temp_c_per_lsb = 0.01;    ///< WitMotion: temperature scale, °C per count
   double nominal_rate_hz = 0.0;    ///< encoders: rate announced to the reader (0 = unknown)
+  int imuf_batch = 1;              ///< IMUF encoder: samples per BATCH message (1 = SAMPLE)
 };
 
 /// A stateful byte-stream parser. Feeding the same bytes in any chunking gives the same
@@ -74,6 +75,8 @@ class Encoder {
   /// Appends the bytes of one sample to `out`. `s.t_dev_ns` is the device time (protocols
   /// without device time ignore it).
   virtual void encode(const DeviceSample& s, std::vector<std::uint8_t>& out) = 0;
+  /// Appends whatever an encoder still holds back (a partly filled batch); call at the end.
+  virtual void flush(std::vector<std::uint8_t>& out) { (void)out; }
 };
 
 }  // namespace quatd::drivers::protocols
