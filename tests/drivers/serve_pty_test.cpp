@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <charconv>
 #include <cstring>
 #include <fstream>
 #include <string>
@@ -165,6 +166,56 @@ TEST(ReadSerial, RejectsAUriThatIsNotSerialWithStatus2) {
   EXPECT_EQ(reader.wait_exit(5000), 2);
   Child typo({QUATCTL_PATH, "read-serial", "serial:/dev/ttyUSB0?protocol=csv&bud=9600"});
   EXPECT_EQ(typo.wait_exit(5000), 2);
+}
+
+// Reads `n` data lines from the pty (opened here, closed at return), ≤ 5 s; returns their t_us.
+std::vector<long long> read_csv_times(const std::string& pty, int n) {
+  std::vector<long long> t;
+  const int fd = ::open(pty.c_str(), O_RDONLY | O_NOCTTY | O_NONBLOCK);
+  if (fd < 0) return t;
+  std::string line;
+  for (int i = 0; i < 500 && static_cast<int>(t.size()) < n; ++i) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 10) <= 0) continue;
+    char buf[256];
+    const ssize_t got = ::read(fd, buf, sizeof buf);
+    for (ssize_t k = 0; k < got && static_cast<int>(t.size()) < n; ++k) {
+      if (buf[k] != '\n') {
+        line += buf[k];
+        continue;
+      }
+      // A line cut by an earlier reader's departure has no leading "t_us," — skip it.
+      long long v = 0;
+      const auto [ptr, ec] = std::from_chars(line.data(), line.data() + line.size(), v);
+      if (ec == std::errc() && ptr != line.data() && *ptr == ',' && line.find('*') != line.npos)
+        t.push_back(v);
+      line.clear();
+    }
+  }
+  ::close(fd);
+  return t;
+}
+
+TEST(ServePty, LoopsWithIncreasingDeviceTimeAndSurvivesAReaderThatLeaves) {
+  testing::TempDir dir;
+  const std::string log = dir.write("three.csv",
+                                    "t,gx,gy,gz,ax,ay,az\n"
+                                    "1.000,0,0,0,0,0,9.8\n"
+                                    "1.010,0,0,0,0,0,9.8\n"
+                                    "1.020,0,0,0,0,0,9.8\n");
+  Child child({QUATCTL_PATH, "serve-pty", log, "--protocol", "csv", "--loop", "--speed", "0"});
+  const std::string pty = child.first_line();
+  ASSERT_EQ(pty.rfind("/dev/pts/", 0), 0u) << "first line: '" << pty << "'";
+  const auto first = read_csv_times(pty, 7);
+  ASSERT_EQ(first.size(), 7u);
+  // The first reader may join mid-line; from its second line on, 10 ms apart, across passes.
+  for (std::size_t i = 2; i < first.size(); ++i)
+    EXPECT_EQ(first[i] - first[i - 1], 10'000) << i;
+  EXPECT_EQ(child.wait_exit(50), -1) << "a reader that closes must not end serve-pty";
+  const auto second = read_csv_times(pty, 5);
+  ASSERT_GE(second.size(), 3u);
+  EXPECT_GT(second.back(), first.back());
+  EXPECT_EQ(child.wait_exit(50), -1);
 }
 
 TEST(ServePty, RejectsAnUnknownProtocolWithStatus2) {
