@@ -13,3 +13,4 @@ quatd_benchmark(log_reader_bench SOURCES log_reader_bench.cpp LIBS quatd::record
 quatd_benchmark(protocol_parse_bench SOURCES protocol_parse_bench.cpp
                  LIBS quatd::drivers quatd::recording)
 quatd_benchmark(sim_bench SOURCES sim_bench.cpp LIBS quatd::sim)
+quatd_benchmark(fusion_bench SOURCES fusion_bench.cpp LIBS quatd::fusion quatd::recording)

@@ -16,10 +16,13 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", QUATD_VERSION);
   quatd::quatctl::add_fuse_command(app);
+  quatd::quatctl::add_eval_command(app);
   quatd::quatctl::add_plot_command(app);
   quatd::quatctl::add_simulate_command(app);
   quatd::quatctl::add_read_serial_command(app);
   quatd::quatctl::add_serve_pty_command(app);
+  quatd::quatctl::add_record_command(app);
+  quatd::quatctl::add_query_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
