@@ -18,17 +18,22 @@
 #include "quatd/daemon/notifier.hpp"
 #include "quatd/daemon/source_factory.hpp"
 #include "quatd/drivers/clock.hpp"
+#include "quatd/drivers/serial/serial_source.hpp"
 #include "quatd/recording/format_error.hpp"
 #include "quatd/sim/replay_source.hpp"
 #include "quatd/sim/sim_source.hpp"
 
 namespace {
 
-quatd::daemon::SourceFactory make_source_factory() {
+quatd::daemon::SourceFactory make_source_factory(std::shared_ptr<spdlog::logger> serial_log) {
   quatd::daemon::SourceFactory f;
   // One line per kind of source.
   f.add("replay", quatd::sim::make_replay_source);
   f.add("sim", quatd::sim::make_sim_source);
+  f.add("serial",
+        [serial_log](const quatd::drivers::SourceUri& uri, const quatd::drivers::Clock& clock) {
+          return quatd::drivers::make_serial_source(uri, clock, serial_log);
+        });
   return f;
 }
 
@@ -74,7 +79,8 @@ int main(int argc, char** argv) {
   auto publisher_log = daemon::make_logger("daemon.publisher", sink, config.log_level);
 
   const drivers::MonotonicClock clock;
-  const daemon::SourceFactory factory = make_source_factory();
+  const daemon::SourceFactory factory =
+      make_source_factory(daemon::make_logger("drivers.serial", sink, config.log_level));
   daemon::DaemonParts parts;
   try {
     const auto uri = drivers::SourceUri::parse(config.source_uri);
