@@ -8,5 +8,6 @@ quatd_test(drivers_serial_test
 quatd_test(drivers_serve_pty_test
   SOURCES serve_pty_test.cpp
   LIBS quatd::drivers quatd::recording)
-target_compile_definitions(drivers_serve_pty_test PRIVATE QUATCTL_PATH="$<TARGET_FILE:quatctl>")
-add_dependencies(drivers_serve_pty_test quatctl)
+target_compile_definitions(drivers_serve_pty_test PRIVATE QUATCTL_PATH="$<TARGET_FILE:quatctl>"
+                                                          QUATD_PATH="$<TARGET_FILE:quatd>")
+add_dependencies(drivers_serve_pty_test quatctl quatd)

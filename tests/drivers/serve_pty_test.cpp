@@ -10,12 +10,15 @@
 
 #include <charconv>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "../../quatctl/pacing.hpp"
 #include "../recording/temp_file.hpp"
 #include "quatd/drivers/serial/serial_source.hpp"
+#include "quatd/recording/imu_columns.hpp"
+#include "quatd/recording/reader.hpp"
 
 namespace quatd::quatctl {
 namespace {
@@ -216,6 +219,52 @@ TEST(ServePty, LoopsWithIncreasingDeviceTimeAndSurvivesAReaderThatLeaves) {
   ASSERT_GE(second.size(), 3u);
   EXPECT_GT(second.back(), first.back());
   EXPECT_EQ(child.wait_exit(50), -1);
+}
+
+TEST(SerialEndToEnd, QuatdRecordsWhatAnEmulatedSerialDeviceSends) {
+  // serve-pty (waiting for its reader) → quatd with a serial: source (opened once a client
+  // watches) → quatctl record: the recorded samples are the log's, to float32 resolution.
+  testing::TempDir dir;
+  const std::string log = std::string(QUATD_SOURCE_DIR) + "/data/broad_21_fast_combined_30-60s.csv";
+  const std::string link = dir.file("imu"), sock = dir.file("q.sock"), out = dir.file("rec.csv");
+  Child device(
+      {QUATCTL_PATH, "serve-pty", log, "--protocol", "imuf", "--speed", "0", "--link", link});
+  ASSERT_EQ(device.first_line().rfind("/dev/pts/", 0), 0u);
+  std::vector<std::string> args = {QUATD_PATH,
+                                   "--source",
+                                   "serial:" + link + "?protocol=imuf",
+                                   "--socket",
+                                   sock,
+                                   "--log-target",
+                                   "stderr",
+                                   "--wait-clients",
+                                   "1"};
+  if (::geteuid() == 0) args.push_back("--allow-root");
+  Child daemon(args);
+  for (int i = 0; i < 500 && !std::filesystem::exists(sock); ++i)
+    usleep(10'000);
+  ASSERT_TRUE(std::filesystem::exists(sock));
+  Child record({QUATCTL_PATH, "record", out, "--socket", sock, "--count", "300", "-q"});
+  ASSERT_EQ(record.wait_exit(20000), 0);
+
+  recording::Reader orig(log);
+  recording::Reader rec(out);
+  const recording::ImuColumns oc(orig.header(), log);
+  const recording::ImuColumns rc(rec.header(), out);
+  const auto f = [](double v) { return static_cast<double>(static_cast<float>(v)); };
+  std::size_t n = 0;
+  while (const auto* row2 = rec.next()) {
+    const auto* row = orig.next();
+    ASSERT_NE(row, nullptr);
+    const auto a = oc.record(*row);
+    const auto b = rc.record(*row2);
+    ASSERT_EQ(b.gyro.x, f(a.gyro.x)) << n;
+    ASSERT_EQ(b.accel.z, f(a.accel.z)) << n;
+    ASSERT_TRUE(b.mag) << n;
+    ASSERT_EQ(b.mag->y, f(a.mag->y)) << n;
+    ++n;
+  }
+  EXPECT_EQ(n, 300u);
 }
 
 TEST(ServePty, RejectsAnUnknownProtocolWithStatus2) {
