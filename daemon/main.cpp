@@ -18,6 +18,7 @@
 #include "quatd/daemon/notifier.hpp"
 #include "quatd/daemon/source_factory.hpp"
 #include "quatd/drivers/clock.hpp"
+#include "quatd/drivers/i2c/i2c_source.hpp"
 #include "quatd/drivers/serial/serial_source.hpp"
 #include "quatd/recording/format_error.hpp"
 #include "quatd/sim/replay_source.hpp"
@@ -25,11 +26,15 @@
 
 namespace {
 
-quatd::daemon::SourceFactory make_source_factory(std::shared_ptr<spdlog::logger> serial_log) {
+quatd::daemon::SourceFactory make_source_factory(std::shared_ptr<spdlog::logger> i2c_log,
+                                                 std::shared_ptr<spdlog::logger> serial_log) {
   quatd::daemon::SourceFactory f;
   // One line per kind of source.
   f.add("replay", quatd::sim::make_replay_source);
   f.add("sim", quatd::sim::make_sim_source);
+  f.add("i2c", [i2c_log](const quatd::drivers::SourceUri& uri, const quatd::drivers::Clock& c) {
+    return quatd::drivers::i2c::make_i2c_source(uri, c, i2c_log);
+  });
   f.add("serial",
         [serial_log](const quatd::drivers::SourceUri& uri, const quatd::drivers::Clock& clock) {
           return quatd::drivers::make_serial_source(uri, clock, serial_log);
@@ -80,7 +85,8 @@ int main(int argc, char** argv) {
 
   const drivers::MonotonicClock clock;
   const daemon::SourceFactory factory =
-      make_source_factory(daemon::make_logger("drivers.serial", sink, config.log_level));
+      make_source_factory(daemon::make_logger("drivers.i2c", sink, config.log_level),
+                          daemon::make_logger("drivers.serial", sink, config.log_level));
   daemon::DaemonParts parts;
   try {
     const auto uri = drivers::SourceUri::parse(config.source_uri);
