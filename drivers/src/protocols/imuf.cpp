@@ -40,7 +40,9 @@ class Writer {
   void text(const std::string& s) {
     const std::size_t n = std::min<std::size_t>(s.size(), 255);
     u8(static_cast<std::uint8_t>(n));
-    out_.insert(out_.end(), s.begin(), s.begin() + static_cast<std::ptrdiff_t>(n));
+    // Byte by byte: g++ 12 at -O3 reports a false -Warray-bounds for vector::insert here.
+    for (std::size_t i = 0; i < n; ++i)
+      out_.push_back(static_cast<std::uint8_t>(s[i]));
   }
 
  private:
