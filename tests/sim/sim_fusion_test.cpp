@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // A synthetic log through the path of `quatctl fuse` (Reader + Filter), scored against its
-// own truth. The bounds are regression bounds for the pipeline, not accuracy targets: they
-// are loose enough for the first, simple filter (and any better one) and tight enough that a
-// broken convention anywhere (a frame, a sign, a time base) makes them fail by far.
+// own truth. The tilt bounds sit about twice above what the default filter measures, so an
+// accuracy regression fails them, as does a broken convention anywhere (a frame, a sign, a
+// time base). Heading bounds stay loose: the default sensor model has an uncalibrated
+// hard-iron offset.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -51,7 +52,7 @@ TEST(SimulatedFusion, GentleSineMotionStaysWithinRegressionBounds) {
   testing::TempDir dir;
   const auto rms = fuse_against_truth(write(dir, Motion::kSine, true), true);
   EXPECT_GT(rms.count(), 5000u);
-  EXPECT_LT(rms.inclination_deg(), 5.0);
+  EXPECT_LT(rms.inclination_deg(), 1.5);  // measured 0.7° with the default parameters
   EXPECT_LT(rms.total_deg(), 25.0);  // heading: includes the uncalibrated hard-iron offset
 }
 
@@ -67,7 +68,7 @@ TEST(SimulatedFusion, SixDimensionalTiltStaysWithinRegressionBounds) {
   testing::TempDir dir;
   for (const Motion m : {Motion::kSine, Motion::kConing, Motion::kRandom}) {
     const auto rms = fuse_against_truth(write(dir, m, false), false);
-    EXPECT_LT(rms.inclination_deg(), 5.0) << to_string(m);
+    EXPECT_LT(rms.inclination_deg(), 1.5) << to_string(m);  // measured 0.7–0.8°
   }
 }
 
