@@ -8,13 +8,17 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <charconv>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "../../quatctl/pacing.hpp"
 #include "../recording/temp_file.hpp"
 #include "quatd/drivers/serial/serial_source.hpp"
+#include "quatd/recording/imu_columns.hpp"
+#include "quatd/recording/reader.hpp"
 
 namespace quatd::quatctl {
 namespace {
@@ -165,6 +169,102 @@ TEST(ReadSerial, RejectsAUriThatIsNotSerialWithStatus2) {
   EXPECT_EQ(reader.wait_exit(5000), 2);
   Child typo({QUATCTL_PATH, "read-serial", "serial:/dev/ttyUSB0?protocol=csv&bud=9600"});
   EXPECT_EQ(typo.wait_exit(5000), 2);
+}
+
+// Reads `n` data lines from the pty (opened here, closed at return), ≤ 5 s; returns their t_us.
+std::vector<long long> read_csv_times(const std::string& pty, int n) {
+  std::vector<long long> t;
+  const int fd = ::open(pty.c_str(), O_RDONLY | O_NOCTTY | O_NONBLOCK);
+  if (fd < 0) return t;
+  std::string line;
+  for (int i = 0; i < 500 && static_cast<int>(t.size()) < n; ++i) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 10) <= 0) continue;
+    char buf[256];
+    const ssize_t got = ::read(fd, buf, sizeof buf);
+    for (ssize_t k = 0; k < got && static_cast<int>(t.size()) < n; ++k) {
+      if (buf[k] != '\n') {
+        line += buf[k];
+        continue;
+      }
+      // A line cut by an earlier reader's departure has no leading "t_us," — skip it.
+      long long v = 0;
+      const auto [ptr, ec] = std::from_chars(line.data(), line.data() + line.size(), v);
+      if (ec == std::errc() && ptr != line.data() && *ptr == ',' && line.find('*') != line.npos)
+        t.push_back(v);
+      line.clear();
+    }
+  }
+  ::close(fd);
+  return t;
+}
+
+TEST(ServePty, LoopsWithIncreasingDeviceTimeAndSurvivesAReaderThatLeaves) {
+  testing::TempDir dir;
+  const std::string log = dir.write("three.csv",
+                                    "t,gx,gy,gz,ax,ay,az\n"
+                                    "1.000,0,0,0,0,0,9.8\n"
+                                    "1.010,0,0,0,0,0,9.8\n"
+                                    "1.020,0,0,0,0,0,9.8\n");
+  Child child({QUATCTL_PATH, "serve-pty", log, "--protocol", "csv", "--loop", "--speed", "0"});
+  const std::string pty = child.first_line();
+  ASSERT_EQ(pty.rfind("/dev/pts/", 0), 0u) << "first line: '" << pty << "'";
+  const auto first = read_csv_times(pty, 7);
+  ASSERT_EQ(first.size(), 7u);
+  // The first reader may join mid-line; from its second line on, 10 ms apart, across passes.
+  for (std::size_t i = 2; i < first.size(); ++i)
+    EXPECT_EQ(first[i] - first[i - 1], 10'000) << i;
+  EXPECT_EQ(child.wait_exit(50), -1) << "a reader that closes must not end serve-pty";
+  const auto second = read_csv_times(pty, 5);
+  ASSERT_GE(second.size(), 3u);
+  EXPECT_GT(second.back(), first.back());
+  EXPECT_EQ(child.wait_exit(50), -1);
+}
+
+TEST(SerialEndToEnd, QuatdRecordsWhatAnEmulatedSerialDeviceSends) {
+  // serve-pty (waiting for its reader) → quatd with a serial: source (opened once a client
+  // watches) → quatctl record: the recorded samples are the log's, to float32 resolution.
+  testing::TempDir dir;
+  const std::string log = std::string(QUATD_SOURCE_DIR) + "/data/broad_21_fast_combined_30-60s.csv";
+  const std::string link = dir.file("imu"), sock = dir.file("q.sock"), out = dir.file("rec.csv");
+  Child device(
+      {QUATCTL_PATH, "serve-pty", log, "--protocol", "imuf", "--speed", "0", "--link", link});
+  ASSERT_EQ(device.first_line().rfind("/dev/pts/", 0), 0u);
+  std::vector<std::string> args = {QUATD_PATH,
+                                   "--source",
+                                   "serial:" + link + "?protocol=imuf",
+                                   "--socket",
+                                   sock,
+                                   "--log-target",
+                                   "stderr",
+                                   "--wait-clients",
+                                   "1"};
+  if (::geteuid() == 0) args.push_back("--allow-root");
+  Child daemon(args);
+  for (int i = 0; i < 500 && !std::filesystem::exists(sock); ++i)
+    usleep(10'000);
+  ASSERT_TRUE(std::filesystem::exists(sock));
+  Child record({QUATCTL_PATH, "record", out, "--socket", sock, "--count", "300", "-q"});
+  ASSERT_EQ(record.wait_exit(20000), 0);
+
+  recording::Reader orig(log);
+  recording::Reader rec(out);
+  const recording::ImuColumns oc(orig.header(), log);
+  const recording::ImuColumns rc(rec.header(), out);
+  const auto f = [](double v) { return static_cast<double>(static_cast<float>(v)); };
+  std::size_t n = 0;
+  while (const auto* row2 = rec.next()) {
+    const auto* row = orig.next();
+    ASSERT_NE(row, nullptr);
+    const auto a = oc.record(*row);
+    const auto b = rc.record(*row2);
+    ASSERT_EQ(b.gyro.x, f(a.gyro.x)) << n;
+    ASSERT_EQ(b.accel.z, f(a.accel.z)) << n;
+    ASSERT_TRUE(b.mag) << n;
+    ASSERT_EQ(b.mag->y, f(a.mag->y)) << n;
+    ++n;
+  }
+  EXPECT_EQ(n, 300u);
 }
 
 TEST(ServePty, RejectsAnUnknownProtocolWithStatus2) {
