@@ -51,6 +51,8 @@ if command -v groff >/dev/null; then
     warnings=$(groff -man -Tutf8 -ww -z "$prefix/$m" 2>&1)
     [ -z "$warnings" ] || fail "$m: $warnings"
   done
+else
+  echo "note: groff not installed (scripts/install-deps.sh adds groff-base): man pages not rendered"
 fi
 if command -v mandoc >/dev/null; then
   mandoc -Tlint -Wwarning "$prefix/share/man/man1/quatctl.1" "$prefix/share/man/man8/quatd.8" ||
