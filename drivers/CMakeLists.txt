@@ -26,8 +26,10 @@ quatd_library(drivers
     # I2C chips, one folder each
     src/chips/bmi160/bmi160.cpp
     src/chips/icm42688p/icm42688p.cpp
+    src/chips/lsm6ds3/lsm6ds3.cpp
     src/chips/lsm6dsox/lsm6dsox.cpp
     src/chips/mpu6xxx/mpu6xxx.cpp
+    src/chips/st_lsm6dsx/st_lsm6dsx.cpp
     # Linux buses
     src/linux/gpiod_data_ready_line.cpp
     src/linux/linux_i2c_adapter.cpp

@@ -7,8 +7,10 @@ quatd_library(sim_chips
     src/fake_data_ready_line.cpp
     src/fake_i2c_adapter.cpp
     src/icm42688p_model.cpp
+    src/lsm6ds3_model.cpp
     src/lsm6dsox_model.cpp
     src/mpu6xxx_model.cpp
     src/register_model.cpp
+    src/st_lsm6dsx_outputs.cpp
   PUBLIC_DEPS quatd::drivers
   PRIVATE_DEPS fmt::fmt)

@@ -6,6 +6,7 @@ quatd_test(chips_test
     i2c_options_test.cpp
     icm42688p_test.cpp
     linux_bus_test.cpp
+    lsm6ds3_test.cpp
     lsm6dsox_test.cpp
     mpu6xxx_test.cpp
     register_config_test.cpp

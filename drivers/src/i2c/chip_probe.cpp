@@ -10,6 +10,7 @@
 
 #include "quatd/drivers/chips/bmi160/bmi160.hpp"
 #include "quatd/drivers/chips/icm42688p/icm42688p.hpp"
+#include "quatd/drivers/chips/lsm6ds3/lsm6ds3.hpp"
 #include "quatd/drivers/chips/lsm6dsox/lsm6dsox.hpp"
 #include "quatd/drivers/chips/mpu6xxx/mpu6xxx.hpp"
 
@@ -102,6 +103,12 @@ std::unique_ptr<ChipDriver> make_chip_driver(ProbeResult probed, I2cAdapter& ada
       return std::make_unique<chips::Bmi160>(std::move(probed.bus), options, std::move(logger));
     case ChipFamily::kLsm6dsox:
       return std::make_unique<chips::Lsm6dsox>(std::move(probed.bus), options, std::move(logger));
+    case ChipFamily::kLsm6ds3:
+      return std::make_unique<chips::Lsm6ds3>(
+          std::move(probed.bus),
+          probed.identity->who_am_i == chips::lsm6ds3::WHO_AM_I_LSM6DSL ? chips::lsm6ds3::LSM6DSL
+                                                                        : chips::lsm6ds3::LSM6DS3,
+          options, std::move(logger));
     case ChipFamily::kIcm42688p:
       return std::make_unique<chips::Icm42688p>(std::move(probed.bus), options, std::move(logger));
   }

@@ -2,25 +2,16 @@
 // LSM6DSOX register semantics (drivers.md §1.6), written from the chip's side.
 #include "quatd/sim/chips/lsm6dsox_model.hpp"
 
-#include <cmath>
-#include <numbers>
+#include "quatd/sim/chips/st_lsm6dsx_outputs.hpp"
 
 namespace quatd::sim {
 namespace {
 
-constexpr double kG = 9.80665;
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+using st_lsm6dsx::CTRL3_C;
+using st_lsm6dsx::OUTX_L_A;
+using st_lsm6dsx::OUTX_L_G;
 constexpr std::uint8_t FIFO_CTRL3 = 0x09, FIFO_CTRL4 = 0x0A, INT1_CTRL = 0x0D, WHO_AM_I = 0x0F,
-                       CTRL1_XL = 0x10, CTRL2_G = 0x11, CTRL3_C = 0x12, OUT_TEMP_L = 0x20,
-                       OUTX_L_G = 0x22, OUTX_L_A = 0x28, FIFO_STATUS1 = 0x3A, FIFO_STATUS2 = 0x3B;
-constexpr double kOdrHz[11] = {0, 12.5, 26, 52, 104, 208, 416, 833, 1666, 3332, 6667};
-constexpr double kAccelMg[4] = {0.061, 0.488, 0.122, 0.244};  // FS_XL 0..3
-
-double gyro_mdps(std::uint8_t ctrl2) {
-  if (ctrl2 & 0x02) return 4.375;  // FS_125
-  constexpr double kFs[4] = {8.75, 17.5, 35.0, 70.0};
-  return kFs[(ctrl2 >> 2) & 3];
-}
+                       FIFO_STATUS1 = 0x3A, FIFO_STATUS2 = 0x3B;
 
 }  // namespace
 
@@ -37,10 +28,7 @@ std::array<std::uint8_t, 256> Lsm6dsoxModel::reset_values() const {
 }
 
 std::int64_t Lsm6dsoxModel::nominal_period_ns() const {
-  const int g = regs_[CTRL2_G] >> 4;
-  const int a = regs_[CTRL1_XL] >> 4;
-  if (g == 0 || a == 0 || g > 10) return 0;
-  return std::llround(1e9 / kOdrHz[g]);
+  return st_lsm6dsx::nominal_period_ns(regs_);
 }
 
 void Lsm6dsoxModel::fifo_frame(const drivers::Sample&, std::vector<std::uint8_t>& frame) {
@@ -55,15 +43,7 @@ void Lsm6dsoxModel::fifo_frame(const drivers::Sample&, std::vector<std::uint8_t>
 }
 
 void Lsm6dsoxModel::latch_data_registers(const drivers::Sample& s) {
-  const double gyro_lsb = 1000.0 / gyro_mdps(regs_[CTRL2_G]) * kRadToDeg;  // LSB per rad/s
-  const double accel_lsb = 1000.0 / kAccelMg[(regs_[CTRL1_XL] >> 2) & 3] / kG;
-  put_le16(&regs_[OUTX_L_G + 0], quantise(s.gyro.x, gyro_lsb));
-  put_le16(&regs_[OUTX_L_G + 2], quantise(s.gyro.y, gyro_lsb));
-  put_le16(&regs_[OUTX_L_G + 4], quantise(s.gyro.z, gyro_lsb));
-  put_le16(&regs_[OUTX_L_A + 0], quantise(s.accel.x, accel_lsb));
-  put_le16(&regs_[OUTX_L_A + 2], quantise(s.accel.y, accel_lsb));
-  put_le16(&regs_[OUTX_L_A + 4], quantise(s.accel.z, accel_lsb));
-  put_le16(&regs_[OUT_TEMP_L], quantise(s.temp_c.value_or(25.0) - 25.0, 256.0));
+  st_lsm6dsx::latch_outputs(regs_, s, 256.0);
 }
 
 bool Lsm6dsoxModel::data_ready_enabled() const {

@@ -6,13 +6,12 @@
 // kernel does (drivers.md §1.6).
 #include "quatd/drivers/chips/lsm6dsox/lsm6dsox.hpp"
 
+#include <array>
 #include <cmath>
-#include <numbers>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "quatd/drivers/i2c/option_choice.hpp"
 #include "quatd/drivers/source_uri.hpp"
 
 namespace quatd::drivers::chips {
@@ -21,35 +20,18 @@ using namespace lsm6dsox;
 
 namespace {
 
-constexpr double kG = 9.80665;
 constexpr std::int64_t kTempPeriodNs = 100'000'000;
-constexpr int kAccelFs[4] = {2, 4, 8, 16};
-constexpr std::uint8_t kAccelFsCode[4] = {0, 2, 3, 1};  // CTRL1_XL FS_XL for ±2, 4, 8, 16 g
-constexpr int kGyroFs[5] = {125, 250, 500, 1000, 2000};
 
 static_assert(lsm6dsox_configuration(Lsm6dsoxSettings{}).find(reg::CTRL3_C)->set & CTRL3_C_IF_INC);
-
-std::int16_t le16(const std::uint8_t* p) {
-  return static_cast<std::int16_t>(static_cast<std::uint16_t>(p[1] << 8 | p[0]));
-}
 
 }  // namespace
 
 Lsm6dsoxSettings lsm6dsox_settings(const i2c::ChipOptions& o) {
   Lsm6dsoxSettings s;
-  s.accel_fs =
-      kAccelFsCode[i2c::choose_option(kAccelFs, o.accel_range_g, "accel_range", "LSM6DSOX")];
-  s.gyro_index = i2c::choose_option(kGyroFs, o.gyro_range_dps, "gyro_range", "LSM6DSOX");
-  const double rates[10] = {12.5, 26, 52, 104, 208, 416, 833, 1666, 3332, 6667};
-  s.odr_code =
-      static_cast<std::uint8_t>(i2c::choose_option(rates, o.rate_hz, "rate", "LSM6DSOX") + 1);
+  s.ranges = st_lsm6dsx::choose_ranges(o, "LSM6DSOX");
+  s.odr_code = st_lsm6dsx::choose_odr_code(o.rate_hz, 10, "LSM6DSOX");
   s.rate_hz = ODR_HZ[s.odr_code];
-  if (o.lpf_hz > 0) {
-    throw UriError(fmt::format(
-        "option lpf={} is not supported by the LSM6DSOX driver yet (the default filter is "
-        "used)",
-        o.lpf_hz));
-  }
+  st_lsm6dsx::reject_lpf(o.lpf_hz, "LSM6DSOX");
   s.data_ready = o.data_ready;
   return s;
 }
@@ -58,10 +40,8 @@ Lsm6dsox::Lsm6dsox(std::unique_ptr<RegisterBus> bus, const i2c::ChipOptions& opt
                    std::shared_ptr<spdlog::logger> logger)
     : ChipDriver(std::move(bus), std::move(logger)),
       settings_(lsm6dsox_settings(options)),
-      table_(lsm6dsox_configuration(settings_)) {
-  gyro_scale_ = GYRO_MDPS_PER_LSB[settings_.gyro_index] * 1e-3 * std::numbers::pi / 180.0;
-  accel_scale_ = ACCEL_MG_PER_LSB[settings_.accel_fs] * 1e-3 * kG;
-}
+      table_(lsm6dsox_configuration(settings_)),
+      convert_(settings_.ranges) {}
 
 std::int64_t Lsm6dsox::nominal_period_ns() const {
   return std::llround(1e9 / settings_.rate_hz);
@@ -132,21 +112,16 @@ Result<void> Lsm6dsox::read_fifo(std::int64_t now_ns, std::vector<Sample>& out) 
   for (std::size_t w = 0; w < words; ++w) {
     const std::uint8_t* p = buf_.data() + w * FIFO_WORD_BYTES;
     const std::uint8_t tag = p[0] >> 3;
-    const fusion::Vec3 v{static_cast<double>(le16(p + 1)), static_cast<double>(le16(p + 3)),
-                         static_cast<double>(le16(p + 5))};
+    const std::array<std::int16_t, 3> v{le16(p + 1), le16(p + 3), le16(p + 5)};
     auto& slot = tag == TAG_GYRO_NC ? pending_gyro_ : pending_accel_;
     if (tag != TAG_GYRO_NC && tag != TAG_ACCEL_NC) continue;  // temperature, timestamp, hub
     if (slot) ++unpaired_words_;
     slot = v;
     if (pending_gyro_ && pending_accel_) {
-      Sample s;
-      s.gyro = *pending_gyro_ * gyro_scale_;
-      s.accel = *pending_accel_ * accel_scale_;
+      const auto& g = *pending_gyro_;
+      const auto& a = *pending_accel_;
+      Sample s = convert_.sample({g[0], g[1], g[2], a[0], a[1], a[2]});
       s.temp_c = temp_c_;
-      for (const double c : {pending_gyro_->x, pending_gyro_->y, pending_gyro_->z,
-                             pending_accel_->x, pending_accel_->y, pending_accel_->z}) {
-        if (c >= 32767.0 || c <= -32768.0) s.flags |= kSampleSaturated;
-      }
       pending_gyro_.reset();
       pending_accel_.reset();
       emit(s, out);

@@ -22,10 +22,10 @@ class logger;
 namespace quatd::drivers::i2c {
 
 /// Which driver serves a part.
-enum class ChipFamily { kMpu6xxx, kIcm42688p, kBmi160, kLsm6dsox };
+enum class ChipFamily { kMpu6xxx, kIcm42688p, kBmi160, kLsm6dsox, kLsm6ds3 };
 
 /// One identifiable part. Sources: drivers.md §1.2 (K-MPU ✔), §1.5 (K-426, PX4-42688 ✔),
-/// §1.6 (K-LSM, ST-DSOX ✔), §1.7 (BS-160, K-160 ✔).
+/// §1.6 (K-LSM, ST-DSOX, ST-DS3 ✔), §1.7 (BS-160, K-160 ✔).
 struct ChipIdentity {
   std::string_view chip;  ///< URI name: "mpu6050"
   std::string_view part;  ///< "MPU-6050"
@@ -35,7 +35,7 @@ struct ChipIdentity {
   std::array<std::uint8_t, 2> addresses;  ///< the usual ones (AD0 low, high)
 };
 
-inline constexpr std::array<ChipIdentity, 7> kChipIdentities{{
+inline constexpr std::array<ChipIdentity, 9> kChipIdentities{{
     {"mpu6050", "MPU-6050", ChipFamily::kMpu6xxx, 0x75, 0x68, {0x68, 0x69}},
     {"mpu6500", "MPU-6500", ChipFamily::kMpu6xxx, 0x75, 0x70, {0x68, 0x69}},
     {"mpu9250", "MPU-9250", ChipFamily::kMpu6xxx, 0x75, 0x71, {0x68, 0x69}},
@@ -43,6 +43,8 @@ inline constexpr std::array<ChipIdentity, 7> kChipIdentities{{
     {"icm42688p", "ICM-42688-P", ChipFamily::kIcm42688p, 0x75, 0x47, {0x68, 0x69}},
     {"bmi160", "BMI160", ChipFamily::kBmi160, 0x00, 0xD1, {0x68, 0x69}},
     {"lsm6dsox", "LSM6DSOX", ChipFamily::kLsm6dsox, 0x0F, 0x6C, {0x6A, 0x6B}},
+    {"lsm6ds3", "LSM6DS3", ChipFamily::kLsm6ds3, 0x0F, 0x69, {0x6A, 0x6B}},
+    {"lsm6dsl", "LSM6DSL", ChipFamily::kLsm6ds3, 0x0F, 0x6A, {0x6A, 0x6B}},
 }};
 
 [[nodiscard]] bool is_known_chip(std::string_view chip) noexcept;

@@ -23,15 +23,13 @@ struct DataReadySpec {
 /// | key | meaning | default |
 /// |---|---|---|
 /// | path | the i2c-dev bus | required |
-/// | chip | auto, mpu6050, mpu6500, mpu9250, mpu9255, icm42688p, bmi160, lsm6dsox | auto |
-/// | addr | 7-bit address, 0x08..0x77 | each chip's usual ones (0x68/0x69, LSM6DSOX 0x6A/0x6B) |
-/// | rate | output data rate, Hz (the chip's nearest supported) | 1000 |
-/// | drdy | data-ready GPIO line, chip:offset; absent = poll the FIFO | absent |
-/// | gyro_range | full scale, dps | 2000 |
-/// | accel_range | full scale, g | 16 |
-/// | lpf | low-pass bandwidth, Hz; 0 = chip default for the rate | 0 |
-/// | mag | read a magnetometer die when there is one (MPU-9250's AK8963) | 1 |
-/// | check_ms | interval of the periodic configuration check (one row each), ms | 100 |
+/// | chip | auto, mpu6050, mpu6500, mpu9250, mpu9255, icm42688p, bmi160, lsm6dsox, lsm6ds3, lsm6dsl
+/// | auto | | addr | 7-bit address, 0x08..0x77 | each chip's usual ones (0x68/0x69, LSM6DSOX
+/// 0x6A/0x6B) | | rate | output data rate, Hz (the chip's nearest supported) | 1000 | | drdy |
+/// data-ready GPIO line, chip:offset; absent = poll the FIFO | absent | | gyro_range | full scale,
+/// dps | 2000 | | accel_range | full scale, g | 16 | | lpf | low-pass bandwidth, Hz; 0 = chip
+/// default for the rate | 0 | | mag | read a magnetometer die when there is one (MPU-9250's AK8963)
+/// | 1 | | check_ms | interval of the periodic configuration check (one row each), ms | 100 |
 struct I2cOptions {
   std::string bus_path;
   std::string chip = "auto";

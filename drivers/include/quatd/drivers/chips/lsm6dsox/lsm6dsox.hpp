@@ -3,6 +3,7 @@
 // same batch rate, paired into samples) in continuous mode, data-ready on INT1 as a pulse.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -18,8 +19,7 @@ namespace quatd::drivers::chips {
 struct Lsm6dsoxSettings {
   std::uint8_t odr_code = 6;  ///< 416 Hz
   double rate_hz = 416.0;
-  std::uint8_t accel_fs = 1;    ///< CTRL1_XL FS code (0 = ±2, 1 = ±16, 2 = ±4, 3 = ±8 g)
-  std::uint8_t gyro_index = 4;  ///< 0 = ±125 (FS_125), 1..4 = ±250..±2000 dps
+  st_lsm6dsx::Ranges ranges;  ///< ±16 g, ±2000 dps
   bool data_ready = false;
 };
 
@@ -49,10 +49,9 @@ class Lsm6dsox final : public i2c::ChipDriver {
  private:
   Lsm6dsoxSettings settings_;
   i2c::ConfigTable table_;
-  double gyro_scale_;
-  double accel_scale_;
-  std::optional<fusion::Vec3> pending_gyro_;
-  std::optional<fusion::Vec3> pending_accel_;
+  st_lsm6dsx::Converter convert_;
+  std::optional<std::array<std::int16_t, 3>> pending_gyro_;
+  std::optional<std::array<std::int16_t, 3>> pending_accel_;
   std::optional<double> temp_c_;
   std::int64_t next_temp_ns_ = 0;
   std::vector<std::uint8_t> buf_;
@@ -66,11 +65,9 @@ constexpr i2c::ConfigTable lsm6dsox_configuration(const Lsm6dsoxSettings& s) {
   t.add({reg::CTRL3_C, static_cast<std::uint8_t>(CTRL3_C_BDU | CTRL3_C_IF_INC),
          static_cast<std::uint8_t>(CTRL3_C_BOOT | CTRL3_C_H_LACTIVE | CTRL3_C_PP_OD | CTRL3_C_SIM |
                                    CTRL3_C_SW_RESET)});
-  const std::uint8_t odr = static_cast<std::uint8_t>(s.odr_code << CTRL_ODR_SHIFT);
-  const std::uint8_t xl = static_cast<std::uint8_t>(odr | s.accel_fs << CTRL_FS_SHIFT);
+  const std::uint8_t xl = ctrl1_xl(s.odr_code, s.ranges);
   t.add({reg::CTRL1_XL, xl, static_cast<std::uint8_t>(~xl & 0xFE)});
-  const std::uint8_t g = static_cast<std::uint8_t>(
-      odr | (s.gyro_index == 0 ? CTRL2_G_FS_125 : (s.gyro_index - 1) << CTRL_FS_SHIFT));
+  const std::uint8_t g = ctrl2_g(s.odr_code, s.ranges);
   t.add({reg::CTRL2_G, g, static_cast<std::uint8_t>(~g & 0xFE)});
   // Both sensors batched at the output rate; no temperature or timestamp words.
   const std::uint8_t bdr = static_cast<std::uint8_t>(s.odr_code << 4 | s.odr_code);
