@@ -18,8 +18,6 @@ using namespace lsm6ds3;
 
 namespace {
 
-constexpr std::int64_t kTempPeriodNs = 100'000'000;
-
 static_assert(lsm6ds3_configuration(Lsm6ds3Settings{}).find(reg::CTRL3_C)->set & CTRL3_C_IF_INC);
 
 }  // namespace
@@ -36,7 +34,7 @@ Lsm6ds3Settings lsm6ds3_settings(const i2c::ChipOptions& o, const Variant& v) {
 
 Lsm6ds3::Lsm6ds3(std::unique_ptr<RegisterBus> bus, const Variant& variant,
                  const i2c::ChipOptions& options, std::shared_ptr<spdlog::logger> logger)
-    : ChipDriver(std::move(bus), std::move(logger)),
+    : Lsm6dsxDriver(std::move(bus), std::move(logger), variant.who_am_i, variant.temp_lsb_per_c),
       variant_(variant),
       settings_(lsm6ds3_settings(options, variant)),
       table_(lsm6ds3_configuration(settings_)),
@@ -48,22 +46,6 @@ std::int64_t Lsm6ds3::nominal_period_ns() const {
 
 void Lsm6ds3::extra_counters(std::vector<Counter>& out) const {
   out.push_back({"pattern_skipped_words", skipped_words_});
-}
-
-Result<void> Lsm6ds3::start_reset() {
-  return bus_.write_u8(reg::CTRL3_C, CTRL3_C_SW_RESET | CTRL3_C_IF_INC);
-}
-
-std::int64_t Lsm6ds3::reset_wait_ns() const {
-  return st_lsm6dsx::RESET_WAIT_NS;
-}
-
-Result<bool> Lsm6ds3::reset_complete() {
-  auto id = check_identity(reg::WHO_AM_I, variant_.who_am_i);
-  if (!id || !*id) return id;
-  auto c3 = bus_.read_u8(reg::CTRL3_C);
-  if (!c3) return tl::unexpected(c3.error());
-  return (*c3 & CTRL3_C_SW_RESET) == 0;
 }
 
 std::span<const i2c::RegisterSetting> Lsm6ds3::configuration() const {
@@ -79,19 +61,14 @@ Result<void> Lsm6ds3::discard_fifo() {
 }
 
 Result<std::int64_t> Lsm6ds3::start_streaming(std::int64_t now_ns) {
-  next_temp_ns_ = now_ns;
+  restart_temperature(now_ns);
   if (auto r = discard_fifo(); !r) return tl::unexpected(r.error());
   // Gyro turn-on time (~80 ms on the DS3 datasheet ◐); the kernel discards early samples too.
   return 80'000'000;
 }
 
 Result<void> Lsm6ds3::read_fifo(std::int64_t now_ns, std::vector<Sample>& out) {
-  if (now_ns >= next_temp_ns_) {
-    std::uint8_t t[2];
-    if (auto r = bus_.read(reg::OUT_TEMP_L, t); !r) return r;
-    temp_c_ = st_lsm6dsx::le16(t) / variant_.temp_lsb_per_c + TEMP_OFFSET;
-    next_temp_ns_ = now_ns + kTempPeriodNs;
-  }
+  if (auto r = update_temperature(now_ns); !r) return r;
   std::uint8_t st[4];
   if (auto r = bus_.read(reg::FIFO_STATUS1, st); !r) return r;
   const std::size_t words =
@@ -128,7 +105,7 @@ Result<void> Lsm6ds3::read_fifo(std::int64_t now_ns, std::vector<Sample>& out) {
     if (set_words_ == PATTERN_WORDS) {
       set_words_ = 0;
       Sample s = convert_.sample(set_);
-      s.temp_c = temp_c_;
+      s.temp_c = temperature_c();
       emit(s, out);
     }
   }

@@ -9,18 +9,13 @@
 #include <array>
 #include <cmath>
 
-#include <fmt/format.h>
 #include <spdlog/spdlog.h>
-
-#include "quatd/drivers/source_uri.hpp"
 
 namespace quatd::drivers::chips {
 
 using namespace lsm6dsox;
 
 namespace {
-
-constexpr std::int64_t kTempPeriodNs = 100'000'000;
 
 static_assert(lsm6dsox_configuration(Lsm6dsoxSettings{}).find(reg::CTRL3_C)->set & CTRL3_C_IF_INC);
 
@@ -38,7 +33,7 @@ Lsm6dsoxSettings lsm6dsox_settings(const i2c::ChipOptions& o) {
 
 Lsm6dsox::Lsm6dsox(std::unique_ptr<RegisterBus> bus, const i2c::ChipOptions& options,
                    std::shared_ptr<spdlog::logger> logger)
-    : ChipDriver(std::move(bus), std::move(logger)),
+    : Lsm6dsxDriver(std::move(bus), std::move(logger), WHO_AM_I_VALUE, TEMP_SENSITIVITY),
       settings_(lsm6dsox_settings(options)),
       table_(lsm6dsox_configuration(settings_)),
       convert_(settings_.ranges) {}
@@ -49,22 +44,6 @@ std::int64_t Lsm6dsox::nominal_period_ns() const {
 
 void Lsm6dsox::extra_counters(std::vector<Counter>& out) const {
   out.push_back({"unpaired_words", unpaired_words_});
-}
-
-Result<void> Lsm6dsox::start_reset() {
-  return bus_.write_u8(reg::CTRL3_C, CTRL3_C_SW_RESET | CTRL3_C_IF_INC);
-}
-
-std::int64_t Lsm6dsox::reset_wait_ns() const {
-  return RESET_WAIT_NS;
-}
-
-Result<bool> Lsm6dsox::reset_complete() {
-  auto id = check_identity(reg::WHO_AM_I, WHO_AM_I_VALUE);
-  if (!id || !*id) return id;
-  auto c3 = bus_.read_u8(reg::CTRL3_C);
-  if (!c3) return tl::unexpected(c3.error());
-  return (*c3 & CTRL3_C_SW_RESET) == 0;
 }
 
 std::span<const i2c::RegisterSetting> Lsm6dsox::configuration() const {
@@ -80,19 +59,14 @@ Result<void> Lsm6dsox::discard_fifo() {
 }
 
 Result<std::int64_t> Lsm6dsox::start_streaming(std::int64_t now_ns) {
-  next_temp_ns_ = now_ns;
+  restart_temperature(now_ns);
   if (auto r = discard_fifo(); !r) return tl::unexpected(r.error());
   // Gyro turn-on: ~70 ms (datasheet ◐); the kernel discards the first samples too.
   return 70'000'000;
 }
 
 Result<void> Lsm6dsox::read_fifo(std::int64_t now_ns, std::vector<Sample>& out) {
-  if (now_ns >= next_temp_ns_) {
-    std::uint8_t t[2];
-    if (auto r = bus_.read(reg::OUT_TEMP_L, t); !r) return r;
-    temp_c_ = le16(t) / TEMP_SENSITIVITY + TEMP_OFFSET;
-    next_temp_ns_ = now_ns + kTempPeriodNs;
-  }
+  if (auto r = update_temperature(now_ns); !r) return r;
   std::uint8_t st[2];
   if (auto r = bus_.read(reg::FIFO_STATUS1, st); !r) return r;
   const std::size_t words = static_cast<std::size_t>((st[1] & FIFO_STATUS2_DIFF_MASK) << 8 | st[0]);
@@ -121,7 +95,7 @@ Result<void> Lsm6dsox::read_fifo(std::int64_t now_ns, std::vector<Sample>& out) 
       const auto& g = *pending_gyro_;
       const auto& a = *pending_accel_;
       Sample s = convert_.sample({g[0], g[1], g[2], a[0], a[1], a[2]});
-      s.temp_c = temp_c_;
+      s.temp_c = temperature_c();
       pending_gyro_.reset();
       pending_accel_.reset();
       emit(s, out);

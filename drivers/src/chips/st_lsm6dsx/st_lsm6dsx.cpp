@@ -16,6 +16,7 @@ constexpr double kG = 9.80665;
 constexpr int kAccelFs[4] = {2, 4, 8, 16};
 constexpr std::uint8_t kAccelFsCode[4] = {0, 2, 3, 1};  // FS_XL for ±2, 4, 8, 16 g
 constexpr int kGyroFs[5] = {125, 250, 500, 1000, 2000};
+constexpr std::int64_t kTempPeriodNs = 100'000'000;
 }  // namespace
 
 Ranges choose_ranges(const i2c::ChipOptions& o, std::string_view part) {
@@ -58,6 +59,38 @@ Sample Converter::sample(const std::int16_t (&raw)[6]) const {
   for (const std::int16_t c : raw)
     if (c == 32767 || c == -32768) s.flags |= kSampleSaturated;
   return s;
+}
+
+Lsm6dsxDriver::Lsm6dsxDriver(std::unique_ptr<RegisterBus> bus,
+                             std::shared_ptr<spdlog::logger> logger, std::uint8_t who_am_i,
+                             double temp_lsb_per_c)
+    : ChipDriver(std::move(bus), std::move(logger)),
+      who_am_i_(who_am_i),
+      temp_lsb_per_c_(temp_lsb_per_c) {}
+
+Result<void> Lsm6dsxDriver::start_reset() {
+  return bus_.write_u8(reg::CTRL3_C, CTRL3_C_SW_RESET | CTRL3_C_IF_INC);
+}
+
+std::int64_t Lsm6dsxDriver::reset_wait_ns() const {
+  return RESET_WAIT_NS;
+}
+
+Result<bool> Lsm6dsxDriver::reset_complete() {
+  auto id = check_identity(reg::WHO_AM_I, who_am_i_);
+  if (!id || !*id) return id;
+  auto c3 = bus_.read_u8(reg::CTRL3_C);
+  if (!c3) return tl::unexpected(c3.error());
+  return (*c3 & CTRL3_C_SW_RESET) == 0;
+}
+
+Result<void> Lsm6dsxDriver::update_temperature(std::int64_t now_ns) {
+  if (now_ns < next_temp_ns_) return {};
+  std::uint8_t t[2];
+  if (auto r = bus_.read(reg::OUT_TEMP_L, t); !r) return r;
+  temp_c_ = le16(t) / temp_lsb_per_c_ + TEMP_OFFSET;
+  next_temp_ns_ = now_ns + kTempPeriodNs;
+  return {};
 }
 
 }  // namespace quatd::drivers::chips::st_lsm6dsx

@@ -29,7 +29,7 @@ constexpr i2c::ConfigTable lsm6ds3_configuration(const Lsm6ds3Settings& s);
 /// Throws drivers::UriError naming the key; `lpf` must be 0 (not offered yet).
 Lsm6ds3Settings lsm6ds3_settings(const i2c::ChipOptions& options, const lsm6ds3::Variant& v);
 
-class Lsm6ds3 final : public i2c::ChipDriver {
+class Lsm6ds3 final : public st_lsm6dsx::Lsm6dsxDriver {
  public:
   /// `variant` = lsm6ds3::LSM6DS3 or lsm6ds3::LSM6DSL.
   Lsm6ds3(std::unique_ptr<RegisterBus> bus, const lsm6ds3::Variant& variant,
@@ -41,9 +41,6 @@ class Lsm6ds3 final : public i2c::ChipDriver {
   void extra_counters(std::vector<Counter>& out) const override;
 
  protected:
-  Result<void> start_reset() override;
-  [[nodiscard]] std::int64_t reset_wait_ns() const override;
-  Result<bool> reset_complete() override;
   [[nodiscard]] std::span<const i2c::RegisterSetting> configuration() const override;
   Result<std::int64_t> start_streaming(std::int64_t now_ns) override;
   Result<void> read_fifo(std::int64_t now_ns, std::vector<Sample>& out) override;
@@ -56,8 +53,6 @@ class Lsm6ds3 final : public i2c::ChipDriver {
   st_lsm6dsx::Converter convert_;
   std::int16_t set_[lsm6ds3::PATTERN_WORDS] = {};
   std::size_t set_words_ = 0;  // words of the current pattern collected so far
-  std::optional<double> temp_c_;
-  std::int64_t next_temp_ns_ = 0;
   std::vector<std::uint8_t> buf_;
   std::uint64_t skipped_words_ = 0;
 };

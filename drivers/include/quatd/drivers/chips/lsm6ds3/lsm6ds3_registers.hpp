@@ -92,6 +92,6 @@ inline constexpr Variant LSM6DS3{"LSM6DS3", WHO_AM_I_LSM6DS3, 4095, 0x0F, 16.0, 
 /// T = raw/256 + 25. Rates are offered up to 1.66 kHz like the DS3 (higher ones not checked).
 inline constexpr Variant LSM6DSL{"LSM6DSL", WHO_AM_I_LSM6DSL, 2046, 0x07, 256.0, 8};
 
-inline constexpr double TEMP_OFFSET = 25.0;
+using st_lsm6dsx::TEMP_OFFSET;
 
 }  // namespace quatd::drivers::chips::lsm6ds3

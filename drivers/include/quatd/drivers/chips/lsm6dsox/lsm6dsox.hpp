@@ -28,7 +28,7 @@ constexpr i2c::ConfigTable lsm6dsox_configuration(const Lsm6dsoxSettings& s);
 /// Throws drivers::UriError naming the key; `lpf` must be 0 (not offered yet).
 Lsm6dsoxSettings lsm6dsox_settings(const i2c::ChipOptions& options);
 
-class Lsm6dsox final : public i2c::ChipDriver {
+class Lsm6dsox final : public st_lsm6dsx::Lsm6dsxDriver {
  public:
   Lsm6dsox(std::unique_ptr<RegisterBus> bus, const i2c::ChipOptions& options,
            std::shared_ptr<spdlog::logger> logger);
@@ -38,9 +38,6 @@ class Lsm6dsox final : public i2c::ChipDriver {
   void extra_counters(std::vector<Counter>& out) const override;
 
  protected:
-  Result<void> start_reset() override;
-  [[nodiscard]] std::int64_t reset_wait_ns() const override;
-  Result<bool> reset_complete() override;
   [[nodiscard]] std::span<const i2c::RegisterSetting> configuration() const override;
   Result<std::int64_t> start_streaming(std::int64_t now_ns) override;
   Result<void> read_fifo(std::int64_t now_ns, std::vector<Sample>& out) override;
@@ -52,8 +49,6 @@ class Lsm6dsox final : public i2c::ChipDriver {
   st_lsm6dsx::Converter convert_;
   std::optional<std::array<std::int16_t, 3>> pending_gyro_;
   std::optional<std::array<std::int16_t, 3>> pending_accel_;
-  std::optional<double> temp_c_;
-  std::int64_t next_temp_ns_ = 0;
   std::vector<std::uint8_t> buf_;
   std::uint64_t unpaired_words_ = 0;
 };

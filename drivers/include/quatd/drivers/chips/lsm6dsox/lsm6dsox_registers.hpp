@@ -77,6 +77,6 @@ inline constexpr std::size_t FIFO_SIZE_BYTES = 3072;
 
 /// Temperature T = raw / 256 + 25 °C (DSO/DSOX; ST-DSOX ✔).
 inline constexpr double TEMP_SENSITIVITY = 256.0;
-inline constexpr double TEMP_OFFSET = 25.0;
+using st_lsm6dsx::TEMP_OFFSET;
 
 }  // namespace quatd::drivers::chips::lsm6dsox

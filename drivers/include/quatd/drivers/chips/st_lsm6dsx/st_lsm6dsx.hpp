@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <string_view>
 
 #include "quatd/drivers/i2c/chip_driver.hpp"
@@ -45,6 +47,10 @@ inline constexpr double ODR_HZ[11] = {0, 12.5, 26, 52, 104, 208, 416, 833, 1666,
 /// scale / 32768: ±2000 dps is 70 mdps/LSB and ±16 g 0.488 mg/LSB.
 inline constexpr double ACCEL_MG_PER_LSB[4] = {0.061, 0.488, 0.122, 0.244};
 inline constexpr double GYRO_MDPS_PER_LSB[5] = {4.375, 8.75, 17.5, 35.0, 70.0};
+
+/// T = raw / sensitivity + 25 °C on every part; the sensitivity differs (LSM6DS3 16, DSL and
+/// DSO/DSOX 256 LSB/°C; ST-DS3, ST-DSOX ✔).
+inline constexpr double TEMP_OFFSET = 25.0;
 
 /// After SW_RESET the kernel waits 50 ms (K-LSM ✔).
 inline constexpr std::int64_t RESET_WAIT_NS = 50'000'000;
@@ -88,6 +94,31 @@ class Converter {
  private:
   double gyro_scale_;   // rad/s per LSB
   double accel_scale_;  // m/s² per LSB
+};
+
+/// The steps every LSM6DSx driver takes the same way: SW_RESET through CTRL3_C (keeping IF_INC),
+/// 50 ms wait, WHO_AM_I and SW_RESET-cleared check, and the temperature register every 100 ms.
+class Lsm6dsxDriver : public i2c::ChipDriver {
+ protected:
+  /// `who_am_i`: the part's value at 0x0F; T = raw / `temp_lsb_per_c` + 25 °C.
+  Lsm6dsxDriver(std::unique_ptr<RegisterBus> bus, std::shared_ptr<spdlog::logger> logger,
+                std::uint8_t who_am_i, double temp_lsb_per_c);
+
+  Result<void> start_reset() override;
+  [[nodiscard]] std::int64_t reset_wait_ns() const override;
+  Result<bool> reset_complete() override;
+
+  /// Reads OUT_TEMP when 100 ms have passed since the last read (or `restart_temperature`).
+  Result<void> update_temperature(std::int64_t now_ns);
+  void restart_temperature(std::int64_t now_ns) noexcept { next_temp_ns_ = now_ns; }
+  /// The last temperature read, °C (nullopt before the first).
+  [[nodiscard]] std::optional<double> temperature_c() const noexcept { return temp_c_; }
+
+ private:
+  std::uint8_t who_am_i_;
+  double temp_lsb_per_c_;
+  std::optional<double> temp_c_;
+  std::int64_t next_temp_ns_ = 0;
 };
 
 }  // namespace quatd::drivers::chips::st_lsm6dsx
