@@ -24,7 +24,7 @@ struct DataReadySpec {
 /// |---|---|---|
 /// | path | the i2c-dev bus | required |
 /// | chip | auto, mpu6050, mpu6500, mpu9250, mpu9255, icm42688p, bmi160, lsm6dsox, lsm6ds3, lsm6dsl
-/// | auto | | addr | 7-bit address, 0x08..0x77 | each chip's usual ones (0x68/0x69, LSM6DSOX
+/// | auto | | addr | 7-bit address, 0x08..0x77 | each chip's usual ones (0x68/0x69, LSM6DSx
 /// 0x6A/0x6B) | | rate | output data rate, Hz (the chip's nearest supported) | 1000 | | drdy |
 /// data-ready GPIO line, chip:offset; absent = poll the FIFO | absent | | gyro_range | full scale,
 /// dps | 2000 | | accel_range | full scale, g | 16 | | lpf | low-pass bandwidth, Hz; 0 = chip

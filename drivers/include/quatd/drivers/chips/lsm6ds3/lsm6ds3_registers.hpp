@@ -50,7 +50,7 @@ inline constexpr std::uint8_t WHO_AM_I_LSM6DSL = 0x6A;  // also LSM6DSM, ISM330D
 
 // INT1_CTRL: INT1_DRDY_XL b0, INT1_DRDY_G b1, INT1_BOOT b2, INT1_FTH b3, INT1_FIFO_OVR b4,
 // INT1_FULL_FLAG b5 (ST-DS3 ✔; the kernel routes INT1_FTH, K-LSM irq1 = 0x0D bit 3).
-inline constexpr std::uint8_t INT1_CTRL_DRDY_G = 1u << 1;
+using st_lsm6dsx::INT1_CTRL_DRDY_G;
 inline constexpr std::uint8_t INT1_CTRL_FTH = 1u << 3;
 // FIFO_CTRL2
 inline constexpr std::uint8_t FIFO_CTRL2_FTH_MASK = 0x0F;
@@ -60,9 +60,9 @@ inline constexpr std::uint8_t FIFO_CTRL3_DEC_GYRO_SHIFT = 3;
 inline constexpr std::uint8_t FIFO_DEC_NONE = 1;
 // FIFO_CTRL5
 inline constexpr std::uint8_t FIFO_CTRL5_ODR_SHIFT = 3;  // same codes as ODR_XL, up to 10
-inline constexpr std::uint8_t FIFO_MODE_MASK = 0x07;
-inline constexpr std::uint8_t FIFO_MODE_BYPASS = 0x00;
-inline constexpr std::uint8_t FIFO_MODE_CONTINUOUS = 0x06;  // ST "STREAM_MODE", K-LSM FIFO_CONT
+using st_lsm6dsx::FIFO_MODE_BYPASS;
+using st_lsm6dsx::FIFO_MODE_CONTINUOUS;
+using st_lsm6dsx::FIFO_MODE_MASK;
 // FIFO_STATUS2
 inline constexpr std::uint8_t FIFO_STATUS2_FTH = 1u << 7;
 inline constexpr std::uint8_t FIFO_STATUS2_OVER_RUN = 1u << 6;

@@ -54,13 +54,12 @@ inline constexpr std::uint8_t WHO_AM_I_VALUE = 0x6C;
 inline constexpr std::uint8_t CTRL1_XL_LPF2_XL_EN = 1u << 1;
 // COUNTER_BDR_REG1: dataready_pulsed b7 (DRDY as a 75 µs pulse instead of a level)
 inline constexpr std::uint8_t COUNTER_BDR_REG1_DATAREADY_PULSED = 1u << 7;
-// INT1_CTRL
-inline constexpr std::uint8_t INT1_CTRL_DRDY_XL = 1u << 0;
-inline constexpr std::uint8_t INT1_CTRL_DRDY_G = 1u << 1;
-// FIFO_CTRL4 FIFO_MODE
-inline constexpr std::uint8_t FIFO_MODE_MASK = 0x07;
-inline constexpr std::uint8_t FIFO_MODE_BYPASS = 0x00;
-inline constexpr std::uint8_t FIFO_MODE_CONTINUOUS = 0x06;
+// INT1_CTRL and FIFO_CTRL4 FIFO_MODE: the family's codes
+using st_lsm6dsx::FIFO_MODE_BYPASS;
+using st_lsm6dsx::FIFO_MODE_CONTINUOUS;
+using st_lsm6dsx::FIFO_MODE_MASK;
+using st_lsm6dsx::INT1_CTRL_DRDY_G;
+using st_lsm6dsx::INT1_CTRL_DRDY_XL;
 // FIFO_STATUS2: DIFF_FIFO [9:8] in [1:0], OVER_RUN_LATCHED b3, FIFO_FULL_IA b5, FIFO_OVR_IA b6
 inline constexpr std::uint8_t FIFO_STATUS2_DIFF_MASK = 0x03;
 inline constexpr std::uint8_t FIFO_STATUS2_OVER_RUN_LATCHED = 1u << 3;

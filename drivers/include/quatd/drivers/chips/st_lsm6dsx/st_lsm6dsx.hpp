@@ -39,6 +39,15 @@ inline constexpr std::uint8_t CTRL_ODR_SHIFT = 4;
 inline constexpr std::uint8_t CTRL_FS_SHIFT = 2;
 inline constexpr std::uint8_t CTRL2_G_FS_125 = 1u << 1;
 
+// INT1_CTRL 0x0D: INT1_DRDY_XL b0, INT1_DRDY_G b1 on every part (ST-DS3, ST-DSOX ✔).
+inline constexpr std::uint8_t INT1_CTRL_DRDY_XL = 1u << 0;
+inline constexpr std::uint8_t INT1_CTRL_DRDY_G = 1u << 1;
+// FIFO_MODE [2:0] codes, in FIFO_CTRL5 (DS3/DSL) or FIFO_CTRL4 (DSO/DSOX): 0 bypass (empties
+// the FIFO), 6 continuous (overwrites the oldest when full; ST "STREAM_MODE", K-LSM FIFO_CONT).
+inline constexpr std::uint8_t FIFO_MODE_MASK = 0x07;
+inline constexpr std::uint8_t FIFO_MODE_BYPASS = 0x00;
+inline constexpr std::uint8_t FIFO_MODE_CONTINUOUS = 0x06;
+
 /// ODR codes 1..10 of CTRL1_XL / CTRL2_G (K-LSM 1–6, ST-DSOX and ST-DS3 up to 10 ✔), Hz.
 inline constexpr double ODR_HZ[11] = {0, 12.5, 26, 52, 104, 208, 416, 833, 1666, 3332, 6667};
 
