@@ -278,10 +278,11 @@ TEST(DaemonEndToEnd, RecordToAFullDiskFailsClearlyAndTheDaemonGoesOn) {
 TEST(DaemonEndToEnd, ClientThatNeverReadsDoesNotHoldUpTheOthers) {
   TempDir dir;
   const std::string sock = dir.file("q.sock");
-  // 20 times real time (≈ 5.7 kHz, 1.5 s); the reading client's queue and socket hold seconds
-  // of records, the stuck one overflows its 2000-record queue after well under a second.
-  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?speed=20",
-                            {"--wait-clients", "2", "--queue-records", "2000", "--queue-bytes", "0",
+  // 5 times real time (≈ 1.4 kHz, 6 s): the reading client would have to stall for about 3 s
+  // to lose a record (so a loaded machine does not fail the test), while the stuck one, with a
+  // 4000-record queue and a socket buffer of well under 4000 records, must drop some of 8571.
+  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?speed=5",
+                            {"--wait-clients", "2", "--queue-records", "4000", "--queue-bytes", "0",
                              "--drain-timeout", "5"}),
                  {}, dir.file("quatd.log"));
   Connection stuck = watch(sock, R"({"cmd":"watch"})");
