@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <span>
+#include <string>
 
 #include "quatd/drivers/chips/bmi160/bmi160_registers.hpp"
 #include "quatd/sim/chips/bmi160_model.hpp"
@@ -78,6 +80,48 @@ TEST(Bmi160, OptionsItCannotDoAreNamed) {
                           "i2c:/dev/i2c-1?gyro_range=250&accel_range=3"}) {
     BmiRig r;
     EXPECT_THROW(r.make(uri), drivers::UriError) << uri;
+  }
+}
+
+// Bandwidths at 400 Hz: normal ≈ 160 Hz, OSR2 ≈ 80 Hz, OSR4 ≈ 40 Hz; acc_bwp is ACC_CONF [6:4]
+// and gyr_bwp GYR_CONF [5:4], both 2 = normal, 1 = OSR2, 0 = OSR4; ODR code 0x0A = 400 Hz.
+TEST(Bmi160, LpfSelectsTheWidestBandwidthNotAboveTheRequest) {
+  const struct {
+    const char* lpf;
+    std::uint8_t acc_conf, gyr_conf;
+  } cases[] = {{"0", 0x2A, 0x2A},   {"500", 0x2A, 0x2A}, {"160", 0x2A, 0x2A},
+               {"100", 0x1A, 0x1A}, {"80", 0x1A, 0x1A},  {"50", 0x0A, 0x0A}};
+  for (const auto& c : cases) {
+    BmiRig r;
+    r.make(std::string("i2c:/dev/i2c-1?rate=400&lpf=") + c.lpf);
+    r.run(300 * kMs);
+    ASSERT_EQ(r.source->chip_state(), ChipState::kFifoRead) << c.lpf;
+    EXPECT_EQ(r.model->peek(bmi::reg::ACC_CONF), c.acc_conf) << c.lpf;
+    EXPECT_EQ(r.model->peek(bmi::reg::GYR_CONF), c.gyr_conf) << c.lpf;
+    EXPECT_EQ(r.counter("bad_register"), 0u) << c.lpf;
+  }
+}
+
+TEST(Bmi160, ACorruptedFilterSettingIsFoundAndRewritten) {
+  BmiRig r;
+  r.make("i2c:/dev/i2c-1?rate=400&lpf=50&check_ms=5");
+  r.run(300 * kMs);
+  const std::uint8_t normal = 0x2A;
+  ASSERT_TRUE(r.model->write(bmi::reg::ACC_CONF, std::span<const std::uint8_t>(&normal, 1)));
+  r.run(200 * kMs);
+  EXPECT_GE(r.counter("bad_register"), 1u);
+  EXPECT_EQ(r.model->peek(bmi::reg::ACC_CONF), 0x0A);
+}
+
+TEST(Bmi160, AnLpfBelowTheNarrowestBandwidthIsRejectedNamingTheKey) {
+  BmiRig r;
+  try {
+    r.make("i2c:/dev/i2c-1?rate=400&lpf=30");
+    FAIL() << "lpf=30 accepted";
+  } catch (const drivers::UriError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("lpf=30"), std::string::npos) << what;
+    EXPECT_NE(what.find("160, 80, 40"), std::string::npos) << what;
   }
 }
 

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <span>
+#include <string>
 
 #include "quatd/drivers/chips/lsm6ds3/lsm6ds3_registers.hpp"
 #include "quatd/drivers/i2c/chip_probe.hpp"
@@ -196,11 +198,56 @@ TEST(Lsm6ds3, RepeatedBusErrorsReinitialiseTheChip) {
   EXPECT_GT(r.out.size(), before + 150);
 }
 
+// At 416 Hz the LPF2 cut-offs ODR/9, /50, /100, /400 are 46.2, 8.32, 4.16, 1.04 Hz with HPCF_XL
+// codes 2, 0, 1, 3; LPF2_XL_EN is CTRL8_XL b7 and HPCF_XL [6:5] on both the DS3 and the DSL.
+TEST(Lsm6ds3, LpfTurnsOnTheAccelerometerLpf2AtTheWidestCutOffNotAboveIt) {
+  const struct {
+    const char* lpf;
+    sim::Lsm6ds3Variant variant;
+    std::uint8_t ctrl8;
+  } cases[] = {{"0", sim::Lsm6ds3Variant::kLsm6ds3, 0x00},
+               {"100", sim::Lsm6ds3Variant::kLsm6ds3, 0x80 | 2 << 5},
+               {"20", sim::Lsm6ds3Variant::kLsm6ds3, 0x80 | 0 << 5},
+               {"5", sim::Lsm6ds3Variant::kLsm6dsl, 0x80 | 1 << 5},
+               {"1.04", sim::Lsm6ds3Variant::kLsm6dsl, 0x80 | 3 << 5}};
+  for (const auto& c : cases) {
+    Ds3Rig r;
+    r.make(std::string("i2c:/dev/i2c-1?rate=416&lpf=") + c.lpf, false, {}, c.variant);
+    r.run(300 * kMs);
+    ASSERT_EQ(r.source->chip_state(), ChipState::kFifoRead) << c.lpf;
+    EXPECT_EQ(r.model->peek(ds3::reg::CTRL8_XL), c.ctrl8) << c.lpf;
+    EXPECT_EQ(r.counter("bad_register"), 0u) << c.lpf;
+  }
+}
+
+TEST(Lsm6ds3, ACorruptedLpf2SettingIsFoundAndRewritten) {
+  Ds3Rig r;
+  r.make("i2c:/dev/i2c-1?rate=416&lpf=20&check_ms=5");
+  r.run(300 * kMs);
+  const std::uint8_t zero = 0;
+  ASSERT_TRUE(r.model->write(ds3::reg::CTRL8_XL, std::span<const std::uint8_t>(&zero, 1)));
+  r.run(200 * kMs);
+  EXPECT_GE(r.counter("bad_register"), 1u);
+  EXPECT_EQ(r.model->peek(ds3::reg::CTRL8_XL), 0x80);
+}
+
+TEST(Lsm6ds3, AnLpfBelowOdrOver400IsRejectedListingTheCutOffs) {
+  Ds3Rig r;
+  try {
+    r.make("i2c:/dev/i2c-1?rate=416&lpf=1");
+    FAIL() << "lpf=1 accepted";
+  } catch (const drivers::UriError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("lpf=1"), std::string::npos) << what;
+    EXPECT_NE(what.find("8.32, 4.16, 1.04"), std::string::npos) << what;
+  }
+}
+
 TEST(Lsm6ds3, OptionsItCannotDoAreNamed) {
   for (const char* uri :
        {"i2c:/dev/i2c-1?chip=lsm6ds3&rate=3332", "i2c:/dev/i2c-1?chip=lsm6ds3&rate=1000",
         "i2c:/dev/i2c-1?chip=lsm6ds3&gyro_range=245&rate=416",
-        "i2c:/dev/i2c-1?chip=lsm6ds3&lpf=100&rate=416"}) {
+        "i2c:/dev/i2c-1?chip=lsm6ds3&lpf=1&rate=416"}) {
     Ds3Rig r;
     try {
       r.make(uri);

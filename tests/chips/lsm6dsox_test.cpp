@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <span>
+#include <string>
 
 #include "quatd/drivers/chips/lsm6dsox/lsm6dsox_registers.hpp"
 #include "quatd/sim/chips/lsm6dsox_model.hpp"
@@ -39,6 +41,50 @@ TEST(Lsm6dsox, IsProbedAt0x6AAndConfigured) {
   EXPECT_EQ(m.peek(lsm::reg::FIFO_CTRL4) & 0x07, lsm::FIFO_MODE_CONTINUOUS);
   EXPECT_EQ(m.peek(lsm::reg::INT1_CTRL), lsm::INT1_CTRL_DRDY_G);
   EXPECT_EQ(r.counter("bad_register"), 0u);
+}
+
+// At 416 Hz the LPF2 cut-offs ODR/4, /10, /20, /45, /100, /200, /400, /800 are 104, 41.6, 20.8,
+// 9.24, 4.16, 2.08, 1.04, 0.52 Hz. LPF2_XL_EN is CTRL1_XL b1 and HPCF_XL CTRL8_XL [7:5].
+TEST(Lsm6dsox, LpfTurnsOnTheAccelerometerLpf2AtTheWidestCutOffNotAboveIt) {
+  const struct {
+    const char* lpf;
+    bool lpf2;
+    std::uint8_t hpcf;
+  } cases[] = {{"0", false, 0}, {"200", true, 0}, {"104", true, 0},
+               {"50", true, 1}, {"10", true, 3},  {"0.6", true, 7}};
+  for (const auto& c : cases) {
+    LsmRig r;
+    r.make(std::string("i2c:/dev/i2c-1?rate=416&accel_range=4&lpf=") + c.lpf);
+    r.run(300 * kMs);
+    ASSERT_EQ(r.source->chip_state(), ChipState::kFifoRead) << c.lpf;
+    const std::uint8_t xl = static_cast<std::uint8_t>((6 << 4) | (2 << 2) | (c.lpf2 ? 0x02 : 0));
+    EXPECT_EQ(r.model->peek(lsm::reg::CTRL1_XL), xl) << c.lpf;
+    EXPECT_EQ(r.model->peek(lsm::reg::CTRL8_XL), c.hpcf << 5) << c.lpf;
+    EXPECT_EQ(r.counter("bad_register"), 0u) << c.lpf;
+  }
+}
+
+TEST(Lsm6dsox, ACorruptedLpf2CutOffIsFoundAndRewritten) {
+  LsmRig r;
+  r.make("i2c:/dev/i2c-1?rate=416&lpf=10&check_ms=5");
+  r.run(300 * kMs);
+  const std::uint8_t zero = 0;
+  ASSERT_TRUE(r.model->write(lsm::reg::CTRL8_XL, std::span<const std::uint8_t>(&zero, 1)));
+  r.run(200 * kMs);
+  EXPECT_GE(r.counter("bad_register"), 1u);
+  EXPECT_EQ(r.model->peek(lsm::reg::CTRL8_XL), 3 << 5);
+}
+
+TEST(Lsm6dsox, AnLpfBelowOdrOver800IsRejectedNamingTheKey) {
+  LsmRig r;
+  try {
+    r.make("i2c:/dev/i2c-1?rate=416&lpf=0.5");
+    FAIL() << "lpf=0.5 accepted";
+  } catch (const drivers::UriError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("lpf=0.5"), std::string::npos) << what;
+    EXPECT_NE(what.find("104, 41.6"), std::string::npos) << what;
+  }
 }
 
 TEST(Lsm6dsox, SamplesEqualTheFedSamplesWithinStsSensitivities) {

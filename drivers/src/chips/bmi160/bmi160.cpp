@@ -58,8 +58,21 @@ Bmi160Settings bmi160_settings(const i2c::ChipOptions& o) {
                     o.rate_hz));
   }
   if (o.lpf_hz > 0) {
-    throw UriError(fmt::format(
-        "option lpf={} is not supported by the BMI160 (its filter follows the rate)", o.lpf_hz));
+    // Normal mode's 3 dB bandwidth is about ODR·0.4; OSR2 and OSR4 halve it each time (BMI160
+    // datasheet §2.4.1/2.4.2 ◐: the gyro's figures are close to, not exactly, these). Codes for
+    // normal, OSR2, OSR4 are 2, 1, 0 in both acc_bwp and gyr_bwp (Bosch BMI160_SensorAPI
+    // bmi160_defs.h BMI160_ACCEL_BW_{OSR4_AVG1,OSR2_AVG2,NORMAL_AVG4}, BMI160_GYRO_BW_*_MODE ✔).
+    const double bw[3] = {s.rate_hz * 0.4, s.rate_hz * 0.2, s.rate_hz * 0.1};
+    int k = 0;
+    while (k < 3 && bw[k] > o.lpf_hz)
+      ++k;
+    if (k == 3) {
+      throw UriError(fmt::format(
+          "option lpf={} is not supported by the BMI160 at rate={} ({}, {}, {} Hz, or 0)", o.lpf_hz,
+          s.rate_hz, bw[0], bw[1], bw[2]));
+    }
+    s.acc_bwp = static_cast<std::uint8_t>(2 - k);
+    s.gyr_bwp = s.acc_bwp;
   }
   s.data_ready = o.data_ready;
   return s;

@@ -9,8 +9,13 @@
 #include "quatd/drivers/chips/lsm6ds3/lsm6ds3.hpp"
 
 #include <cmath>
+#include <string>
+
+#include <fmt/format.h>
 
 #include <spdlog/spdlog.h>
+
+#include "quatd/drivers/source_uri.hpp"
 
 namespace quatd::drivers::chips {
 
@@ -27,7 +32,25 @@ Lsm6ds3Settings lsm6ds3_settings(const i2c::ChipOptions& o, const Variant& v) {
   s.ranges = st_lsm6dsx::choose_ranges(o, v.part);
   s.odr_code = st_lsm6dsx::choose_odr_code(o.rate_hz, v.max_odr_code, v.part);
   s.rate_hz = st_lsm6dsx::ODR_HZ[s.odr_code];
-  st_lsm6dsx::reject_lpf(o.lpf_hz, v.part);
+  if (o.lpf_hz > 0) {
+    bool found = false;
+    for (const auto& c : LPF2_XL_CHOICES) {
+      if (s.rate_hz / c.divisor <= o.lpf_hz) {
+        s.accel_lpf2 = true;
+        s.hpcf_xl = c.code;
+        found = true;
+        break;
+      }
+    }
+    if (!found) {
+      std::string list;
+      for (const auto& c : LPF2_XL_CHOICES)
+        list += fmt::format("{}{}", list.empty() ? "" : ", ", s.rate_hz / c.divisor);
+      throw UriError(
+          fmt::format("option lpf={} is not supported by the {} at rate={} ({} Hz, or 0)", o.lpf_hz,
+                      v.part, s.rate_hz, list));
+    }
+  }
   s.data_ready = o.data_ready;
   return s;
 }

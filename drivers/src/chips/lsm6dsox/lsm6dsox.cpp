@@ -8,8 +8,12 @@
 
 #include <array>
 #include <cmath>
+#include <string>
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
+
+#include "quatd/drivers/source_uri.hpp"
 
 namespace quatd::drivers::chips {
 
@@ -26,7 +30,22 @@ Lsm6dsoxSettings lsm6dsox_settings(const i2c::ChipOptions& o) {
   s.ranges = st_lsm6dsx::choose_ranges(o, "LSM6DSOX");
   s.odr_code = st_lsm6dsx::choose_odr_code(o.rate_hz, 10, "LSM6DSOX");
   s.rate_hz = ODR_HZ[s.odr_code];
-  st_lsm6dsx::reject_lpf(o.lpf_hz, "LSM6DSOX");
+  if (o.lpf_hz > 0) {
+    std::uint8_t c = 0;
+    while (c < 8 && s.rate_hz / LPF2_XL_DIVISOR[c] > o.lpf_hz)
+      ++c;
+    if (c == 8) {
+      std::string list;
+      for (const double d : LPF2_XL_DIVISOR)
+        list += fmt::format("{}{}", list.empty() ? "" : ", ", s.rate_hz / d);
+      throw UriError(
+          fmt::format("option lpf={} is not supported by the LSM6DSOX at rate={} ({} "
+                      "Hz, or 0)",
+                      o.lpf_hz, s.rate_hz, list));
+    }
+    s.accel_lpf2 = true;
+    s.hpcf_xl = c;
+  }
   s.data_ready = o.data_ready;
   return s;
 }

@@ -36,14 +36,6 @@ std::uint8_t choose_odr_code(double rate_hz, std::uint8_t max_code, std::string_
       fmt::format("option rate={} is not supported by the {} ({})", rate_hz, part, list));
 }
 
-void reject_lpf(double lpf_hz, std::string_view part) {
-  if (lpf_hz > 0) {
-    throw UriError(fmt::format(
-        "option lpf={} is not supported by the {} driver yet (the default filter is used)", lpf_hz,
-        part));
-  }
-}
-
 Converter::Converter(const Ranges& r)
     : gyro_scale_(GYRO_MDPS_PER_LSB[r.gyro_index] * 1e-3 * std::numbers::pi / 180.0),
       accel_scale_(ACCEL_MG_PER_LSB[r.accel_fs] * 1e-3 * kG) {}

@@ -22,13 +22,16 @@ struct Bmi160Settings {
   std::uint8_t gyr_range = 0x00;  ///< GYR_RANGE code (0..4 = ±2000..±125 dps)
   int accel_fs_g = 16;
   int gyro_fs_dps = 2000;
+  std::uint8_t acc_bwp = 0x02;  ///< ACC_CONF acc_bwp [6:4]: 2 normal, 1 OSR2, 0 OSR4
+  std::uint8_t gyr_bwp = 0x02;  ///< GYR_CONF gyr_bwp [5:4]: 2 normal, 1 OSR2, 0 OSR4
   bool data_ready = false;
 };
 
 constexpr i2c::ConfigTable bmi160_configuration(const Bmi160Settings& s);
 
-/// Throws drivers::UriError naming the key. `lpf` is not supported (the BMI160's filter follows
-/// the ODR in normal mode) and must be 0.
+/// Throws drivers::UriError naming the key. `lpf` (Hz, 0 = normal filter) picks the widest of
+/// the rate's three bandwidths (normal ≈ ODR·0.4, OSR2 half that, OSR4 a quarter) not above it,
+/// for accel and gyro alike; a request below the OSR4 bandwidth is rejected.
 Bmi160Settings bmi160_settings(const i2c::ChipOptions& options);
 
 class Bmi160 final : public i2c::ChipDriver {
@@ -67,13 +70,16 @@ constexpr i2c::ConfigTable bmi160_configuration(const Bmi160Settings& s) {
   using namespace bmi160;
   i2c::ConfigTable t;
   const std::uint8_t odr = static_cast<std::uint8_t>(s.odr_code & CONF_ODR_MASK);
-  t.add({reg::ACC_CONF, static_cast<std::uint8_t>(ACC_CONF_BWP_NORMAL | odr),
-         static_cast<std::uint8_t>(ACC_CONF_US | (ACC_CONF_BWP_MASK & ~ACC_CONF_BWP_NORMAL) |
+  const std::uint8_t acc_bwp =
+      static_cast<std::uint8_t>((s.acc_bwp << ACC_CONF_BWP_SHIFT) & ACC_CONF_BWP_MASK);
+  t.add({reg::ACC_CONF, static_cast<std::uint8_t>(acc_bwp | odr),
+         static_cast<std::uint8_t>(ACC_CONF_US | (ACC_CONF_BWP_MASK & ~acc_bwp) |
                                    (CONF_ODR_MASK & ~odr))});
   t.add({reg::ACC_RANGE, s.acc_range, static_cast<std::uint8_t>(0x0F & ~s.acc_range)});
-  t.add({reg::GYR_CONF, static_cast<std::uint8_t>(GYR_CONF_BWP_NORMAL | odr),
-         static_cast<std::uint8_t>((GYR_CONF_BWP_MASK & ~GYR_CONF_BWP_NORMAL) |
-                                   (CONF_ODR_MASK & ~odr))});
+  const std::uint8_t gyr_bwp =
+      static_cast<std::uint8_t>((s.gyr_bwp << GYR_CONF_BWP_SHIFT) & GYR_CONF_BWP_MASK);
+  t.add({reg::GYR_CONF, static_cast<std::uint8_t>(gyr_bwp | odr),
+         static_cast<std::uint8_t>((GYR_CONF_BWP_MASK & ~gyr_bwp) | (CONF_ODR_MASK & ~odr))});
   t.add({reg::GYR_RANGE, s.gyr_range, static_cast<std::uint8_t>(0x07 & ~s.gyr_range)});
   // Headerless gyro + accel frames (12 bytes); no sensortime, no tags.
   t.add({reg::FIFO_CONFIG_1, static_cast<std::uint8_t>(FIFO_CONFIG_1_GYR_EN | FIFO_CONFIG_1_ACC_EN),

@@ -20,13 +20,18 @@ struct Lsm6ds3Settings {
   std::uint8_t odr_code = 6;  ///< 416 Hz (gyro, accel and FIFO)
   double rate_hz = 416.0;
   st_lsm6dsx::Ranges ranges;  ///< ±16 g, ±2000 dps
+  bool accel_lpf2 = false;    ///< CTRL8_XL LPF2_XL_EN: off = the default digital filter only
+  std::uint8_t hpcf_xl = 0;   ///< CTRL8_XL HPCF_XL code (see LPF2_XL_CHOICES)
   bool data_ready = false;    ///< FIFO threshold on INT1
 };
 
-/// The configuration table for `s` (CTRL3_C, CTRL1_XL, CTRL2_G, FIFO_CTRL1..5, INT1_CTRL).
+/// The configuration table for `s` (CTRL3_C, CTRL1_XL, CTRL2_G, CTRL8_XL, FIFO_CTRL1..5,
+/// INT1_CTRL).
 constexpr i2c::ConfigTable lsm6ds3_configuration(const Lsm6ds3Settings& s);
 
-/// Throws drivers::UriError naming the key; `lpf` must be 0 (not offered yet).
+/// Throws drivers::UriError naming the key. `lpf` (Hz, 0 = LPF2 off) turns on the
+/// accelerometer's LPF2 at the widest cut-off ODR/9, /50, /100, /400 not above it; a request
+/// below ODR/400 is rejected. The gyro's filter is left at its default.
 Lsm6ds3Settings lsm6ds3_settings(const i2c::ChipOptions& options, const lsm6ds3::Variant& v);
 
 class Lsm6ds3 final : public st_lsm6dsx::Lsm6dsxDriver {
@@ -69,6 +74,9 @@ constexpr i2c::ConfigTable lsm6ds3_configuration(const Lsm6ds3Settings& s) {
   t.add({reg::CTRL1_XL, xl, static_cast<std::uint8_t>(~xl)});
   const std::uint8_t g = st_lsm6dsx::ctrl2_g(s.odr_code, s.ranges);
   t.add({reg::CTRL2_G, g, static_cast<std::uint8_t>(~g & 0xFE)});
+  const std::uint8_t c8 = static_cast<std::uint8_t>(
+      s.accel_lpf2 ? CTRL8_XL_LPF2_XL_EN | s.hpcf_xl << CTRL8_XL_HPCF_SHIFT : 0);
+  t.add({reg::CTRL8_XL, c8, static_cast<std::uint8_t>(~c8)});
   // Threshold one pattern (for the INT1 edge); no timestamp/step data set.
   t.add({reg::FIFO_CTRL1, static_cast<std::uint8_t>(PATTERN_WORDS),
          static_cast<std::uint8_t>(~PATTERN_WORDS & 0xFF)});

@@ -28,6 +28,7 @@ using st_lsm6dsx::reg::OUTX_L_A;
 using st_lsm6dsx::reg::OUTX_L_G;
 using st_lsm6dsx::reg::WHO_AM_I;
 inline constexpr std::uint8_t CTRL4_C = 0x13;
+inline constexpr std::uint8_t CTRL8_XL = 0x17;  // LPF2_XL_EN b7, HPCF_XL [6:5], HP_SLOPE_XL_EN b2
 inline constexpr std::uint8_t FIFO_STATUS1 = 0x3A;     // DIFF_FIFO [7:0] (unread 16-bit words)
 inline constexpr std::uint8_t FIFO_STATUS2 = 0x3B;     // FTH b7, OVER_RUN b6, FULL b5, EMPTY b4
 inline constexpr std::uint8_t FIFO_STATUS3 = 0x3C;     // FIFO_PATTERN [7:0]
@@ -36,6 +37,18 @@ inline constexpr std::uint8_t FIFO_DATA_OUT_L = 0x3E;  // then _H; the kernel re
                                                        // patterns in one block from here
 }  // namespace reg
 
+// CTRL8_XL: LPF2_XL_EN b7 and HPCF_XL [6:5] with LPF2 cut-offs ODR/50 (0), /100 (1), /9 (2),
+// /400 (3); HP_SLOPE_XL_EN b2 and (DSL) INPUT_COMPOSITE b3 clear = low-pass path, low latency
+// (ST lsm6ds3-pid lsm6ds3_reg.h lsm6ds3_ctrl8_xl_t / lsm6ds3_lp_bw_t, lsm6dsl-pid lsm6dsl_reg.h
+// lsm6dsl_ctrl8_xl_t / lsm6dsl_input_composite_t LOW_LAT_LP_ODR_DIV_* ✔).
+inline constexpr std::uint8_t CTRL8_XL_LPF2_XL_EN = 1u << 7;
+inline constexpr std::uint8_t CTRL8_XL_HPCF_SHIFT = 5;
+/// LPF2 choices from the widest: {HPCF_XL code, ODR divisor}.
+struct Lpf2Choice {
+  std::uint8_t code;
+  double divisor;
+};
+inline constexpr Lpf2Choice LPF2_XL_CHOICES[4] = {{2, 9}, {0, 50}, {1, 100}, {3, 400}};
 using st_lsm6dsx::CTRL3_C_BDU;
 using st_lsm6dsx::CTRL3_C_BLE;
 using st_lsm6dsx::CTRL3_C_BOOT;

@@ -20,12 +20,16 @@ struct Lsm6dsoxSettings {
   std::uint8_t odr_code = 6;  ///< 416 Hz
   double rate_hz = 416.0;
   st_lsm6dsx::Ranges ranges;  ///< ±16 g, ±2000 dps
+  bool accel_lpf2 = false;    ///< CTRL1_XL LPF2_XL_EN: off = LPF1 only (ODR/2)
+  std::uint8_t hpcf_xl = 0;   ///< CTRL8_XL HPCF_XL: LPF2 cut-off ODR / LPF2_XL_DIVISOR[code]
   bool data_ready = false;
 };
 
 constexpr i2c::ConfigTable lsm6dsox_configuration(const Lsm6dsoxSettings& s);
 
-/// Throws drivers::UriError naming the key; `lpf` must be 0 (not offered yet).
+/// Throws drivers::UriError naming the key. `lpf` (Hz, 0 = LPF1 only, ODR/2) turns on the
+/// accelerometer's LPF2 at the widest cut-off ODR/4 .. ODR/800 not above it; a request below
+/// ODR/800 is rejected. The gyro's LPF1 is left at its default.
 Lsm6dsoxSettings lsm6dsox_settings(const i2c::ChipOptions& options);
 
 class Lsm6dsox final : public st_lsm6dsx::Lsm6dsxDriver {
@@ -60,8 +64,13 @@ constexpr i2c::ConfigTable lsm6dsox_configuration(const Lsm6dsoxSettings& s) {
   t.add({reg::CTRL3_C, static_cast<std::uint8_t>(CTRL3_C_BDU | CTRL3_C_IF_INC),
          static_cast<std::uint8_t>(CTRL3_C_BOOT | CTRL3_C_H_LACTIVE | CTRL3_C_PP_OD | CTRL3_C_SIM |
                                    CTRL3_C_SW_RESET)});
-  const std::uint8_t xl = ctrl1_xl(s.odr_code, s.ranges);
+  const std::uint8_t xl = static_cast<std::uint8_t>(ctrl1_xl(s.odr_code, s.ranges) |
+                                                    (s.accel_lpf2 ? CTRL1_XL_LPF2_XL_EN : 0));
   t.add({reg::CTRL1_XL, xl, static_cast<std::uint8_t>(~xl & 0xFE)});
+  // LPF2 cut-off; HP_SLOPE_XL_EN and HP_REF_MODE clear keep the low-pass path on the output.
+  const std::uint8_t c8 =
+      static_cast<std::uint8_t>(s.accel_lpf2 ? s.hpcf_xl << CTRL8_XL_HPCF_SHIFT : 0);
+  t.add({reg::CTRL8_XL, c8, static_cast<std::uint8_t>(~c8)});
   const std::uint8_t g = ctrl2_g(s.odr_code, s.ranges);
   t.add({reg::CTRL2_G, g, static_cast<std::uint8_t>(~g & 0xFE)});
   // Both sensors batched at the output rate; no temperature or timestamp words.

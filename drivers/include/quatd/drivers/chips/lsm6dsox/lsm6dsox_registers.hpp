@@ -40,6 +40,7 @@ using st_lsm6dsx::reg::CTRL2_G;
 using st_lsm6dsx::reg::CTRL3_C;
 using st_lsm6dsx::reg::WHO_AM_I;
 inline constexpr std::uint8_t CTRL4_C = 0x13;
+inline constexpr std::uint8_t CTRL8_XL = 0x17;  // HPCF_XL [7:5], HP_REF_MODE b4, HP_SLOPE b2
 using st_lsm6dsx::reg::OUT_TEMP_L;
 using st_lsm6dsx::reg::OUTX_L_A;
 using st_lsm6dsx::reg::OUTX_L_G;
@@ -50,8 +51,13 @@ inline constexpr std::uint8_t FIFO_DATA_OUT_TAG = 0x78;  // then 6 data bytes 0x
 
 inline constexpr std::uint8_t WHO_AM_I_VALUE = 0x6C;
 
-// CTRL1_XL LPF2_XL_EN b1
+// CTRL1_XL LPF2_XL_EN b1; CTRL8_XL HPCF_XL [7:5] selects the LPF2 cut-off ODR/4 (0), /10, /20,
+// /45, /100, /200, /400, /800 (7) with HP_SLOPE_XL_EN b2 clear (ST lsm6dsox-pid lsm6dsox_reg.h:
+// lsm6dsox_ctrl1_xl_t, lsm6dsox_ctrl8_xl_t, lsm6dsox_hp_slope_xl_en_t LP_ODR_DIV_* ✔; code 0 =
+// ODR/4 is the datasheet's CTRL8_XL table ◐).
 inline constexpr std::uint8_t CTRL1_XL_LPF2_XL_EN = 1u << 1;
+inline constexpr std::uint8_t CTRL8_XL_HPCF_SHIFT = 5;
+inline constexpr double LPF2_XL_DIVISOR[8] = {4, 10, 20, 45, 100, 200, 400, 800};
 // COUNTER_BDR_REG1: dataready_pulsed b7 (DRDY as a 75 µs pulse instead of a level)
 inline constexpr std::uint8_t COUNTER_BDR_REG1_DATAREADY_PULSED = 1u << 7;
 // INT1_CTRL and FIFO_CTRL4 FIFO_MODE: the family's codes

@@ -77,9 +77,6 @@ Ranges choose_ranges(const i2c::ChipOptions& options, std::string_view part);
 /// The index of `rate_hz` in ODR_HZ[1..max_code]; throws UriError listing the rates of `part`.
 std::uint8_t choose_odr_code(double rate_hz, std::uint8_t max_code, std::string_view part);
 
-/// Throws UriError when a low-pass bandwidth is asked for (not offered by these drivers yet).
-void reject_lpf(double lpf_hz, std::string_view part);
-
 constexpr std::uint8_t ctrl1_xl(std::uint8_t odr_code, const Ranges& r) {
   return static_cast<std::uint8_t>(odr_code << CTRL_ODR_SHIFT | r.accel_fs << CTRL_FS_SHIFT);
 }
