@@ -10,6 +10,7 @@ packages=(
   libserialport-dev libgpiod-dev libi2c-dev libsystemd-dev systemd
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 clang-format librsvg2-bin
+  clang libclang-rt-14-dev
 )
 
 as_root=()

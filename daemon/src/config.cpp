@@ -156,14 +156,17 @@ EarthFrame parse_frame_option(const std::string& text, std::string_view key) {
 
 HostPort parse_host_port(const std::string& text, std::string_view key) {
   const auto colon = text.rfind(':');
-  if (colon == std::string::npos)
+  const bool port_only = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+  if (colon == std::string::npos && !port_only)
     fail(key, fmt::format("'{}' is not HOST:PORT (e.g. 127.0.0.1:2947)", text));
   HostPort hp;
-  hp.host = text.substr(0, colon);
+  // A port alone ("2947" or ":2947") binds loopback: serving other hosts must be asked for.
+  hp.host = port_only ? std::string() : text.substr(0, colon);
+  if (hp.host.empty()) hp.host = "127.0.0.1";
   in_addr addr{};
   if (::inet_pton(AF_INET, hp.host.c_str(), &addr) != 1)
     fail(key, fmt::format("'{}' is not an IPv4 address", hp.host));
-  const std::string port = text.substr(colon + 1);
+  const std::string port = port_only ? text : text.substr(colon + 1);
   if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos)
     fail(key, fmt::format("'{}' is not a port number", port));
   const unsigned long p = std::stoul(port);

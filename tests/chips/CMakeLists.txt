@@ -2,6 +2,7 @@
 quatd_test(chips_test
   SOURCES
     bmi160_test.cpp
+    chip_faults_test.cpp
     chip_probe_test.cpp
     i2c_options_test.cpp
     icm42688p_test.cpp

@@ -13,3 +13,9 @@ quatd_test(daemon_e2e_test
 target_compile_definitions(daemon_e2e_test PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>"
                                                    QUATCTL_PATH="$<TARGET_FILE:quatctl>")
 add_dependencies(daemon_e2e_test quatd quatctl)
+quatd_test(daemon_fault_test
+  SOURCES daemon_fault_test.cpp
+  LIBS quatd::daemon quatd::client quatd_test_support nlohmann_json::nlohmann_json
+       Threads::Threads)
+target_compile_definitions(daemon_fault_test PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>")
+add_dependencies(daemon_fault_test quatd)

@@ -78,7 +78,8 @@ Config load_config_file(const std::string& path);
 /// Checks cross-key rules (source.uri present, queue limits not both 0, …).
 void validate(const Config& config);
 
-/// Parses "HOST:PORT" (IPv4 dotted quad, port 1–65535); throws ConfigError naming `key`.
+/// Parses "HOST:PORT" (IPv4 dotted quad, port 1–65535); a port alone ("2947" or ":2947")
+/// means 127.0.0.1. Throws ConfigError naming `key`.
 struct HostPort {
   std::string host;
   unsigned short port = 0;

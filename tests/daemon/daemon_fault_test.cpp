@@ -1,0 +1,487 @@
+// SPDX-License-Identifier: MIT
+// Faults injected into the real quatd executable: crafted logs with non-finite, absurd and
+// saturated samples and timestamps that repeat, go back or jump; hundreds of hostile clients
+// (never reading, leaving mid-stream, flooding commands, over-long lines, binary garbage) and
+// SIGTERM while they are connected; the TCP listener's loopback default; refusing root. The
+// daemon must keep running and serving, say what happened in `status`, keep its memory flat
+// (VmRSS, generous bound: no timing) and close every client cleanly. Every wait is bounded.
+#include <grp.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "../drivers/pty_pair.hpp"
+#include "daemon_process.hpp"
+#include "quatd/client/binary_frame.hpp"
+#include "quatd/client/connection.hpp"
+#include "quatd/daemon/config.hpp"
+#include "quatd/drivers/protocols/imuf.hpp"
+#include "run_process.hpp"
+
+namespace quatd::daemon {
+namespace {
+
+using client::Connection;
+using client::Message;
+using nlohmann::json;
+using testing::ChildProcess;
+using testing::TempDir;
+
+constexpr int kTimeoutMs = 10000;
+const std::string kLog = QUATD_SOURCE_DIR "/data/broad_21_fast_combined_30-60s.csv";
+
+std::vector<std::string> quatd_args(const std::string& socket, const std::string& source,
+                                    std::vector<std::string> extra = {}) {
+  std::vector<std::string> a = {QUATD_PATH, "--source",     source,  "--socket",
+                                socket,     "--log-target", "stderr"};
+  if (::geteuid() == 0) a.push_back("--allow-root");  // CI containers often run as root
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
+
+// Under AddressSanitizer freed memory sits in a quarantine of up to 256 MiB, which would
+// look like growth; a small quarantine keeps the RSS comparison meaningful.
+std::vector<std::pair<std::string, std::string>> child_env() {
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  return {{"ASAN_OPTIONS", std::string(asan ? asan : "") + ":quarantine_size_mb=8"}};
+}
+
+Connection connect_when_ready(const std::string& path) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  for (;;) {
+    try {
+      return Connection::connect_unix(path);
+    } catch (const std::exception&) {
+      if (std::chrono::steady_clock::now() > until) throw;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+}
+
+json read_json(Connection& c) {
+  const Message m = c.read_line(kTimeoutMs);
+  if (m.kind != Message::Kind::kLine) return json{{"class", "NOTHING"}};
+  return json::parse(m.data);
+}
+
+Connection watch(const std::string& socket, const std::string& command) {
+  Connection c = connect_when_ready(socket);
+  EXPECT_EQ(read_json(c)["class"], "VERSION");
+  c.send_line(command);
+  EXPECT_EQ(read_json(c)["class"], "WATCH");
+  return c;
+}
+
+json status(Connection& c) {
+  return json::parse(c.request(R"({"cmd":"status"})", "STATUS", kTimeoutMs));
+}
+
+/// VmRSS of `pid` in KiB, from /proc/PID/status.
+long rss_kib(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  }
+  return -1;
+}
+
+bool all_finite_numbers(const json& a) {
+  if (!a.is_array() || a.empty()) return false;
+  for (const auto& v : a) {
+    if (!v.is_number() || !std::isfinite(v.get<double>())) return false;
+  }
+  return true;
+}
+
+// The first `rows` rows of the bundled excerpt with faults written into them: the returned
+// text is a valid log (the reader accepts nan/inf values; `t` stays finite).
+std::string faulty_log(int rows) {
+  std::ifstream in(kLog);
+  std::ostringstream out;
+  std::string line;
+  int row = 0;
+  double last_t = 0.0;
+  double offset = 0.0;
+  while (std::getline(in, line) && row < rows) {
+    if (line.empty() || line[0] == '#' || line[0] == 't') {
+      out << line << '\n';
+      continue;
+    }
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');)
+      f.push_back(cell);
+    const int k = row % 500;       // the faults repeat every 500 rows
+    if (k == 300) offset += 30.0;  // a jump forward by 30 s, kept by the later rows
+    double t = std::stod(f[0]) + offset;
+    if (k == 100) f[1] = "nan";                                     // gyro NaN
+    if (k == 110) f[4] = "inf";                                     // accel +inf
+    if (k == 120) f[9] = "-inf";                                    // mag -inf
+    if (k == 130) f[2] = "1e300";                                   // absurd gyro
+    if (k == 140) f[4] = f[5] = f[6] = "1e30";                      // absurd accel
+    if (k == 150) f[1] = f[2] = f[3] = "34.9";                      // saturated ±2000 °/s
+    if (k == 151) f[4] = f[5] = f[6] = "-156.9";                    // saturated ±16 g
+    if (k == 160) f[1] = f[2] = f[3] = f[4] = f[5] = f[6] = "nan";  // everything NaN
+    if (k >= 200 && k < 205) t = last_t;                            // repeated times
+    if (k == 250) t = last_t - 0.5;                                 // back by 0.5 s
+    out << std::to_string(t);
+    for (std::size_t i = 1; i < f.size(); ++i)
+      out << ',' << f[i];
+    out << '\n';
+    last_t = t;
+    ++row;
+  }
+  return out.str();
+}
+
+TEST(DaemonFaults, NonFiniteAbsurdSamplesAndBadTimesNeverReachAPublishedOrientation) {
+  TempDir dir;
+  const std::string log = dir.write("faulty.csv", faulty_log(2000));
+  const std::string sock = dir.file("q.sock");
+  ChildProcess d(
+      quatd_args(sock, "replay:" + log + "?speed=0&time=log",
+                 {"--wait-clients", "5", "--queue-records", "0", "--queue-bytes", "200000000"}),
+      child_env(), dir.file("quatd.log"));
+  std::vector<Connection> json_clients;
+  for (const char* format : {"quaternion", "matrix", "euler", "raw"})
+    json_clients.push_back(
+        watch(sock, std::string(R"({"cmd":"watch","format":")") + format + "\"}"));
+  Connection binary = watch(sock, R"({"cmd":"watch","encoding":"binary"})");
+
+  const char* fields[] = {"q", "R", "euler"};
+  for (int c = 0; c < 3; ++c) {
+    std::size_t n = 0;
+    std::size_t rejected = 0;
+    for (Message m = json_clients[c].read_line(kTimeoutMs); m.kind == Message::Kind::kLine;
+         m = json_clients[c].read_line(kTimeoutMs), ++n) {
+      const json j = json::parse(m.data);
+      ASSERT_TRUE(all_finite_numbers(j[fields[c]])) << "record " << n << ": " << m.data;
+      for (const auto& flag : j["flags"])
+        rejected += flag == "rejected";
+    }
+    EXPECT_EQ(n, 2000u) << fields[c];
+    // Per 500 rows: 4 non-finite rows, 5 repeated times and 1 going back.
+    EXPECT_GE(rejected, 4u * 10u) << fields[c];
+  }
+  std::size_t raw = 0;
+  for (Message m = json_clients[3].read_line(kTimeoutMs); m.kind == Message::Kind::kLine;
+       m = json_clients[3].read_line(kTimeoutMs))
+    raw += json::parse(m.data)["class"] == "SAMPLE";
+  EXPECT_EQ(raw, 2000u);  // raw samples are published as delivered (non-finite as null)
+  std::size_t frames = 0;
+  for (Message m = binary.read(kTimeoutMs); m.kind == Message::Kind::kFrame;
+       m = binary.read(kTimeoutMs), ++frames) {
+    const auto f =
+        client::decode_frame({reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size()});
+    ASSERT_TRUE(f);
+    for (std::size_t i = 0; i < f->count; ++i)
+      ASSERT_TRUE(std::isfinite(f->values[i])) << "frame " << frames;
+  }
+  EXPECT_EQ(frames, 2000u);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+TEST(DaemonFaults, StatusCountsRejectedSamplesAndReinitialisationsOfAFaultyLoop) {
+  TempDir dir;
+  const std::string log = dir.write("faulty.csv", faulty_log(1000));
+  const std::string sock = dir.file("q.sock");
+  ChildProcess d(
+      quatd_args(sock, "replay:" + log + "?speed=0&loop=1&time=log", {"--wait-clients", "1"}),
+      child_env(), dir.file("quatd.log"));
+  Connection c = watch(sock, R"({"cmd":"watch","encoding":"binary"})");
+  for (int i = 0; i < 5000; ++i) {
+    const Message m = c.read(kTimeoutMs);
+    ASSERT_EQ(m.kind, Message::Kind::kFrame);
+    const auto f =
+        client::decode_frame({reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size()});
+    ASSERT_TRUE(f);
+    for (std::size_t k = 0; k < f->count; ++k)
+      ASSERT_TRUE(std::isfinite(f->values[k])) << "frame " << i;
+  }
+  const json s = status(c);
+  EXPECT_GT(s["filter"]["rejected_samples"].get<long>(), 0) << s.dump();
+  EXPECT_GT(s["filter"]["reinitialisations"].get<long>(), 0) << s.dump();
+  EXPECT_TRUE(d.running());
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+// One hostile client of the kind `i % 5` selects; it stays connected until the round ends.
+Connection hostile(const std::string& sock, int i, std::mt19937& rng) {
+  Connection c = Connection::connect_unix(sock);
+  switch (i % 5) {
+    case 0:  // watches and never reads
+      c.send_line(R"({"cmd":"watch","encoding":"binary","format":"matrix"})");
+      break;
+    case 1:  // watches, reads a little, then leaves with records in flight
+      c.send_line(R"({"cmd":"watch"})");
+      break;
+    case 2: {  // a flood of commands it never reads the answers to
+      std::string flood;
+      for (int k = 0; k < 300; ++k)
+        flood += k % 2 ? R"({"cmd":"status"})"
+                         "\n"
+                       : R"({"cmd":"poll"})"
+                         "\n";
+      c.send_raw(flood);
+      break;
+    }
+    case 3:  // an over-long line (the daemon closes this connection only)
+      c.send_raw(std::string(6000, 'x'));
+      break;
+    default: {  // binary garbage, NULs and newlines included
+      std::string junk(2048, '\0');
+      for (auto& ch : junk)
+        ch = static_cast<char>(rng() & 0xFF);
+      c.send_raw(junk);
+    }
+  }
+  return c;
+}
+
+TEST(DaemonFaults, HundredsOfHostileClientsLeaveTheStreamTheCountsAndTheMemoryIntact) {
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  ChildProcess d(
+      quatd_args(sock, "replay:" + kLog + "?speed=1&loop=1",
+                 {"--max-clients", "400", "--queue-records", "64", "--drain-timeout", "1"}),
+      child_env(), dir.file("quatd.log"));
+  Connection good = watch(sock, R"({"cmd":"watch","format":"euler"})");
+  std::mt19937 rng(7);
+  long rss_after_first = 0;
+  constexpr int kRounds = 4;
+  constexpr int kClients = 300;
+  std::vector<Connection> last;
+  for (int round = 0; round < kRounds; ++round) {
+    std::vector<Connection> crowd;
+    for (int i = 0; i < kClients; ++i)
+      crowd.push_back(hostile(sock, i, rng));
+    for (int i = 1; i < kClients; i += 5)
+      (void)crowd[i].read(kTimeoutMs);  // the greeting or a first record, then gone
+    for (int k = 0; k < 50; ++k)
+      ASSERT_EQ(read_json(good)["class"], "ORIENTATION") << "round " << round;
+    const json s = status(good);
+    EXPECT_EQ(s["state"], "streaming");
+    EXPECT_LE(s["clients"].get<int>(), kClients + 1);
+    if (round == kRounds - 1) {
+      last = std::move(crowd);
+      break;
+    }
+    crowd.clear();
+    // The daemon forgets closed clients: only `good` remains (bounded wait).
+    int clients = -1;
+    for (int tries = 0; tries < 200 && clients != 1; ++tries) {
+      clients = status(good)["clients"].get<int>();
+      if (clients != 1) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    EXPECT_EQ(clients, 1) << "round " << round;
+    if (round == 0) rss_after_first = rss_kib(d.pid());
+  }
+  const long rss_end = rss_kib(d.pid());
+  ASSERT_GT(rss_after_first, 0);
+  // Three more rounds of 300 clients: a leak of even 100 KiB per client would show.
+  EXPECT_LT(rss_end - rss_after_first, 64 * 1024)
+      << "VmRSS " << rss_after_first << " KiB → " << rss_end << " KiB";
+
+  // SIGTERM with 300 hostile clients still connected: every connection ends, cleanly.
+  d.signal(SIGTERM);
+  Message m;
+  do {
+    m = good.read(kTimeoutMs);
+  } while (m.kind == Message::Kind::kLine || m.kind == Message::Kind::kFrame);
+  EXPECT_EQ(m.kind, Message::Kind::kClosed);
+  std::size_t closed = 0;
+  for (auto& c : last) {
+    Message x;
+    int guard = 0;
+    do {
+      x = c.read(kTimeoutMs);
+    } while ((x.kind == Message::Kind::kLine || x.kind == Message::Kind::kFrame) &&
+             ++guard < 100000);
+    closed += x.kind == Message::Kind::kClosed;
+  }
+  EXPECT_EQ(closed, last.size());
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+// An IMUF device on a pty that the test writes, replaced by a fresh pty at the same path.
+class FakeSerialDevice {
+ public:
+  explicit FakeSerialDevice(std::string link) : link_(std::move(link)) { plug(); }
+  void plug() {
+    pty_ = std::make_unique<testing::PtyPair>();
+    pty_->close_slave();  // the daemon opens the slave by its path
+    const std::string tmp = link_ + ".new";
+    std::filesystem::remove(tmp);
+    std::filesystem::create_symlink(pty_->slave_path(), tmp);
+    std::filesystem::rename(tmp, link_);
+    encoder_ = drivers::protocols::imuf::make_encoder({});
+    bytes_.clear();
+  }
+  void unplug() { pty_->close_master(); }
+  /// Writes `n` samples at 200 Hz device time.
+  bool send(int n) {
+    std::vector<std::uint8_t> b;
+    for (int i = 0; i < n; ++i) {
+      drivers::protocols::DeviceSample s;
+      t_us_ += 5000;
+      s.t_dev_ns = t_us_ * 1000;
+      s.gyro = {0.01, -0.02, 0.03};
+      s.accel = {0.1, 0.2, 9.8};
+      encoder_->encode(s, b);
+    }
+    return pty_->write_all(b);
+  }
+  /// Half of a frame: the device vanishes in the middle of it.
+  bool send_half_frame() {
+    std::vector<std::uint8_t> b;
+    drivers::protocols::DeviceSample s;
+    s.t_dev_ns = (t_us_ + 5000) * 1000;
+    encoder_->encode(s, b);
+    b.resize(b.size() / 2);
+    return pty_->write_all(b);
+  }
+  bool send_raw(const std::vector<std::uint8_t>& b) { return pty_->write_all(b); }
+
+ private:
+  std::string link_;
+  std::unique_ptr<testing::PtyPair> pty_;
+  std::unique_ptr<drivers::protocols::Encoder> encoder_;
+  std::vector<std::uint8_t> bytes_;
+  std::int64_t t_us_ = 1'000'000;
+};
+
+/// Feeds `n` samples in small bursts, reading the client's records between them; returns how
+/// many records the client received.
+std::size_t feed_and_read(FakeSerialDevice& dev, Connection& c, int n) {
+  std::size_t got = 0;
+  for (int i = 0; i < n; i += 20) {
+    EXPECT_TRUE(dev.send(20));
+    for (Message m = c.read_line(20); m.kind == Message::Kind::kLine; m = c.read_line(20))
+      got += json::parse(m.data)["class"] == "ORIENTATION";
+  }
+  for (Message m = c.read_line(200); m.kind == Message::Kind::kLine; m = c.read_line(200))
+    got += json::parse(m.data)["class"] == "ORIENTATION";
+  return got;
+}
+
+/// Asks for status until `pred` holds (bounded); returns the last status.
+template <class Pred>
+json status_until(Connection& c, Pred pred) {
+  json s;
+  for (int tries = 0; tries < 300; ++tries) {
+    s = status(c);
+    if (pred(s)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return s;
+}
+
+TEST(DaemonFaults, SerialDeviceThatVanishesMidFrameStallsAndSendsGarbageIsSurvived) {
+  TempDir dir;
+  const std::string link = dir.file("imu");
+  FakeSerialDevice dev(link);
+  const std::string sock = dir.file("q.sock");
+  ChildProcess d(
+      quatd_args(sock, "serial:" + link + "?protocol=imuf&reconnect_min_s=0.05&reconnect_max_s=0.2",
+                 {"--queue-records", "0", "--queue-bytes", "100000000"}),
+      child_env(), dir.file("quatd.log"));
+  Connection c = watch(sock, R"({"cmd":"watch"})");
+  long rss_first = 0;
+  constexpr int kCycles = 6;
+  for (int cycle = 0; cycle < kCycles; ++cycle) {
+    EXPECT_GT(feed_and_read(dev, c, 400), 300u) << "cycle " << cycle << "\n" << d.log();
+
+    // Garbage and a corrupted frame: counted, the stream goes on.
+    std::mt19937 rng(static_cast<unsigned>(cycle));
+    std::vector<std::uint8_t> junk(300);
+    for (auto& b : junk)
+      b = static_cast<std::uint8_t>(rng());
+    ASSERT_TRUE(dev.send_raw(junk));
+    EXPECT_GT(feed_and_read(dev, c, 100), 60u) << "cycle " << cycle;
+    EXPECT_GT(status(c)["bad_frames"].get<long>(), 0);
+
+    // The device stops sending: stale, then it resumes.
+    const json quiet = status_until(c, [](const json& s) { return s["stale"] == true; });
+    EXPECT_EQ(quiet["stale"], true) << quiet.dump();
+    EXPECT_GT(feed_and_read(dev, c, 100), 60u) << "cycle " << cycle;
+
+    // Unplugged in the middle of a frame, then plugged back in at the same path.
+    const long reconnects = status(c)["source"]["counters"].value("reconnects", 0L);
+    ASSERT_TRUE(dev.send_half_frame());
+    dev.unplug();
+    const json gone =
+        status_until(c, [](const json& s) { return s["source"]["state"] == "reconnecting"; });
+    EXPECT_EQ(gone["source"]["state"], "reconnecting") << gone.dump();
+    EXPECT_GT(gone["source"]["counters"].value("reconnects", 0L), reconnects) << gone.dump();
+    dev.plug();
+    const json back =
+        status_until(c, [](const json& s) { return s["source"]["state"] != "reconnecting"; });
+    EXPECT_NE(back["source"]["state"], "reconnecting") << back.dump();
+    if (cycle == 0) rss_first = rss_kib(d.pid());
+  }
+  EXPECT_GT(feed_and_read(dev, c, 200), 150u);
+  EXPECT_TRUE(d.running());
+  const long rss_end = rss_kib(d.pid());
+  EXPECT_LT(rss_end - rss_first, 32 * 1024)
+      << "VmRSS " << rss_first << " KiB → " << rss_end << " KiB";
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+TEST(DaemonSecurity, AListenAddressOfOnlyAPortBindsLoopback) {
+  EXPECT_EQ(parse_host_port("2947", "socket.listen").host, "127.0.0.1");
+  EXPECT_EQ(parse_host_port("2947", "socket.listen").port, 2947);
+  EXPECT_EQ(parse_host_port(":2948", "socket.listen").host, "127.0.0.1");
+  EXPECT_EQ(parse_host_port(":2948", "socket.listen").port, 2948);
+  EXPECT_EQ(parse_host_port("0.0.0.0:2949", "socket.listen").host, "0.0.0.0");
+  EXPECT_THROW(parse_host_port("", "socket.listen"), ConfigError);
+  EXPECT_THROW(parse_host_port(":", "socket.listen"), ConfigError);
+  EXPECT_THROW(parse_host_port("99999", "socket.listen"), ConfigError);
+}
+
+TEST(DaemonSecurity, SocketIsGroupReadableOnlyAndOwnedByTheConfiguredGroup) {
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  // As root any group can be given (a different one proves the chown); otherwise our own.
+  const group* g = ::geteuid() == 0 ? ::getgrnam("nogroup") : ::getgrgid(::getegid());
+  if (g == nullptr) g = ::getgrgid(::getegid());
+  ASSERT_NE(g, nullptr);
+  const std::string group_name = g->gr_name;
+  const gid_t gid = g->gr_gid;
+  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?loop=1", {"--socket-group", group_name}),
+                 child_env(), dir.file("quatd.log"));
+  Connection c = connect_when_ready(sock);
+  struct stat st {};
+  ASSERT_EQ(::stat(sock.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 07777, 0660u);  // the default mode
+  EXPECT_EQ(st.st_gid, gid);
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+TEST(DaemonSecurity, RefusesToRunAsRootUnlessAllowed) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root (CI runs the suite as root)";
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  const auto r = testing::run_process(
+      {QUATD_PATH, "--source", "replay:" + kLog, "--socket", sock, "--log-target", "stderr"}, 20);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("refusing to run as root"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(sock));
+}
+
+}  // namespace
+}  // namespace quatd::daemon
