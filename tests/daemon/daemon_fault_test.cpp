@@ -5,6 +5,7 @@
 // SIGTERM while they are connected; the TCP listener's loopback default; refusing root. The
 // daemon must keep running and serving, say what happened in `status`, keep its memory flat
 // (VmRSS, generous bound: no timing) and close every client cleanly. Every wait is bounded.
+#include <fcntl.h>
 #include <grp.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -13,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
@@ -106,7 +108,8 @@ bool all_finite_numbers(const json& a) {
 }
 
 // The first `rows` rows of the bundled excerpt with faults written into them: the returned
-// text is a valid log (the reader accepts nan/inf values; `t` stays finite).
+// text is a valid log (the reader accepts nan/inf values and repeated times; a time going back
+// is a format error that ends a replay, so that fault comes through the serial test instead).
 std::string faulty_log(int rows) {
   std::ifstream in(kLog);
   std::ostringstream out;
@@ -135,7 +138,6 @@ std::string faulty_log(int rows) {
     if (k == 151) f[4] = f[5] = f[6] = "-156.9";                    // saturated ±16 g
     if (k == 160) f[1] = f[2] = f[3] = f[4] = f[5] = f[6] = "nan";  // everything NaN
     if (k >= 200 && k < 205) t = last_t;                            // repeated times
-    if (k == 250) t = last_t - 0.5;                                 // back by 0.5 s
     out << std::to_string(t);
     for (std::size_t i = 1; i < f.size(); ++i)
       out << ',' << f[i];
@@ -150,46 +152,51 @@ TEST(DaemonFaults, NonFiniteAbsurdSamplesAndBadTimesNeverReachAPublishedOrientat
   TempDir dir;
   const std::string log = dir.write("faulty.csv", faulty_log(2000));
   const std::string sock = dir.file("q.sock");
-  ChildProcess d(
-      quatd_args(sock, "replay:" + log + "?speed=0&time=log",
-                 {"--wait-clients", "5", "--queue-records", "0", "--queue-bytes", "200000000"}),
-      child_env(), dir.file("quatd.log"));
+  ChildProcess d(quatd_args(sock, "replay:" + log + "?speed=0&time=log",
+                            {"--wait-clients", "5", "--queue-records", "0", "--queue-bytes",
+                             "200000000", "--drain-timeout", "30"}),
+                 child_env(), dir.file("quatd.log"));
   std::vector<Connection> json_clients;
   for (const char* format : {"quaternion", "matrix", "euler", "raw"})
     json_clients.push_back(
         watch(sock, std::string(R"({"cmd":"watch","format":")") + format + "\"}"));
   Connection binary = watch(sock, R"({"cmd":"watch","encoding":"binary"})");
 
+  // Each client reads exactly the 2000 records first: the daemon drains every queue before it
+  // closes any connection, so reading one to its end first would wait for the others.
+  constexpr std::size_t kRows = 2000;
   const char* fields[] = {"q", "R", "euler"};
   for (int c = 0; c < 3; ++c) {
-    std::size_t n = 0;
     std::size_t rejected = 0;
-    for (Message m = json_clients[c].read_line(kTimeoutMs); m.kind == Message::Kind::kLine;
-         m = json_clients[c].read_line(kTimeoutMs), ++n) {
+    for (std::size_t n = 0; n < kRows; ++n) {
+      const Message m = json_clients[c].read_line(kTimeoutMs);
+      ASSERT_EQ(m.kind, Message::Kind::kLine) << fields[c] << " record " << n;
       const json j = json::parse(m.data);
       ASSERT_TRUE(all_finite_numbers(j[fields[c]])) << "record " << n << ": " << m.data;
       for (const auto& flag : j["flags"])
         rejected += flag == "rejected";
     }
-    EXPECT_EQ(n, 2000u) << fields[c];
-    // Per 500 rows: 4 non-finite rows, 5 repeated times and 1 going back.
-    EXPECT_GE(rejected, 4u * 10u) << fields[c];
+    // Per 500 rows: 4 non-finite rows and 5 repeated times.
+    EXPECT_GE(rejected, 4u * 9u) << fields[c];
   }
-  std::size_t raw = 0;
-  for (Message m = json_clients[3].read_line(kTimeoutMs); m.kind == Message::Kind::kLine;
-       m = json_clients[3].read_line(kTimeoutMs))
-    raw += json::parse(m.data)["class"] == "SAMPLE";
-  EXPECT_EQ(raw, 2000u);  // raw samples are published as delivered (non-finite as null)
-  std::size_t frames = 0;
-  for (Message m = binary.read(kTimeoutMs); m.kind == Message::Kind::kFrame;
-       m = binary.read(kTimeoutMs), ++frames) {
+  for (std::size_t n = 0; n < kRows; ++n) {
+    const Message m = json_clients[3].read_line(kTimeoutMs);
+    ASSERT_EQ(m.kind, Message::Kind::kLine) << "raw record " << n;
+    // Raw samples are published as delivered (non-finite values as null).
+    ASSERT_EQ(json::parse(m.data)["class"], "SAMPLE");
+  }
+  for (std::size_t n = 0; n < kRows; ++n) {
+    const Message m = binary.read(kTimeoutMs);
+    ASSERT_EQ(m.kind, Message::Kind::kFrame) << "frame " << n;
     const auto f =
         client::decode_frame({reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size()});
     ASSERT_TRUE(f);
     for (std::size_t i = 0; i < f->count; ++i)
-      ASSERT_TRUE(std::isfinite(f->values[i])) << "frame " << frames;
+      ASSERT_TRUE(std::isfinite(f->values[i])) << "frame " << n;
   }
-  EXPECT_EQ(frames, 2000u);
+  // Nothing more, and every connection is closed once all are drained.
+  for (auto* c : {&json_clients[0], &json_clients[1], &json_clients[2], &json_clients[3], &binary})
+    EXPECT_EQ(c->read(kTimeoutMs).kind, Message::Kind::kClosed);
   EXPECT_EQ(d.wait(20), 0) << d.log();
 }
 
@@ -323,6 +330,9 @@ class FakeSerialDevice {
   void plug() {
     pty_ = std::make_unique<testing::PtyPair>();
     pty_->close_slave();  // the daemon opens the slave by its path
+    // A daemon forked later must not inherit the master: its copy would keep the pty alive
+    // and the unplug would go unnoticed.
+    ::fcntl(pty_->master(), F_SETFD, FD_CLOEXEC);
     const std::string tmp = link_ + ".new";
     std::filesystem::remove(tmp);
     std::filesystem::create_symlink(pty_->slave_path(), tmp);
@@ -344,6 +354,30 @@ class FakeSerialDevice {
     }
     return pty_->write_all(b);
   }
+  /// Samples IMUF can carry but no sensor should send: NaN, infinities, absurd magnitudes; then
+  /// a device clock that goes back 2 s (a device restart) and one that jumps 20 s ahead.
+  bool send_bad_values_and_times() {
+    const double nan = std::nan("");
+    const double inf = std::numeric_limits<double>::infinity();
+    const fusion::Vec3 bad[][2] = {{{nan, 0, 0}, {0, 0, 9.8}},
+                                   {{0, 0, 0}, {inf, 0, 9.8}},
+                                   {{-inf, nan, 0}, {0, 0, -inf}},
+                                   {{1e30, -1e30, 1e30}, {3e38, 0, 9.8}},
+                                   {{34.9, 34.9, -34.9}, {156.9, -156.9, 156.9}}};
+    std::vector<std::uint8_t> b;
+    for (const auto& v : bad) {
+      drivers::protocols::DeviceSample s;
+      t_us_ += 5000;
+      s.t_dev_ns = t_us_ * 1000;
+      s.gyro = v[0];
+      s.accel = v[1];
+      encoder_->encode(s, b);
+    }
+    t_us_ -= 2'000'000;
+    if (!pty_->write_all(b) || !send(20)) return false;
+    t_us_ += 20'000'000;
+    return send(20);
+  }
   /// Half of a frame: the device vanishes in the middle of it.
   bool send_half_frame() {
     std::vector<std::uint8_t> b;
@@ -363,18 +397,28 @@ class FakeSerialDevice {
   std::int64_t t_us_ = 1'000'000;
 };
 
+/// Reads the records already sent (waiting `wait_ms` for each); every orientation must be
+/// finite.
+std::size_t read_records(Connection& c, int wait_ms) {
+  std::size_t got = 0;
+  for (Message m = c.read_line(wait_ms); m.kind == Message::Kind::kLine; m = c.read_line(wait_ms)) {
+    const json j = json::parse(m.data);
+    if (j["class"] != "ORIENTATION") continue;
+    EXPECT_TRUE(all_finite_numbers(j["q"])) << m.data;
+    ++got;
+  }
+  return got;
+}
+
 /// Feeds `n` samples in small bursts, reading the client's records between them; returns how
 /// many records the client received.
 std::size_t feed_and_read(FakeSerialDevice& dev, Connection& c, int n) {
   std::size_t got = 0;
   for (int i = 0; i < n; i += 20) {
     EXPECT_TRUE(dev.send(20));
-    for (Message m = c.read_line(20); m.kind == Message::Kind::kLine; m = c.read_line(20))
-      got += json::parse(m.data)["class"] == "ORIENTATION";
+    got += read_records(c, 20);
   }
-  for (Message m = c.read_line(200); m.kind == Message::Kind::kLine; m = c.read_line(200))
-    got += json::parse(m.data)["class"] == "ORIENTATION";
-  return got;
+  return got + read_records(c, 200);
 }
 
 /// Asks for status until `pred` holds (bounded); returns the last status.
@@ -412,6 +456,12 @@ TEST(DaemonFaults, SerialDeviceThatVanishesMidFrameStallsAndSendsGarbageIsSurviv
     ASSERT_TRUE(dev.send_raw(junk));
     EXPECT_GT(feed_and_read(dev, c, 100), 60u) << "cycle " << cycle;
     EXPECT_GT(status(c)["bad_frames"].get<long>(), 0);
+
+    // Non-finite and absurd values, the device clock going back and jumping ahead.
+    ASSERT_TRUE(dev.send_bad_values_and_times());
+    EXPECT_GT(feed_and_read(dev, c, 100), 60u) << "cycle " << cycle;
+    const json after = status(c);
+    EXPECT_GT(after["filter"]["rejected_samples"].get<long>(), 0) << after.dump();
 
     // The device stops sending: stale, then it resumes.
     const json quiet = status_until(c, [](const json& s) { return s["stale"] == true; });
