@@ -30,12 +30,12 @@ inline bool same(double a, double b) {
 inline bool same(const fusion::Vec3& a, const fusion::Vec3& b) {
   return same(a.x, b.x) && same(a.y, b.y) && same(a.z, b.z);
 }
+inline bool same(const fusion::Quaternion& a, const fusion::Quaternion& b) {
+  return same(a.w, b.w) && same(a.x, b.x) && same(a.y, b.y) && same(a.z, b.z);
+}
 template <class T>
 bool same(const std::optional<T>& a, const std::optional<T>& b) {
   return a.has_value() == b.has_value() && (!a || same(*a, *b));
-}
-inline bool same(const fusion::Quaternion& a, const fusion::Quaternion& b) {
-  return same(a.w, b.w) && same(a.x, b.x) && same(a.y, b.y) && same(a.z, b.z);
 }
 inline bool same(const drivers::protocols::DeviceSample& a,
                  const drivers::protocols::DeviceSample& b) {

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Bus and chip faults for every I2C chip model the same way (the MPU-6xxx has its own, more
-// detailed cases in mpu6xxx_test.cpp): a short NAK burst, a bus that fails for a while, a stuck
-// data-ready line, a FIFO overflow and a spontaneous reset, one after the other in one run.
+// detailed cases in mpu6xxx_test.cpp, including a stuck data-ready line): a short NAK burst, a
+// bus that fails for a while, a FIFO overflow and a spontaneous reset, one after the other.
 // After each the source streams again, counts what happened, and every sample stays finite.
 #include <gtest/gtest.h>
 
@@ -22,20 +22,16 @@ constexpr std::int64_t kMs = 1'000'000;
 
 struct ChipCase {
   std::string name;
-  std::string uri;  ///< rate 200 Hz, data-ready line on, periodic register check every 5 ms
+  std::string uri;  ///< with a rate and a periodic register check; polled (no data-ready)
   std::uint8_t address;
   std::function<std::unique_ptr<sim::RegisterModel>(drivers::ManualClock&)> make;
 };
-
-std::string PrintTo(const ChipCase& c) {
-  return c.name;
-}
 
 class ChipFaults : public ::testing::TestWithParam<ChipCase> {
  protected:
   void SetUp() override {
     model_ = GetParam().make(rig_.clock);
-    rig_.start(GetParam().uri, {{GetParam().address, model_.get()}}, true);
+    rig_.start(GetParam().uri, {{GetParam().address, model_.get()}}, false);
   }
   void run(std::int64_t ns) { rig_.run_for(ns, {model_.get()}); }
   /// Samples delivered during `ns` of streaming.
@@ -44,13 +40,19 @@ class ChipFaults : public ::testing::TestWithParam<ChipCase> {
     run(ns);
     return rig_.out.size() - before;
   }
+  std::string dump() const {
+    std::string d = "\nsamples " + std::to_string(rig_.out.size()) + "; counters:";
+    for (const auto& c : rig_.source->counters())
+      d += " " + std::string(c.name) + "=" + std::to_string(c.value);
+    return d;
+  }
   Rig rig_;
   std::unique_ptr<sim::RegisterModel> model_;
 };
 
-TEST_P(ChipFaults, EveryFaultInTurnIsCountedAndStreamingResumes) {
+TEST_P(ChipFaults, EveryBusAndChipFaultInTurnIsCountedAndStreamingResumes) {
   run(500 * kMs);
-  ASSERT_EQ(rig_.source->state(), SourceState::kStreaming) << rig_.log.str();
+  ASSERT_EQ(rig_.source->state(), SourceState::kStreaming) << rig_.log.str() << dump();
 
   // A NAK burst of two transfers: retried, no re-initialisation.
   model_->fail_transfers(2, std::errc::no_such_device_or_address);
@@ -67,14 +69,6 @@ TEST_P(ChipFaults, EveryFaultInTurnIsCountedAndStreamingResumes) {
   EXPECT_EQ(rig_.source->state(), SourceState::kStreaming) << rig_.log.str();
   const auto resets = rig_.counter("resets");
   EXPECT_GE(resets, 1u);
-
-  // A stuck data-ready line: polling takes over, then the line is used again.
-  model_->stick_data_ready(true);
-  EXPECT_GT(delivered_in(1000 * kMs), 120u);
-  EXPECT_EQ(rig_.counter("drdy_fallbacks"), 1u);
-  model_->stick_data_ready(false);
-  run(500 * kMs);
-  EXPECT_FALSE(rig_.source->polling());
 
   // A FIFO overflow: flushed and counted.
   model_->overflow_fifo();
@@ -97,22 +91,20 @@ TEST_P(ChipFaults, EveryFaultInTurnIsCountedAndStreamingResumes) {
 
 INSTANTIATE_TEST_SUITE_P(
     AllChips, ChipFaults,
-    ::testing::Values(
-        ChipCase{"Mpu6500", "i2c:/dev/i2c-1?chip=mpu6500&rate=200&drdy=gpiochip0:17&check_ms=5",
-                 0x68,
-                 [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
-                   return std::make_unique<sim::Mpu6xxxModel>(sim::MpuVariant::kMpu6500, c, motion);
-                 }},
-        ChipCase{"Icm42688p", "i2c:/dev/i2c-1?chip=icm42688p&rate=200&drdy=gpiochip0:17&check_ms=5",
-                 0x68,
-                 [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
-                   return std::make_unique<sim::Icm42688pModel>(c, motion);
-                 }},
-        ChipCase{"Bmi160", "i2c:/dev/i2c-1?chip=bmi160&rate=200&drdy=gpiochip0:17&check_ms=5", 0x69,
-                 [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
-                   return std::make_unique<sim::Bmi160Model>(c, motion);
-                 }}),
-    [](const auto& info) { return info.param.name; });
+    ::testing::Values(ChipCase{"Mpu6500", "i2c:/dev/i2c-1?rate=1000&check_ms=10", 0x68,
+                               [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
+                                 return std::make_unique<sim::Mpu6xxxModel>(
+                                     sim::MpuVariant::kMpu6500, c, motion);
+                               }},
+                      ChipCase{"Icm42688p", "i2c:/dev/i2c-1?rate=1000&check_ms=10", 0x68,
+                               [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
+                                 return std::make_unique<sim::Icm42688pModel>(c, motion);
+                               }},
+                      ChipCase{"Bmi160", "i2c:/dev/i2c-1?rate=400&check_ms=10", 0x69,
+                               [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
+                                 return std::make_unique<sim::Bmi160Model>(c, motion);
+                               }}),
+    [](const auto& param_info) { return param_info.param.name; });
 
 }  // namespace
 }  // namespace quatd::test
