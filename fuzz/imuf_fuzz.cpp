@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// Fuzzes the IMUF parser two ways. Any bytes: the same samples and counters in any chunking.
-// Then an encode→parse round trip: the input also describes samples (float fields, a time step),
-// which the encoder writes and a fresh parser must return exactly (at float resolution, NaN staying
-// NaN).
+// Fuzzes the IMUF parser three ways. Any bytes: the same samples and counters in any chunking.
+// An encode→parse round trip: the input also describes samples (float fields, a time step), which
+// the encoder writes and a fresh parser must return exactly (at float resolution, NaN staying
+// NaN). And the input cut into frames with a valid CRC, so the payload decoders are reached.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -67,6 +67,36 @@ void round_trip(std::span<const std::uint8_t> data) {
     fuzz::require(fuzz::same(in[i], out[i]), "IMUF round trip changed a sample");
 }
 
+// Frames with a valid CRC built from the input (header fields, then the payload), so that the
+// payload decoders are reached by every input rather than only by the rare one with a right CRC.
+void valid_crc_frames(std::span<const std::uint8_t> data) {
+  using namespace quatd;
+  namespace imuf = drivers::protocols::imuf;
+  Fields f(data);
+  std::vector<std::uint8_t> bytes;
+  std::size_t pos = 0;
+  while (pos + 14 <= data.size()) {
+    imuf::FrameHeader h;
+    h.version = (f.next<std::uint8_t>() & 0x80) ? 2 : imuf::kVersion;
+    h.type = f.next<std::uint8_t>();
+    h.flags = f.next<std::uint8_t>();
+    h.seq = f.next<std::uint16_t>();
+    h.t_dev_us = f.next<std::uint64_t>();
+    const std::size_t len = std::min<std::size_t>(f.next<std::uint8_t>(), data.size() - pos - 14);
+    std::vector<std::uint8_t> payload;
+    for (std::size_t i = 0; i < len; ++i)
+      payload.push_back(f.next<std::uint8_t>());
+    pos += 14 + len;
+    const auto frame = imuf::encode_frame(h, payload);
+    bytes.insert(bytes.end(), frame.begin(), frame.end());
+  }
+  auto parser = imuf::make_parser({});
+  std::vector<DeviceSample> out;
+  parser->feed(bytes, out);
+  fuzz::require(parser->counters().size() == imuf::make_parser({})->counters().size(),
+                "IMUF counters changed shape");
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -74,5 +104,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const auto make = [] { return drivers::protocols::imuf::make_parser({}); };
   fuzz::parse_two_ways(make, std::span(data, size));
   round_trip(std::span(data, size));
+  valid_crc_frames(std::span(data, size));
   return 0;
 }

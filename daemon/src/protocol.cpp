@@ -153,6 +153,10 @@ tl::expected<Command, std::string> parse_command(std::string_view line) {
     j = json::parse(line);
   } catch (const json::parse_error& e) {
     return Unexpected(fmt::format("not a JSON object: parse error at byte {}", e.byte));
+  } catch (const json::exception&) {
+    // Valid syntax the parser still refuses (a number beyond a double, 1e309): a client's line
+    // must never escape as an exception, which would stop the daemon.
+    return Unexpected("not a JSON object: a number is out of range");
   }
   if (!j.is_object()) return Unexpected("not a JSON object");
   if (!j.contains("cmd")) return Unexpected("missing 'cmd'");

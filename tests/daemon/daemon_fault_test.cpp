@@ -28,6 +28,7 @@
 #include "quatd/client/binary_frame.hpp"
 #include "quatd/client/connection.hpp"
 #include "quatd/daemon/config.hpp"
+#include "quatd/daemon/protocol.hpp"
 #include "quatd/drivers/protocols/imuf.hpp"
 #include "run_process.hpp"
 
@@ -487,6 +488,31 @@ TEST(DaemonFaults, SerialDeviceThatVanishesMidFrameStallsAndSendsGarbageIsSurviv
   const long rss_end = rss_kib(d.pid());
   EXPECT_LT(rss_end - rss_first, 32 * 1024)
       << "VmRSS " << rss_first << " KiB → " << rss_end << " KiB";
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+// Found by fuzz/command_fuzz.cpp (input in fuzz/corpus/command/rate_overflow.txt): a number
+// beyond a double made the JSON parser throw out of parse_command and stopped the daemon.
+TEST(FuzzRegression, ANumberBeyondADoubleIsAnErrorReplyAndTheDaemonGoesOn) {
+  const auto cmd = parse_command(R"({"cmd":"watch","rate":1e309})");
+  ASSERT_FALSE(cmd);
+  EXPECT_NE(cmd.error().find("out of range"), std::string::npos) << cmd.error();
+  EXPECT_FALSE(parse_command(R"({"cmd":"set_heading","deg":-1e400})"));
+
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?loop=1"), child_env(),
+                 dir.file("quatd.log"));
+  Connection c = connect_when_ready(sock);
+  ASSERT_EQ(read_json(c)["class"], "VERSION");
+  c.send_line(R"({"cmd":"watch","rate":1e309})");
+  const json reply = read_json(c);
+  EXPECT_EQ(reply["class"], "ERROR") << reply.dump();
+  c.send_line(R"({"cmd":"watch"})");
+  EXPECT_EQ(read_json(c)["class"], "WATCH");
+  EXPECT_EQ(read_json(c)["class"], "ORIENTATION");
+  EXPECT_TRUE(d.running());
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait(20), 0) << d.log();
 }
