@@ -16,6 +16,7 @@
 
 #include "daemon_harness.hpp"
 #include "daemon_process.hpp"
+#include "e2e_client.hpp"
 #include "quatd/client/binary_frame.hpp"
 #include "quatd/daemon/frames.hpp"
 #include "quatd/recording/imu_columns.hpp"
@@ -29,46 +30,14 @@ using client::Connection;
 using client::Message;
 using nlohmann::json;
 using testing::ChildProcess;
+using testing::connect_when_ready;
+using testing::quatd_args;
+using testing::read_json;
 using testing::TempDir;
+using testing::watch;
 
 constexpr int kTimeoutMs = 10000;
 const std::string kLog = QUATD_SOURCE_DIR "/data/broad_21_fast_combined_30-60s.csv";
-
-std::vector<std::string> quatd_args(const std::string& socket, const std::string& source,
-                                    std::vector<std::string> extra = {}) {
-  std::vector<std::string> a = {QUATD_PATH, "--source",     source,  "--socket",
-                                socket,     "--log-target", "stderr"};
-  if (::geteuid() == 0) a.push_back("--allow-root");  // CI containers often run as root
-  a.insert(a.end(), extra.begin(), extra.end());
-  return a;
-}
-
-/// Connects as soon as the daemon accepts (bounded).
-Connection connect_when_ready(const std::string& path) {
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  for (;;) {
-    try {
-      return Connection::connect_unix(path);
-    } catch (const std::exception&) {
-      if (std::chrono::steady_clock::now() > until) throw;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-  }
-}
-
-json read_json(Connection& c) {
-  const Message m = c.read_line(kTimeoutMs);
-  if (m.kind != Message::Kind::kLine) return json{{"class", "NOTHING"}};
-  return json::parse(m.data);
-}
-
-Connection watch(const std::string& socket, const std::string& command) {
-  Connection c = connect_when_ready(socket);
-  EXPECT_EQ(read_json(c)["class"], "VERSION");
-  c.send_line(command);
-  EXPECT_EQ(read_json(c)["class"], "WATCH");
-  return c;
-}
 
 std::vector<fusion::Quaternion> fuse_reference(const TempDir& dir) {
   const std::string out = dir.file("fused.csv");

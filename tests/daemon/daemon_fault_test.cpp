@@ -25,6 +25,7 @@
 
 #include "../drivers/pty_pair.hpp"
 #include "daemon_process.hpp"
+#include "e2e_client.hpp"
 #include "quatd/client/binary_frame.hpp"
 #include "quatd/client/connection.hpp"
 #include "quatd/daemon/config.hpp"
@@ -39,51 +40,20 @@ using client::Connection;
 using client::Message;
 using nlohmann::json;
 using testing::ChildProcess;
+using testing::connect_when_ready;
+using testing::quatd_args;
+using testing::read_json;
 using testing::TempDir;
+using testing::watch;
 
 constexpr int kTimeoutMs = 10000;
 const std::string kLog = QUATD_SOURCE_DIR "/data/broad_21_fast_combined_30-60s.csv";
-
-std::vector<std::string> quatd_args(const std::string& socket, const std::string& source,
-                                    std::vector<std::string> extra = {}) {
-  std::vector<std::string> a = {QUATD_PATH, "--source",     source,  "--socket",
-                                socket,     "--log-target", "stderr"};
-  if (::geteuid() == 0) a.push_back("--allow-root");  // CI containers often run as root
-  a.insert(a.end(), extra.begin(), extra.end());
-  return a;
-}
 
 // Under AddressSanitizer freed memory sits in a quarantine of up to 256 MiB, which would
 // look like growth; a small quarantine keeps the RSS comparison meaningful.
 std::vector<std::pair<std::string, std::string>> child_env() {
   const char* asan = std::getenv("ASAN_OPTIONS");
   return {{"ASAN_OPTIONS", std::string(asan ? asan : "") + ":quarantine_size_mb=8"}};
-}
-
-Connection connect_when_ready(const std::string& path) {
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  for (;;) {
-    try {
-      return Connection::connect_unix(path);
-    } catch (const std::exception&) {
-      if (std::chrono::steady_clock::now() > until) throw;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-  }
-}
-
-json read_json(Connection& c) {
-  const Message m = c.read_line(kTimeoutMs);
-  if (m.kind != Message::Kind::kLine) return json{{"class", "NOTHING"}};
-  return json::parse(m.data);
-}
-
-Connection watch(const std::string& socket, const std::string& command) {
-  Connection c = connect_when_ready(socket);
-  EXPECT_EQ(read_json(c)["class"], "VERSION");
-  c.send_line(command);
-  EXPECT_EQ(read_json(c)["class"], "WATCH");
-  return c;
 }
 
 json status(Connection& c) {
@@ -515,6 +485,34 @@ TEST(FuzzRegression, ANumberBeyondADoubleIsAnErrorReplyAndTheDaemonGoesOn) {
   EXPECT_TRUE(d.running());
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+// Found by fuzz/imuf_fuzz.cpp (input in fuzz/corpus/imuf/time_overflow.bin): a frame with a
+// valid CRC and a device time near 2^63 µs overflowed the conversion to nanoseconds (undefined
+// behaviour). It is now a bad frame, counted as `bad_time`, and the next frame is fine.
+TEST(FuzzRegression, AnImufDeviceTimeBeyondSignedNanosecondsIsABadFrame) {
+  namespace imuf = drivers::protocols::imuf;
+  drivers::protocols::DeviceSample s;
+  s.gyro = {0.1, 0.2, 0.3};
+  s.accel = {0.0, 0.0, 9.8};
+  imuf::FrameHeader h;
+  h.type = imuf::kSample;
+  h.t_dev_us = 7598734091381248782ULL;
+  std::vector<std::uint8_t> bytes = imuf::encode_frame(h, imuf::sample_payload(s, 0));
+  h.seq = 1;
+  h.t_dev_us = 1000;
+  const auto good = imuf::encode_frame(h, imuf::sample_payload(s, 0));
+  bytes.insert(bytes.end(), good.begin(), good.end());
+  auto p = imuf::make_parser({});
+  std::vector<drivers::protocols::DeviceSample> out;
+  p->feed(bytes, out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].t_dev_ns, 1'000'000);
+  EXPECT_EQ(p->bad_frames(), 1u);
+  std::uint64_t bad_time = 0;
+  for (const auto& c : p->counters())
+    if (c.name == "bad_time") bad_time = c.value;
+  EXPECT_EQ(bad_time, 1u);
 }
 
 TEST(DaemonSecurity, AListenAddressOfOnlyAPortBindsLoopback) {

@@ -8,6 +8,7 @@
 #include <array>
 #include <bit>
 #include <cstring>
+#include <limits>
 
 namespace quatd::drivers::protocols::imuf {
 namespace {
@@ -160,6 +161,7 @@ class Parser final : public ImufParser {
             {"cobs_errors", cobs_errors_},
             {"length_errors", length_errors_},
             {"unknown_version", unknown_version_},
+            {"bad_time", bad_time_},
             {"unknown_type", unknown_type_},
             {"duplicates", duplicates_},
             {"device_restarts", device_restarts_},
@@ -169,7 +171,7 @@ class Parser final : public ImufParser {
             {"device_errors", status_ ? status_->device_errors : 0}};
   }
   [[nodiscard]] std::uint64_t bad_frames() const override {
-    return crc_errors_ + cobs_errors_ + length_errors_ + unknown_version_;
+    return crc_errors_ + cobs_errors_ + length_errors_ + unknown_version_ + bad_time_;
   }
   [[nodiscard]] std::uint64_t lost_frames() const override { return lost_; }
   [[nodiscard]] std::optional<double> announced_rate_hz() const override {
@@ -218,6 +220,12 @@ class Parser final : public ImufParser {
     }
     if (h.version != kVersion) {
       ++unknown_version_;
+      return;
+    }
+    // A device time that does not fit in signed nanoseconds (beyond 292 000 years) cannot be
+    // converted; it is a corrupt frame, and letting it through would overflow.
+    if (h.t_dev_us > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 1000)) {
+      ++bad_time_;
       return;
     }
     const std::uint64_t lost = track_sequence(h);
@@ -355,8 +363,8 @@ class Parser final : public ImufParser {
   std::optional<Status> status_;
   std::string last_error_;
   std::uint64_t crc_errors_ = 0, cobs_errors_ = 0, length_errors_ = 0, unknown_version_ = 0,
-                unknown_type_ = 0, duplicates_ = 0, device_restarts_ = 0, error_messages_ = 0,
-                lost_ = 0;
+                bad_time_ = 0, unknown_type_ = 0, duplicates_ = 0, device_restarts_ = 0,
+                error_messages_ = 0, lost_ = 0;
 };
 
 class ImufEncoder final : public Encoder {

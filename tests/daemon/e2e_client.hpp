@@ -1,0 +1,61 @@
+// SPDX-License-Identifier: MIT
+// Helpers for tests that run the real quatd executable (QUATD_PATH) and talk to it as a client:
+// its arguments, a bounded connect, JSON reads and a watch. Every wait is bounded.
+#pragma once
+
+#include <unistd.h>
+
+#include <chrono>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "quatd/client/connection.hpp"
+
+namespace quatd::testing {
+
+inline constexpr int kE2eTimeoutMs = 10000;
+
+/// quatd's argv for `source` on the Unix socket `socket`, logging to stderr, plus `extra`.
+inline std::vector<std::string> quatd_args(const std::string& socket, const std::string& source,
+                                           std::vector<std::string> extra = {}) {
+  std::vector<std::string> a = {QUATD_PATH, "--source",     source,  "--socket",
+                                socket,     "--log-target", "stderr"};
+  if (::geteuid() == 0) a.push_back("--allow-root");  // CI containers often run as root
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
+
+/// Connects as soon as the daemon accepts (bounded).
+inline client::Connection connect_when_ready(const std::string& path) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  for (;;) {
+    try {
+      return client::Connection::connect_unix(path);
+    } catch (const std::exception&) {
+      if (std::chrono::steady_clock::now() > until) throw;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+}
+
+/// The next JSON line, or {"class":"NOTHING"} on a timeout or a closed connection.
+inline nlohmann::json read_json(client::Connection& c) {
+  const client::Message m = c.read_line(kE2eTimeoutMs);
+  if (m.kind != client::Message::Kind::kLine) return nlohmann::json{{"class", "NOTHING"}};
+  return nlohmann::json::parse(m.data);
+}
+
+/// Connects, checks the greeting, sends `command` and checks the WATCH answer.
+inline client::Connection watch(const std::string& socket, const std::string& command) {
+  client::Connection c = connect_when_ready(socket);
+  EXPECT_EQ(read_json(c)["class"], "VERSION");
+  c.send_line(command);
+  EXPECT_EQ(read_json(c)["class"], "WATCH");
+  return c;
+}
+
+}  // namespace quatd::testing
