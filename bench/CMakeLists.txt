@@ -19,3 +19,9 @@ quatd_benchmark(fusion_bench SOURCES fusion_bench.cpp LIBS quatd::fusion quatd::
 add_executable(quatd_load_client load_client.cpp)
 quatd_target_defaults(quatd_load_client)
 target_link_libraries(quatd_load_client PRIVATE quatd::client nlohmann_json::nlohmann_json)
+
+add_executable(daemon_latency_bench daemon_latency_bench.cpp)
+quatd_target_defaults(daemon_latency_bench)
+target_link_libraries(daemon_latency_bench PRIVATE quatd::client fmt::fmt Threads::Threads)
+target_compile_definitions(daemon_latency_bench PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>")
+add_dependencies(daemon_latency_bench quatd)

@@ -3,6 +3,7 @@
 // of source kinds, builds the daemon and runs it. Exit status: 0 success, 2 bad usage or bad
 // configuration, 1 runtime failure (DESIGN.md §3).
 #include <signal.h>
+#include <sys/prctl.h>
 #include <unistd.h>
 
 #include <exception>
@@ -26,25 +27,23 @@
 
 namespace {
 
-quatd::daemon::SourceFactory make_source_factory(std::shared_ptr<spdlog::logger> i2c_log,
-                                                 std::shared_ptr<spdlog::logger> serial_log) {
-  quatd::daemon::SourceFactory f;
+quatd::daemon::SourceFactory make_source_factory(const std::shared_ptr<spdlog::sinks::sink>& sink,
+                                                 const std::string& level) {
+  using namespace quatd;
+  daemon::SourceFactory f;
   // One line per kind of source.
-  f.add("replay", quatd::sim::make_replay_source);
-  f.add("sim", quatd::sim::make_sim_source);
-  f.add("i2c", [i2c_log](const quatd::drivers::SourceUri& uri, const quatd::drivers::Clock& c) {
-    return quatd::drivers::i2c::make_i2c_source(uri, c, i2c_log);
+  f.add("replay", sim::make_replay_source);
+  f.add("sim", sim::make_sim_source);
+  f.add("serial", [=](const drivers::SourceUri& u, const drivers::Clock& c) {
+    return drivers::make_serial_source(u, c, daemon::make_logger("drivers.serial", sink, level));
   });
-  f.add("serial",
-        [serial_log](const quatd::drivers::SourceUri& uri, const quatd::drivers::Clock& c) {
-          return quatd::drivers::make_serial_source(uri, c, serial_log);
-        });
+  f.add("i2c", [=](const drivers::SourceUri& u, const drivers::Clock& c) {
+    return drivers::i2c::make_i2c_source(u, c, daemon::make_logger("drivers.i2c", sink, level));
+  });
   return f;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run_daemon(int argc, char** argv) {
   using namespace quatd;
   CLI::App app{"quatd: IMU samples in, orientation out (socket protocol v1)"};
   app.set_version_flag("--version", QUATD_VERSION);
@@ -65,6 +64,9 @@ int main(int argc, char** argv) {
   sigaddset(&set, SIGHUP);
   sigprocmask(SIG_BLOCK, &set, nullptr);
   ::signal(SIGPIPE, SIG_IGN);
+  // Source deadlines are timerfds; the default 50 µs timer slack would add that much latency
+  // to every paced sample.
+  ::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
 
   daemon::Config config;
   try {
@@ -84,9 +86,7 @@ int main(int argc, char** argv) {
   auto publisher_log = daemon::make_logger("daemon.publisher", sink, config.log_level);
 
   const drivers::MonotonicClock clock;
-  const daemon::SourceFactory factory =
-      make_source_factory(daemon::make_logger("drivers.i2c", sink, config.log_level),
-                          daemon::make_logger("drivers.serial", sink, config.log_level));
+  const daemon::SourceFactory factory = make_source_factory(sink, config.log_level);
   daemon::DaemonParts parts;
   try {
     const auto uri = drivers::SourceUri::parse(config.source_uri);
@@ -118,6 +118,17 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     log->critical("{}", e.what());
     if (config.log_target == "auto" && !std::getenv("JOURNAL_STREAM")) return 1;
+    fmt::print(stderr, "quatd: {}\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run_daemon(argc, argv);
+  } catch (const std::exception& e) {
     fmt::print(stderr, "quatd: {}\n", e.what());
     return 1;
   }

@@ -39,6 +39,18 @@ using testing::watch;
 constexpr int kTimeoutMs = 10000;
 const std::string kLog = QUATD_SOURCE_DIR "/data/broad_21_fast_combined_30-60s.csv";
 
+/// A replay at speed 0 that starts once `clients` watch. At speed 0 the daemon runs ahead of
+/// any reader: queues big enough for the whole log make runs deterministic (with the default
+/// limits a slow reader would lose its oldest records, as any slow client does).
+std::vector<std::string> batch_replay(const std::string& socket, int clients,
+                                      std::vector<std::string> extra = {}) {
+  std::vector<std::string> a = {"--wait-clients",  std::to_string(clients),
+                                "--queue-records", "0",
+                                "--queue-bytes",   "100000000"};
+  a.insert(a.end(), extra.begin(), extra.end());
+  return quatd_args(socket, "replay:" + kLog + "?speed=0", a);
+}
+
 std::vector<fusion::Quaternion> fuse_reference(const TempDir& dir) {
   const std::string out = dir.file("fused.csv");
   const auto r = testing::run_process({QUATCTL_PATH, "fuse", kLog, "-o", out, "-q"}, 60);
@@ -77,12 +89,7 @@ TEST(DaemonEndToEnd, ReplayRecordsEqualQuatctlFuseInEveryFormatAndEncoding) {
   const auto expected = fuse_reference(dir);
   ASSERT_GT(expected.size(), 8000u);
   const std::string sock = dir.file("q.sock");
-  // At speed 0 the daemon runs ahead of any reader: queues big enough for the whole log make
-  // the comparison deterministic (with the default limits a slow reader would lose records).
-  ChildProcess d(
-      quatd_args(sock, "replay:" + kLog + "?speed=0",
-                 {"--wait-clients", "5", "--queue-records", "0", "--queue-bytes", "100000000"}),
-      {}, dir.file("quatd.log"));
+  ChildProcess d(batch_replay(sock, 5), {}, dir.file("quatd.log"));
   Connection qj = watch(sock, R"({"cmd":"watch"})");
   Connection qb = watch(sock, R"({"cmd":"watch","encoding":"binary"})");
   Connection mj = watch(sock, R"({"cmd":"watch","format":"matrix","frame":"NED"})");
@@ -132,10 +139,7 @@ TEST(DaemonEndToEnd, ReplayRecordsEqualQuatctlFuseInEveryFormatAndEncoding) {
 TEST(DaemonEndToEnd, RateDecimationOnTheReplay) {
   TempDir dir;
   const std::string sock = dir.file("q.sock");
-  ChildProcess d(
-      quatd_args(sock, "replay:" + kLog + "?speed=0",
-                 {"--wait-clients", "1", "--queue-records", "0", "--queue-bytes", "100000000"}),
-      {}, dir.file("quatd.log"));
+  ChildProcess d(batch_replay(sock, 1), {}, dir.file("quatd.log"));
   Connection c = watch(sock, R"({"cmd":"watch","rate":10})");
   std::size_t n = 0;
   double last_t = -1;
@@ -159,10 +163,7 @@ TEST(DaemonEndToEnd, RateDecimationOnTheReplay) {
 TEST(DaemonEndToEnd, QuatctlRecordWritesTheSamplesOfTheLog) {
   TempDir dir;
   const std::string sock = dir.file("q.sock");
-  ChildProcess d(
-      quatd_args(sock, "replay:" + kLog + "?speed=0",
-                 {"--wait-clients", "1", "--queue-records", "0", "--queue-bytes", "100000000"}),
-      {}, dir.file("quatd.log"));
+  ChildProcess d(batch_replay(sock, 1), {}, dir.file("quatd.log"));
   testing::wait_for_socket(sock, 10);
   const std::string out = dir.file("rec.csv");
   const auto r = testing::run_process({QUATCTL_PATH, "record", out, "--socket", sock}, 60);
@@ -192,13 +193,46 @@ TEST(DaemonEndToEnd, QuatctlRecordWritesTheSamplesOfTheLog) {
   EXPECT_GT(n, 8000u);
 }
 
+TEST(DaemonEndToEnd, QuatctlRecordStopsAfterCountAndDuration) {
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?speed=0&loop=1",
+                            {"--queue-records", "0", "--queue-bytes", "100000000"}),
+                 {}, dir.file("quatd.log"));
+  testing::wait_for_socket(sock, 10);
+  auto rows = [](const std::string& path) {
+    recording::Reader r(path);
+    std::size_t n = 0;
+    double first = 0, last = 0;
+    while (const auto* row = r.next()) {
+      if (n++ == 0) first = row->value(0);
+      last = row->value(0);
+    }
+    return std::pair{n, last - first};
+  };
+  const auto a = testing::run_process(
+      {QUATCTL_PATH, "record", dir.file("a.csv"), "--socket", sock, "--count", "500", "-q"}, 60);
+  EXPECT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_EQ(rows(dir.file("a.csv")).first, 500u);
+  const auto b = testing::run_process(
+      {QUATCTL_PATH, "record", dir.file("b.csv"), "--socket", sock, "--duration", "2", "-q"}, 60);
+  EXPECT_EQ(b.exit_code, 0) << b.err;
+  const auto [n, span] = rows(dir.file("b.csv"));
+  EXPECT_GT(n, 500u);
+  EXPECT_LT(span, 2.0);
+  EXPECT_GT(span, 1.9);  // 2 s of sample time at 285.7 Hz, less one sample period
+  const auto bad = testing::run_process(
+      {QUATCTL_PATH, "record", dir.file("c.csv"), "--socket", dir.file("none.sock")}, 30);
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("none.sock"), std::string::npos) << bad.err;
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
 TEST(DaemonEndToEnd, RecordToAFullDiskFailsClearlyAndTheDaemonGoesOn) {
   TempDir dir;
   const std::string sock = dir.file("q.sock");
-  ChildProcess d(
-      quatd_args(sock, "replay:" + kLog + "?speed=0",
-                 {"--wait-clients", "2", "--queue-records", "0", "--queue-bytes", "100000000"}),
-      {}, dir.file("quatd.log"));
+  ChildProcess d(batch_replay(sock, 2), {}, dir.file("quatd.log"));
   Connection other = watch(sock, R"({"cmd":"watch"})");
   const auto r = testing::run_process({QUATCTL_PATH, "record", "/dev/full", "--socket", sock}, 60);
   EXPECT_EQ(r.exit_code, 1);
@@ -207,6 +241,48 @@ TEST(DaemonEndToEnd, RecordToAFullDiskFailsClearlyAndTheDaemonGoesOn) {
   while (other.read_line(kTimeoutMs).kind == Message::Kind::kLine)
     ++n;
   EXPECT_EQ(n, 8571u);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+TEST(DaemonEndToEnd, ClientThatNeverReadsDoesNotHoldUpTheOthers) {
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  // 5 times real time (≈ 1.4 kHz, 6 s): the reading client would have to stall for about 3 s
+  // to lose a record (so a loaded machine does not fail the test), while the stuck one, with a
+  // 4000-record queue and a socket buffer of well under 4000 records, must drop some of 8571.
+  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?speed=5",
+                            {"--wait-clients", "2", "--queue-records", "4000", "--queue-bytes", "0",
+                             "--drain-timeout", "5"}),
+                 {}, dir.file("quatd.log"));
+  Connection stuck = watch(sock, R"({"cmd":"watch"})");
+  Connection reader = watch(sock, R"({"cmd":"watch","encoding":"binary"})");
+  std::uint64_t expected_seq = 0;
+  for (; expected_seq < 8571; ++expected_seq) {
+    const Message m = reader.read(kTimeoutMs);
+    ASSERT_EQ(m.kind, Message::Kind::kFrame) << expected_seq;
+    ASSERT_EQ(frame_of(m).seq, expected_seq);
+  }
+  const json all = json::parse(reader.request(R"({"cmd":"status"})", "STATUS", kTimeoutMs));
+  EXPECT_EQ(all["dropped"], 0);
+  EXPECT_GT(all["dropped_all_clients"].get<std::uint64_t>(), 0u);
+  // The stuck client's own view: its newest records, and a dropped count that adds up.
+  stuck.send_line(R"({"cmd":"status"})");
+  std::vector<std::uint64_t> seqs;
+  json st;
+  for (;;) {
+    const Message m = stuck.read_line(kTimeoutMs);
+    ASSERT_EQ(m.kind, Message::Kind::kLine);
+    const json j = json::parse(m.data);
+    if (j["class"] == "STATUS") {
+      st = j;
+      break;
+    }
+    seqs.push_back(j["seq"].get<std::uint64_t>());
+  }
+  ASSERT_FALSE(seqs.empty());
+  EXPECT_EQ(seqs.back(), 8570u);
+  EXPECT_EQ(st["dropped"].get<std::uint64_t>(), 8571u - seqs.size());
+  EXPECT_GT(st["dropped"].get<std::uint64_t>(), 0u);
   EXPECT_EQ(d.wait(20), 0) << d.log();
 }
 
@@ -272,10 +348,7 @@ TEST(DaemonEndToEnd, TcpListenerServesTheStream) {
   TempDir dir;
   const std::string sock = dir.file("q.sock");
   const std::string listen = "127.0.0.1:" + std::to_string(testing::free_tcp_port());
-  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?speed=0",
-                            {"--wait-clients", "1", "--listen", listen, "--queue-records", "0",
-                             "--queue-bytes", "100000000"}),
-                 {}, dir.file("quatd.log"));
+  ChildProcess d(batch_replay(sock, 1, {"--listen", listen}), {}, dir.file("quatd.log"));
   testing::wait_for_socket(sock, 10);
   Connection c = Connection::connect_tcp(listen);
   EXPECT_EQ(read_json(c)["class"], "VERSION");
@@ -286,6 +359,43 @@ TEST(DaemonEndToEnd, TcpListenerServesTheStream) {
     ++n;
   EXPECT_EQ(n, 8571u);
   EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+TEST(DaemonEndToEnd, SerialDeviceOnAPseudoTerminalStreamsThroughTheDaemon) {
+  TempDir dir;
+  ChildProcess device({QUATCTL_PATH, "serve-pty", kLog, "--protocol", "csv", "--loop"}, {},
+                      dir.file("pty.log"));
+  std::string pty;
+  for (int i = 0; i < 1000 && pty.empty(); ++i) {
+    const std::string out = device.log();
+    if (const auto nl = out.find('\n'); nl != std::string::npos) pty = out.substr(0, nl);
+    if (pty.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(pty.rfind("/dev/", 0), 0u) << device.log();
+  const std::string sock = dir.file("q.sock");
+  ChildProcess d(quatd_args(sock, "serial:" + pty + "?protocol=csv"), {}, dir.file("quatd.log"));
+  Connection c = watch(sock, R"({"cmd":"watch","encoding":"binary"})");
+  std::optional<std::uint64_t> last;
+  for (int i = 0; i < 300; ++i) {
+    const Message m = c.read(kTimeoutMs);
+    ASSERT_EQ(m.kind, Message::Kind::kFrame) << d.log();
+    const auto f = frame_of(m);
+    if (last) {
+      EXPECT_EQ(f.seq, *last + 1);
+    }
+    last = f.seq;
+    const double n = std::sqrt(f.values[0] * f.values[0] + f.values[1] * f.values[1] +
+                               f.values[2] * f.values[2] + f.values[3] * f.values[3]);
+    EXPECT_NEAR(n, 1.0, 1e-9);
+  }
+  const json s = json::parse(c.request(R"({"cmd":"status"})", "STATUS", kTimeoutMs));
+  EXPECT_EQ(s["source"]["state"], "streaming");
+  EXPECT_NE(s["source"]["description"].get<std::string>().find("serial:"), std::string::npos);
+  EXPECT_EQ(s["bad_frames"], 0);
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+  device.signal(SIGTERM);
+  device.wait(10);
 }
 
 TEST(DaemonEndToEnd, SocketActivationUsesTheSocketFromSystemd) {
