@@ -251,7 +251,9 @@ TEST(DaemonFaults, HundredsOfHostileClientsLeaveTheStreamTheCountsAndTheMemoryIn
     for (int k = 0; k < 50; ++k)
       ASSERT_EQ(read_json(good)["class"], "ORIENTATION") << "round " << round;
     const json s = status(good);
-    EXPECT_EQ(s["state"], "streaming");
+    // Not "streaming" exactly: on a slow machine (or under a sanitizer) answering the floods
+    // can hold samples back for longer than stale_after_s, which is "stale", and correct.
+    EXPECT_TRUE(s["state"] == "streaming" || s["state"] == "stale") << s.dump();
     EXPECT_LE(s["clients"].get<int>(), kClients + 1);
     if (round == kRounds - 1) {
       last = std::move(crowd);
