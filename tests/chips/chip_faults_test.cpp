@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Bus and chip faults for every I2C chip model the same way (the MPU-6xxx has its own, more
-// detailed cases in mpu6xxx_test.cpp, including a stuck data-ready line): a short NAK burst, a
-// bus that fails for a while, a FIFO overflow and a spontaneous reset, one after the other.
+// detailed cases in mpu6xxx_test.cpp): a short NAK burst, a bus that fails for a while, a FIFO
+// overflow and a spontaneous reset, one after the other; and a stuck data-ready line.
 // After each the source streams again, counts what happened, and every sample stays finite.
 #include <gtest/gtest.h>
 
@@ -22,16 +22,19 @@ constexpr std::int64_t kMs = 1'000'000;
 
 struct ChipCase {
   std::string name;
-  std::string uri;  ///< with a rate and a periodic register check; polled (no data-ready)
+  std::string uri;   ///< with a rate and a periodic register check; polled (no data-ready)
+  std::string drdy;  ///< the data-ready line option, for the stuck-line case
   std::uint8_t address;
   std::function<std::unique_ptr<sim::RegisterModel>(drivers::ManualClock&)> make;
 };
 
 class ChipFaults : public ::testing::TestWithParam<ChipCase> {
  protected:
-  void SetUp() override {
+  /// Starts the source polled, or with the data-ready line (`&drdy=...` added to the URI).
+  void start(bool drdy) {
     model_ = GetParam().make(rig_.clock);
-    rig_.start(GetParam().uri, {{GetParam().address, model_.get()}}, false);
+    const std::string uri = GetParam().uri + (drdy ? "&drdy=" + GetParam().drdy : "");
+    rig_.start(uri, {{GetParam().address, model_.get()}}, drdy);
   }
   void run(std::int64_t ns) { rig_.run_for(ns, {model_.get()}); }
   /// Samples delivered during `ns` of streaming.
@@ -51,6 +54,7 @@ class ChipFaults : public ::testing::TestWithParam<ChipCase> {
 };
 
 TEST_P(ChipFaults, EveryBusAndChipFaultInTurnIsCountedAndStreamingResumes) {
+  start(false);
   run(500 * kMs);
   ASSERT_EQ(rig_.source->state(), SourceState::kStreaming) << rig_.log.str() << dump();
 
@@ -89,21 +93,36 @@ TEST_P(ChipFaults, EveryBusAndChipFaultInTurnIsCountedAndStreamingResumes) {
     ASSERT_GT(rig_.out[k].t_ns, rig_.out[k - 1].t_ns) << "sample " << k;
 }
 
+TEST_P(ChipFaults, AStuckDataReadyLineFallsBackToPollingAndComesBack) {
+  start(true);
+  run(500 * kMs);
+  ASSERT_EQ(rig_.source->state(), SourceState::kStreaming) << rig_.log.str() << dump();
+  ASSERT_FALSE(rig_.source->polling());
+  model_->stick_data_ready(true);
+  EXPECT_GT(delivered_in(1000 * kMs), 120u);
+  EXPECT_TRUE(rig_.source->polling());
+  EXPECT_EQ(rig_.counter("drdy_fallbacks"), 1u);
+  model_->stick_data_ready(false);
+  run(500 * kMs);
+  EXPECT_FALSE(rig_.source->polling());
+  EXPECT_GT(delivered_in(500 * kMs), 60u);
+}
+
 INSTANTIATE_TEST_SUITE_P(
     AllChips, ChipFaults,
-    ::testing::Values(ChipCase{"Mpu6500", "i2c:/dev/i2c-1?rate=1000&check_ms=10", 0x68,
-                               [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
-                                 return std::make_unique<sim::Mpu6xxxModel>(
-                                     sim::MpuVariant::kMpu6500, c, motion);
-                               }},
-                      ChipCase{"Icm42688p", "i2c:/dev/i2c-1?rate=1000&check_ms=10", 0x68,
-                               [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
-                                 return std::make_unique<sim::Icm42688pModel>(c, motion);
-                               }},
-                      ChipCase{"Bmi160", "i2c:/dev/i2c-1?rate=400&check_ms=10", 0x69,
-                               [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
-                                 return std::make_unique<sim::Bmi160Model>(c, motion);
-                               }}),
+    ::testing::Values(
+        ChipCase{"Mpu6500", "i2c:/dev/i2c-1?rate=1000&check_ms=10", "gpiochip0:17", 0x68,
+                 [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
+                   return std::make_unique<sim::Mpu6xxxModel>(sim::MpuVariant::kMpu6500, c, motion);
+                 }},
+        ChipCase{"Icm42688p", "i2c:/dev/i2c-1?rate=1000&check_ms=10", "gpiochip0:17", 0x68,
+                 [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
+                   return std::make_unique<sim::Icm42688pModel>(c, motion);
+                 }},
+        ChipCase{"Bmi160", "i2c:/dev/i2c-1?rate=400&check_ms=10", "gpiochip0:4", 0x69,
+                 [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
+                   return std::make_unique<sim::Bmi160Model>(c, motion);
+                 }}),
     [](const auto& param_info) { return param_info.param.name; });
 
 }  // namespace
