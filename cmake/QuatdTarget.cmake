@@ -14,6 +14,11 @@ function(quatd_target_defaults target)
     target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
                                             -fno-sanitize-recover=all)
     target_link_options(${target} PUBLIC -fsanitize=address,undefined)
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      # With -fsanitize, g++ 12 reports -Wmaybe-uninitialized inside libstdc++ (std::regex,
+      # std::function) where nothing is uninitialized; the sanitizers check the real thing.
+      target_compile_options(${target} PUBLIC -Wno-maybe-uninitialized)
+    endif()
     if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
       # clang's vptr check misreads libstdc++'s std::error_category objects (built without
       # the sanitizer) as invalid; every other UB check stays on.
