@@ -53,7 +53,7 @@ TEST(SimulatedFusion, GentleSineMotionStaysWithinRegressionBounds) {
   const auto rms = fuse_against_truth(write(dir, Motion::kSine, true), true);
   EXPECT_GT(rms.count(), 5000u);
   EXPECT_LT(rms.inclination_deg(), 1.5);  // measured 0.7° with the default parameters
-  EXPECT_LT(rms.total_deg(), 25.0);  // heading: includes the uncalibrated hard-iron offset
+  EXPECT_LT(rms.total_deg(), 25.0);       // heading: includes the uncalibrated hard-iron offset
 }
 
 // With perfect sensors every correction points at the truth: a filter that is off here by
