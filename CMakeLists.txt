@@ -9,6 +9,11 @@ option(QUATD_WERROR "Treat warnings as errors" ON)
 option(QUATD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUATD_TSAN "Build with ThreadSanitizer" OFF)
 option(QUATD_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+set(QUATD_TEST_COMPILE_OPTIONS "" CACHE STRING
+    "Extra compile options for the test executables only, after the build type's (e.g. -O0 in a sanitizer build: the test code compiles three times faster while the code under test keeps its optimization)")
+if(QUATD_BUILD_FUZZERS AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "QUATD_BUILD_FUZZERS needs clang (libFuzzer): configure with CXX=clang++")
+endif()
 
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

@@ -45,6 +45,12 @@ function(quatd_library name)
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(quatd_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  if(QUATD_BUILD_FUZZERS)
+    # libFuzzer's coverage hooks in every library, so that a fuzz target can find its way into
+    # the parsers it calls. Only the libraries: the tests and programs of the same tree do not
+    # pay for hooks nobody reads (the sanitizer runtime's default hooks do nothing).
+    target_compile_options(quatd_${name} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
   if(ARG_INSTALL)
     install(TARGETS quatd_${name} EXPORT quatdTargets
             ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

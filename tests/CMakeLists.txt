@@ -6,6 +6,7 @@ function(quatd_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   quatd_target_defaults(${name})
+  target_compile_options(${name} PRIVATE ${QUATD_TEST_COMPILE_OPTIONS})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE QUATD_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
                                              QUATD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

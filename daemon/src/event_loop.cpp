@@ -70,7 +70,10 @@ int EventLoop::run_once(int timeout_ms) {
     throw std::system_error(errno, std::generic_category(), "epoll_wait");
   }
   for (int i = 0; i < n; ++i) {
-    const auto it = entries_.find(events[i].data.u64);
+    // A copy first: epoll_event is packed on x86-64, so data.u64 can be misaligned, and
+    // find() would bind a reference to it.
+    const std::uint64_t id = events[i].data.u64;
+    const auto it = entries_.find(id);
     if (it == entries_.end()) continue;  // removed by an earlier handler of this batch
     // Copy: the handler may remove its own entry.
     Handler h = it->second.handler;

@@ -42,8 +42,10 @@ template <class Omega>
 Worst run(Filter& f, ImuSynth& sim, double seconds, Omega omega, double tail_s = 1e9) {
   Worst w;
   const auto n = static_cast<int>(seconds * 1e9 / static_cast<double>(sim.period_ns()));
-  const auto tail_from =
-      static_cast<int>((seconds - tail_s) * 1e9 / static_cast<double>(sim.period_ns()));
+  // Clamped before the conversion: the default tail starts long before the run, and a double
+  // out of int's range is undefined behaviour to convert.
+  const auto tail_from = static_cast<int>(
+      std::max(0.0, (seconds - tail_s) * 1e9 / static_cast<double>(sim.period_ns())));
   for (int i = 0; i < n; ++i) {
     const double t = static_cast<double>(i) * static_cast<double>(sim.period_ns()) * 1e-9;
     const SynthSample s = sim.step(omega(t));
