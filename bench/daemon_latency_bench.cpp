@@ -9,6 +9,7 @@
 #include <signal.h>
 #include <sys/epoll.h>
 #include <sys/socket.h>
+#include <sys/timerfd.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -71,7 +72,73 @@ struct Result {
   std::size_t frames;
 };
 
-Result run(const std::string& quatd, double rate_hz, int clients, double seconds) {
+/// Connections whose binary frames carry the time their sample was due; receive() reads them
+/// all from one thread (as a controller multiplexing its inputs would) and keeps, after a
+/// warm-up, the delay from that time to the moment recv() returned each frame.
+struct Window {
+  std::vector<double> lat_us;
+  std::int64_t start_ns = 0, end_ns = 0;
+};
+
+template <class OnStart>
+Window receive(const std::vector<int>& fds, double seconds, double rate_hz, OnStart on_start) {
+  const int ep = ::epoll_create1(0);
+  for (std::size_t i = 0; i < fds.size(); ++i) {
+    epoll_event ev{};
+    ev.events = EPOLLIN;
+    ev.data.u64 = i;
+    ::epoll_ctl(ep, EPOLL_CTL_ADD, fds[i], &ev);
+  }
+  Window w;
+  w.lat_us.reserve(static_cast<std::size_t>(rate_hz * seconds * static_cast<double>(fds.size())) +
+                   1000);
+  const std::int64_t warm_until = now_ns() + 500'000'000;
+  std::vector<std::string> bufs(fds.size());
+  for (;;) {
+    const std::int64_t t = now_ns();
+    if (w.start_ns == 0 && t >= warm_until) {
+      w.start_ns = t;
+      w.end_ns = t + static_cast<std::int64_t>(seconds * 1e9);
+      on_start();
+    }
+    if (w.start_ns != 0 && t >= w.end_ns) break;
+    epoll_event evs[128];
+    const int n = ::epoll_wait(ep, evs, 128, 100);
+    for (int k = 0; k < n; ++k) {
+      const std::size_t i = evs[k].data.u64;
+      char chunk[65536];
+      const ssize_t got = ::recv(fds[i], chunk, sizeof(chunk), MSG_DONTWAIT);
+      if (got <= 0) continue;
+      const std::int64_t rx = now_ns();
+      std::string& b = bufs[i];
+      b.append(chunk, static_cast<std::size_t>(got));
+      std::size_t pos = 0;
+      constexpr std::size_t kSize = 56;
+      while (b.size() - pos >= kSize) {
+        const auto f = quatd::client::decode_frame(
+            {reinterpret_cast<const std::uint8_t*>(b.data() + pos), kSize});
+        pos += kSize;
+        if (f && w.start_ns != 0) w.lat_us.push_back(static_cast<double>(rx - f->t_ns) * 1e-3);
+      }
+      b.erase(0, pos);
+    }
+  }
+  ::close(ep);
+  return w;
+}
+
+Result summarise(Window& w, double cpu_s, long rss, double rate_hz) {
+  const double seconds = static_cast<double>(w.end_ns - w.start_ns) * 1e-9;
+  Result r{};
+  r.frames = w.lat_us.size();
+  r.p50_us = percentile(w.lat_us, 0.50);
+  r.p99_us = percentile(w.lat_us, 0.99);
+  r.cpu_pct_per_khz = 100.0 * cpu_s / seconds / (rate_hz / 1000.0);
+  r.rss_kib = rss;
+  return r;
+}
+
+Result run_quatd(const std::string& quatd, double rate_hz, int clients, double seconds) {
   const std::string sock = fmt::format("/tmp/quatd-bench-{}.sock", ::getpid());
   const std::string uri = fmt::format("sim:?motion=sine&rate={}&noise=none", rate_hz);
   const pid_t pid = ::fork();
@@ -88,6 +155,7 @@ Result run(const std::string& quatd, double rate_hz, int clients, double seconds
     std::_Exit(127);
   }
   std::vector<quatd::client::Connection> conns;
+  std::vector<int> fds;
   for (int i = 0; i < clients; ++i) {
     for (int tries = 0;; ++tries) {
       try {
@@ -100,62 +168,68 @@ Result run(const std::string& quatd, double rate_hz, int clients, double seconds
     }
     conns.back().expect_greeting(5000);
     conns.back().request(R"({"cmd":"watch","encoding":"binary"})", "WATCH", 5000);
+    fds.push_back(conns.back().fd());
   }
-  // Warm up, then measure CPU and latency over the same window.
-  const int ep = ::epoll_create1(0);
-  for (std::size_t i = 0; i < conns.size(); ++i) {
-    epoll_event ev{};
-    ev.events = EPOLLIN;
-    ev.data.u64 = i;
-    ::epoll_ctl(ep, EPOLL_CTL_ADD, conns[i].fd(), &ev);
-  }
-  std::vector<double> lat_us;
-  lat_us.reserve(static_cast<std::size_t>(rate_hz * seconds * clients) + 1000);
-  const std::int64_t warm_until = now_ns() + 500'000'000;
-  std::int64_t start = 0, end = 0;
   double cpu0 = 0;
-  std::vector<std::string> bufs(conns.size());
-  for (;;) {
-    const std::int64_t t = now_ns();
-    if (start == 0 && t >= warm_until) {
-      start = t;
-      end = t + static_cast<std::int64_t>(seconds * 1e9);
-      cpu0 = cpu_seconds(pid);
-    }
-    if (start != 0 && t >= end) break;
-    epoll_event evs[128];
-    const int n = ::epoll_wait(ep, evs, 128, 100);
-    for (int k = 0; k < n; ++k) {
-      const std::size_t i = evs[k].data.u64;
-      char chunk[65536];
-      const ssize_t got = ::recv(conns[i].fd(), chunk, sizeof(chunk), MSG_DONTWAIT);
-      if (got <= 0) continue;
-      const std::int64_t rx = now_ns();
-      std::string& b = bufs[i];
-      b.append(chunk, static_cast<std::size_t>(got));
-      std::size_t pos = 0;
-      constexpr std::size_t kSize = 56;
-      while (b.size() - pos >= kSize) {
-        const auto f = quatd::client::decode_frame(
-            {reinterpret_cast<const std::uint8_t*>(b.data() + pos), kSize});
-        pos += kSize;
-        if (f && start != 0) lat_us.push_back(static_cast<double>(rx - f->t_ns) * 1e-3);
-      }
-      b.erase(0, pos);
-    }
-  }
+  Window w = receive(fds, seconds, rate_hz, [&] { cpu0 = cpu_seconds(pid); });
   const double cpu = cpu_seconds(pid) - cpu0;
   const long rss = rss_kib(pid);
   ::kill(pid, SIGTERM);
   ::waitpid(pid, nullptr, 0);
-  ::close(ep);
-  Result r{};
-  r.frames = lat_us.size();
-  r.p50_us = percentile(lat_us, 0.50);
-  r.p99_us = percentile(lat_us, 0.99);
-  r.cpu_pct_per_khz = 100.0 * cpu / seconds / (rate_hz / 1000.0);
-  r.rss_kib = rss;
-  return r;
+  return summarise(w, cpu, rss, rate_hz);
+}
+
+/// The floor any publisher on this machine stands on: a process that does nothing but wake on
+/// an absolute timerfd at the input rate and write one ready-made 56-byte frame (stamped with
+/// the tick's due time) to each of `clients` Unix stream sockets, one write per socket per
+/// wake-up, read by the same receiver as quatd's records.
+Result run_fanout(double rate_hz, int clients, double seconds) {
+  std::vector<int> ours, theirs;
+  for (int i = 0; i < clients; ++i) {
+    int sv[2];
+    ::socketpair(AF_UNIX, SOCK_STREAM, 0, sv);
+    ours.push_back(sv[0]);
+    theirs.push_back(sv[1]);
+  }
+  const auto period_ns = static_cast<std::int64_t>(1e9 / rate_hz);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    for (const int fd : ours)
+      ::close(fd);
+    const int tfd = ::timerfd_create(CLOCK_MONOTONIC, 0);
+    const std::int64_t t0 = now_ns() + 1'000'000;
+    itimerspec its{};
+    its.it_value = {static_cast<time_t>(t0 / 1'000'000'000), static_cast<long>(t0 % 1'000'000'000)};
+    its.it_interval = {0, static_cast<long>(period_ns)};
+    ::timerfd_settime(tfd, TFD_TIMER_ABSTIME, &its, nullptr);
+    quatd::client::Frame f;
+    f.count = 4;
+    std::vector<std::uint8_t> frames;
+    std::uint64_t tick = 0;
+    for (;;) {
+      std::uint64_t expirations = 0;
+      if (::read(tfd, &expirations, sizeof(expirations)) != sizeof(expirations)) std::_Exit(1);
+      frames.assign(56 * expirations, 0);
+      for (std::uint64_t k = 0; k < expirations; ++k, ++tick) {
+        f.seq = tick;
+        f.t_ns = t0 + static_cast<std::int64_t>(tick) * period_ns;
+        quatd::client::encode_frame(f, {frames.data() + 56 * k, 56});
+      }
+      for (const int fd : theirs)
+        if (::send(fd, frames.data(), frames.size(), MSG_NOSIGNAL) < 0) std::_Exit(0);
+    }
+  }
+  for (const int fd : theirs)
+    ::close(fd);
+  double cpu0 = 0;
+  Window w = receive(ours, seconds, rate_hz, [&] { cpu0 = cpu_seconds(pid); });
+  const double cpu = cpu_seconds(pid) - cpu0;
+  const long rss = rss_kib(pid);
+  ::kill(pid, SIGTERM);
+  ::waitpid(pid, nullptr, 0);
+  for (const int fd : ours)
+    ::close(fd);
+  return summarise(w, cpu, rss, rate_hz);
 }
 
 /// Round trip of one byte over a Unix stream socketpair between two threads.
@@ -186,20 +260,30 @@ std::pair<double, double> bare_round_trip_us(int count) {
 
 int main(int argc, char** argv) {
   double seconds = 3.0;
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == "--seconds") seconds = std::stod(argv[i + 1]);
+  std::vector<double> rates = {1000.0, 8000.0};
+  std::vector<int> client_counts = {1, 10, 100};
+  for (int i = 1; i + 1 < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--seconds") seconds = std::stod(argv[i + 1]);
+    if (a == "--rate") rates = {std::stod(argv[i + 1])};
+    if (a == "--clients") client_counts = {std::stoi(argv[i + 1])};
+  }
   ::signal(SIGPIPE, SIG_IGN);
   const auto [rt50, rt99] = bare_round_trip_us(20000);
-  fmt::print("bare Unix-socket round trip (1 byte, two threads): p50 {:.1f} us, p99 {:.1f} us\n\n",
+  fmt::print("bare Unix-socket round trip (1 byte, two threads): p50 {:.1f} us, p99 {:.1f} us\n",
              rt50, rt99);
-  fmt::print("{:>8} {:>8} {:>10} {:>10} {:>10} {:>16} {:>10}\n", "rate_hz", "clients", "records",
-             "p50_us", "p99_us", "cpu_%_per_kHz", "rss_MiB");
-  for (const double rate : {1000.0, 8000.0}) {
-    for (const int clients : {1, 10, 100}) {
-      const Result r = run(QUATD_PATH, rate, clients, seconds);
-      fmt::print("{:>8.0f} {:>8} {:>10} {:>10.1f} {:>10.1f} {:>16.2f} {:>10.1f}\n", rate, clients,
-                 r.frames, r.p50_us, r.p99_us, r.cpu_pct_per_khz,
-                 static_cast<double>(r.rss_kib) / 1024.0);
+  fmt::print("fanout: a bare timerfd + write loop to the same sockets, the floor for any publisher\n\n");
+  fmt::print("{:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>16} {:>10}\n", "rate_hz", "clients", "who",
+             "records", "p50_us", "p99_us", "cpu_%_per_kHz", "rss_MiB");
+  for (const double rate : rates) {
+    for (const int clients : client_counts) {
+      for (const bool floor : {true, false}) {
+        const Result r = floor ? run_fanout(rate, clients, seconds)
+                               : run_quatd(QUATD_PATH, rate, clients, seconds);
+        fmt::print("{:>8.0f} {:>8} {:>8} {:>10} {:>10.1f} {:>10.1f} {:>16.2f} {:>10.1f}\n", rate,
+                   clients, floor ? "fanout" : "quatd", r.frames, r.p50_us, r.p99_us,
+                   r.cpu_pct_per_khz, static_cast<double>(r.rss_kib) / 1024.0);
+      }
     }
   }
   return 0;

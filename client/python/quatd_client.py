@@ -110,7 +110,6 @@ class Client:
             self._sock.connect(path)
         self._buf = b""
         self._pending = []  # records read while waiting for a command's answer
-        self._streaming_json = False  # a JSON watch runs: a poll answer looks like a record
         self.version = self._read_record()
         if self.version.get("class") != "VERSION":
             raise QuatdError(f"expected a VERSION greeting, got {self.version!r}")
@@ -189,16 +188,15 @@ class Client:
 
     def poll(self):
         """One record of the latest sample, now, in the format of the last watch (an
-        ORIENTATION record, or SAMPLE after a raw watch). Not during a JSON watch, whose
-        records look the same: stop_watching() first or watch with encoding="binary"."""
-        if self._streaming_json:
-            raise QuatdError("poll during a JSON watch: its answer cannot be told from the "
-                             "stream (stop_watching() first, or watch with encoding='binary')")
+        ORIENTATION record, or SAMPLE after a raw watch), marked "poll": true; also during a
+        watch, whose records are kept for the stream."""
         self.send({"cmd": "poll"})
         while True:
             record = self._read_record()
-            if isinstance(record, dict) and record.get("class") in ("ORIENTATION", "SAMPLE"):
+            if isinstance(record, dict) and record.get("poll") is True:
                 return record
+            if isinstance(record, dict) and record.get("class") == "ERROR":
+                raise QuatdError(record.get("message", "poll failed"))
             self._pending.append(record)
 
     def status(self):
@@ -216,7 +214,6 @@ class Client:
         if rate:
             cmd["rate"] = rate
         self.watch_settings = self.request(cmd, "WATCH")
-        self._streaming_json = encoding == "json"
         return self._records(count)
 
     def _records(self, count):
@@ -229,7 +226,6 @@ class Client:
         """Stops the stream; returns the WATCH answer. Records already on their way are kept
         for read()."""
         answer = self.request({"cmd": "watch", "enable": False}, "WATCH")
-        self._streaming_json = False
         return answer
 
     # Control commands answer {"class":"ACK","cmd":...}; they are refused (QuatdError) unless

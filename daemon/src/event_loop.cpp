@@ -62,11 +62,20 @@ void EventLoop::remove(int fd) noexcept {
   by_fd_.erase(it);
 }
 
+void EventLoop::defer(std::function<void()> task) {
+  deferred_.push_back(std::move(task));
+}
+
 int EventLoop::run_once(int timeout_ms) {
   epoll_event events[64];
-  const int n = ::epoll_wait(epfd_, events, 64, timeout_ms);
-  if (n < 0) {
-    if (errno == EINTR) return 0;
+  // Tasks deferred during this turn wait for the next one, so a task that defers itself
+  // again cannot starve the descriptors.
+  std::vector<std::function<void()>> tasks;
+  tasks.swap(deferred_);
+  const int n = ::epoll_wait(epfd_, events, 64, tasks.empty() ? timeout_ms : 0);
+  if (n < 0 && errno != EINTR) {
+    deferred_.insert(deferred_.begin(), std::make_move_iterator(tasks.begin()),
+                     std::make_move_iterator(tasks.end()));
     throw std::system_error(errno, std::generic_category(), "epoll_wait");
   }
   for (int i = 0; i < n; ++i) {
@@ -76,7 +85,9 @@ int EventLoop::run_once(int timeout_ms) {
     Handler h = it->second.handler;
     h(events[i].events);
   }
-  return n;
+  for (auto& task : tasks)
+    task();
+  return n < 0 ? 0 : n;
 }
 
 }  // namespace quatd::daemon

@@ -18,10 +18,10 @@ bool OutputQueue::over_limit() const noexcept {
          (limits_.max_records != 0 && items_.size() > limits_.max_records);
 }
 
-bool OutputQueue::push(std::string record, bool droppable) {
-  bytes_ += record.size();
+bool OutputQueue::push(SharedRecord record, bool droppable) {
+  bytes_ += record->size();
   if (!droppable) {
-    reply_bytes_ += record.size();
+    reply_bytes_ += record->size();
     items_.push_back({std::move(record), false});
     return reply_bytes_ <= kMaxReplyBytes;
   }
@@ -35,7 +35,7 @@ bool OutputQueue::push(std::string record, bool droppable) {
       ++i;
       continue;
     }
-    bytes_ -= items_[i].data.size();
+    bytes_ -= items_[i].data->size();
     items_.erase(items_.begin() + static_cast<std::ptrdiff_t>(i));
     ++dropped_;
   }
@@ -48,8 +48,9 @@ bool OutputQueue::write_to(int fd) {
     std::size_t n = 0;
     for (auto it = items_.begin(); it != items_.end() && n < kIov; ++it, ++n) {
       const std::size_t skip = n == 0 ? front_sent_ : 0;
-      iov[n].iov_base = it->data.data() + skip;
-      iov[n].iov_len = it->data.size() - skip;
+      // sendmsg never writes through iov_base; the const_cast only meets its signature.
+      iov[n].iov_base = const_cast<char*>(it->data->data()) + skip;
+      iov[n].iov_len = it->data->size() - skip;
     }
     msghdr msg{};
     msg.msg_iov = iov;
@@ -62,10 +63,10 @@ bool OutputQueue::write_to(int fd) {
     auto left = static_cast<std::size_t>(sent);
     bytes_ -= left;
     while (left > 0) {
-      const std::size_t rest = items_.front().data.size() - front_sent_;
+      const std::size_t rest = items_.front().data->size() - front_sent_;
       if (left >= rest) {
         left -= rest;
-        if (!items_.front().droppable) reply_bytes_ -= items_.front().data.size();
+        if (!items_.front().droppable) reply_bytes_ -= items_.front().data->size();
         items_.pop_front();
         front_sent_ = 0;
       } else {

@@ -312,4 +312,12 @@ std::string encode_record(const Snapshot& snap, Format format, Encoding encoding
   return out;
 }
 
+std::string poll_answer(const Snapshot& snap, Format format, EarthFrame frame,
+                        std::uint16_t extra_flags) {
+  std::string out = encode_record(snap, format, Encoding::kJson, frame, extra_flags);
+  // Every JSON record ends in "}\n".
+  out.insert(out.size() - 2, R"(,"poll":true)");
+  return out;
+}
+
 }  // namespace quatd::daemon

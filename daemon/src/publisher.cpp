@@ -139,7 +139,8 @@ void Publisher::on_client_event(std::uint64_t id, std::uint32_t events) {
   if (it == clients_.end()) return;
   Client& c = *it->second;
   if (events & EPOLLERR) return close_client(id, "socket error");
-  if ((events & (EPOLLIN | EPOLLRDHUP | EPOLLHUP)) && !c.read_closed) {
+  // A backlogged client is read by its deferred resume(), within its budget.
+  if ((events & (EPOLLIN | EPOLLRDHUP | EPOLLHUP)) && !c.read_closed && !c.backlogged) {
     if (!read_from(c)) return close_client(id, "protocol violation");
     if (clients_.find(id) == clients_.end()) return;
   }
@@ -148,17 +149,30 @@ void Publisher::on_client_event(std::uint64_t id, std::uint32_t events) {
     if (!flush(c)) return close_client(id, "peer gone");
   }
   // A client that has said all it will say and wants no stream goes once its answers are out.
-  if (c.read_closed && !c.watching && c.queue.empty()) close_client(id, "finished");
+  if (c.read_closed && !c.watching && c.queue.empty() && !c.backlogged)
+    close_client(id, "finished");
 }
 
 bool Publisher::read_from(Client& c) {
-  char chunk[8192];
+  std::size_t budget = kLinesPerTurn;
   for (;;) {
+    const std::uint64_t id = c.id;
+    if (!handle_lines(c, budget)) return false;
+    if (clients_.find(id) == clients_.end()) return true;
+    if (budget == 0) {
+      // Lines are left over: come back next turn, after the source and the other clients.
+      if (!c.backlogged) {
+        c.backlogged = true;
+        loop_.defer([this, id] { resume(id); });
+      }
+      return true;
+    }
+    if (c.read_closed) return true;
+    char chunk[8192];
     const ssize_t n = ::recv(c.fd.get(), chunk, sizeof(chunk), 0);
     if (n < 0) {
       if (errno == EINTR) continue;
-      if (errno == EAGAIN || errno == EWOULDBLOCK) return true;
-      return false;
+      return errno == EAGAIN || errno == EWOULDBLOCK;
     }
     if (n == 0) {
       c.read_closed = true;
@@ -166,29 +180,47 @@ bool Publisher::read_from(Client& c) {
       return true;
     }
     c.inbuf.append(chunk, static_cast<std::size_t>(n));
-    std::size_t start = 0;
-    for (;;) {
-      const auto nl = c.inbuf.find('\n', start);
-      if (nl == std::string::npos) break;
-      std::string_view line(c.inbuf.data() + start, nl - start);
-      if (line.size() > kMaxLineBytes) {
-        log_->warn("client {}: line of {} bytes (limit {}), closing", c.id, line.size(),
-                   kMaxLineBytes);
-        return false;
-      }
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-      const std::uint64_t id = c.id;
-      handle_line(c, line);
-      if (clients_.find(id) == clients_.end()) return true;
-      if (c.dead) return false;
-      start = nl + 1;
-    }
-    c.inbuf.erase(0, start);
-    if (c.inbuf.size() > kMaxLineBytes) {
-      log_->warn("client {}: line longer than {} bytes, closing", c.id, kMaxLineBytes);
+  }
+}
+
+bool Publisher::handle_lines(Client& c, std::size_t& budget) {
+  std::size_t start = 0;
+  const std::uint64_t id = c.id;
+  while (budget > 0) {
+    const auto nl = c.inbuf.find('\n', start);
+    if (nl == std::string::npos) break;
+    std::string_view line(c.inbuf.data() + start, nl - start);
+    if (line.size() > kMaxLineBytes) {
+      log_->warn("client {}: line of {} bytes (limit {}), closing", c.id, line.size(),
+                 kMaxLineBytes);
       return false;
     }
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    --budget;
+    handle_line(c, line);
+    if (clients_.find(id) == clients_.end()) return true;
+    if (c.dead) return false;
+    start = nl + 1;
   }
+  c.inbuf.erase(0, start);
+  // Only an unfinished line can be over-long here (whole lines were checked above).
+  if (budget > 0 && c.inbuf.size() > kMaxLineBytes) {
+    log_->warn("client {}: line longer than {} bytes, closing", c.id, kMaxLineBytes);
+    return false;
+  }
+  return true;
+}
+
+void Publisher::resume(std::uint64_t id) {
+  const auto it = clients_.find(id);
+  if (it == clients_.end()) return;
+  Client& c = *it->second;
+  c.backlogged = false;
+  if (!read_from(c)) return close_client(id, "protocol violation");
+  if (clients_.find(id) == clients_.end()) return;
+  if (c.dead) return close_client(id, "peer gone");
+  if (c.read_closed && !c.watching && c.queue.empty() && !c.backlogged)
+    close_client(id, "finished");
 }
 
 void Publisher::handle_line(Client& c, std::string_view line) {
@@ -238,8 +270,8 @@ void Publisher::handle_line(Client& c, std::string_view line) {
                      return;
                    }
                    send(c,
-                        encode_record(*cur, c.settings.format, Encoding::kJson, c.settings.frame,
-                                      host_.stale() ? client::kFlagStale : 0),
+                        poll_answer(*cur, c.settings.format, c.settings.frame,
+                                    host_.stale() ? client::kFlagStale : 0),
                         false);
                  },
                  [&](const StatusCommand&) {
@@ -288,7 +320,7 @@ bool Publisher::flush(Client& c) {
 void Publisher::publish(const Snapshot& snap) {
   // [format][encoding][frame]
   constexpr std::size_t kFormats = 4, kEncodings = 2, kFrames = 3;
-  std::array<std::optional<std::string>, kFormats * kEncodings * kFrames> cache;
+  std::array<SharedRecord, kFormats * kEncodings * kFrames> cache;
   for (auto& [id, cp] : clients_) {
     Client& c = *cp;
     if (!c.watching || !c.decimator.accept(snap.raw.t_ns)) continue;
@@ -297,8 +329,10 @@ void Publisher::publish(const Snapshot& snap) {
         (static_cast<std::size_t>(s.format) * kEncodings + static_cast<std::size_t>(s.encoding)) *
             kFrames +
         static_cast<std::size_t>(s.frame);
-    if (!cache[k]) cache[k] = encode_record(snap, s.format, s.encoding, s.frame);
-    c.queue.push(*cache[k], true);
+    if (!cache[k])
+      cache[k] =
+          std::make_shared<const std::string>(encode_record(snap, s.format, s.encoding, s.frame));
+    c.queue.push(cache[k], true);
   }
 }
 

@@ -349,8 +349,7 @@ TEST(DaemonEndToEnd, TcpListenerServesTheStream) {
   const std::string sock = dir.file("q.sock");
   const std::string listen = "127.0.0.1:" + std::to_string(testing::free_tcp_port());
   ChildProcess d(batch_replay(sock, 1, {"--listen", listen}), {}, dir.file("quatd.log"));
-  testing::wait_for_socket(sock, 10);
-  Connection c = Connection::connect_tcp(listen);
+  Connection c = connect_when_ready(listen, true);
   EXPECT_EQ(read_json(c)["class"], "VERSION");
   c.send_line(R"({"cmd":"watch","format":"euler"})");
   EXPECT_EQ(read_json(c)["class"], "WATCH");

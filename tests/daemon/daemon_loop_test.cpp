@@ -240,6 +240,7 @@ TEST(DaemonLoop, BadCommandsGetAnErrorAndTheConnectionStaysOpen) {
   const json p = read_json(c);
   EXPECT_EQ(p["class"], "ORIENTATION");
   EXPECT_EQ(p["seq"], 9);
+  EXPECT_EQ(p["poll"], true);  // what tells it from a streamed record
   EXPECT_EQ(d.stop(), 0);
 }
 

@@ -30,11 +30,13 @@ inline std::vector<std::string> quatd_args(const std::string& socket, const std:
 }
 
 /// Connects as soon as the daemon accepts (bounded).
-inline client::Connection connect_when_ready(const std::string& path) {
+/// Connects to a Unix socket path, or with `tcp` to "HOST:PORT" (the daemon makes its TCP
+/// listener after its Unix socket, so the socket file appearing does not mean the port is open).
+inline client::Connection connect_when_ready(const std::string& path, bool tcp = false) {
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
   for (;;) {
     try {
-      return client::Connection::connect_unix(path);
+      return tcp ? client::Connection::connect_tcp(path) : client::Connection::connect_unix(path);
     } catch (const std::exception&) {
       if (std::chrono::steady_clock::now() > until) throw;
       std::this_thread::sleep_for(std::chrono::milliseconds(10));

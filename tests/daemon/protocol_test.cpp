@@ -157,6 +157,18 @@ std::uint64_t le64(const std::string& b, std::size_t off) {
   return v;
 }
 
+TEST(RecordFormatting, PollAnswerIsTheJsonRecordPlusAPollMarker) {
+  for (const Format f : {Format::kQuaternion, Format::kMatrix, Format::kEuler, Format::kRaw}) {
+    const std::string line = poll_answer(sample_snapshot(), f, EarthFrame::kNed, 0);
+    ASSERT_EQ(line.back(), '\n');
+    json answer = json::parse(line);
+    EXPECT_EQ(answer["poll"], true);
+    answer.erase("poll");
+    EXPECT_EQ(answer,
+              json::parse(encode_record(sample_snapshot(), f, Encoding::kJson, EarthFrame::kNed)));
+  }
+}
+
 TEST(RecordFormatting, BinaryQuaternionFrameLayoutByteByByte) {
   const Snapshot s = sample_snapshot();
   const auto b = encode_record(s, Format::kQuaternion, Encoding::kBinary, EarthFrame::kEnu);

@@ -143,10 +143,15 @@ class LiveDaemon(unittest.TestCase):
                 with self.assertRaises(QuatdError) as e:
                     call()
                 self.assertTrue(str(e.exception))
-            # A JSON watch and a poll cannot be told apart: refused locally.
-            next(c.watch(format="euler"))
-            with self.assertRaisesRegex(QuatdError, "poll during a JSON watch"):
-                c.poll()
+            # During a JSON watch the poll answer is told from the stream by its marker,
+            # and the stream's records go on without it.
+            stream = c.watch(format="euler")
+            self.assertNotIn("poll", next(stream))
+            answer = c.poll()
+            self.assertIs(answer["poll"], True)
+            self.assertEqual(len(answer["euler"]), 3)
+            for _ in range(5):
+                self.assertNotIn("poll", next(stream))
             self.assertEqual(c.stop_watching()["enable"], False)
             self.assertEqual(c.poll()["class"], "ORIENTATION")
 

@@ -1,12 +1,14 @@
 // SPDX-License-Identifier: MIT
 // EventLoop: epoll with one handler per registered descriptor. Handlers are looked up by a
 // registration id, not by fd, so a descriptor closed and reused inside one batch of events
-// never receives the events of its predecessor.
+// never receives the events of its predecessor. Deferred tasks let a handler that stopped
+// early for fairness (a client's command budget) come back without waiting for new input.
 #pragma once
 
 #include <cstdint>
 #include <functional>
 #include <unordered_map>
+#include <vector>
 
 namespace quatd::daemon {
 
@@ -26,8 +28,13 @@ class EventLoop {
   void remove(int fd) noexcept;
   [[nodiscard]] bool contains(int fd) const noexcept { return by_fd_.count(fd) != 0; }
 
-  /// Waits at most `timeout_ms` (-1: forever) and runs the handlers of ready descriptors.
-  /// Returns the number of events handled; EINTR counts as 0.
+  /// Runs `task` once, after the events of the next turn (a turn with tasks does not wait).
+  void defer(std::function<void()> task);
+  [[nodiscard]] bool has_deferred() const noexcept { return !deferred_.empty(); }
+
+  /// Waits at most `timeout_ms` (-1: forever; 0 when tasks are deferred), runs the handlers of
+  /// ready descriptors, then the tasks deferred before this turn. Returns the number of events
+  /// handled; EINTR counts as 0.
   int run_once(int timeout_ms);
 
  private:
@@ -39,6 +46,7 @@ class EventLoop {
   std::uint64_t next_id_ = 1;
   std::unordered_map<std::uint64_t, Entry> entries_;
   std::unordered_map<int, std::uint64_t> by_fd_;
+  std::vector<std::function<void()>> deferred_;
 };
 
 /// An owned file descriptor, closed on destruction.

@@ -1,12 +1,14 @@
 // SPDX-License-Identifier: MIT
 // OutputQueue: a client's bounded queue of encoded records. When a push goes over a limit,
 // the OLDEST stream records are dropped (never the newest, never a record already partly
-// sent, never a reply to a command) and counted.
+// sent, never a reply to a command) and counted. Stream records are shared, immutable buffers:
+// one encoding of a sample is queued for every client that wants it without a copy each.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <string>
 
 namespace quatd::daemon {
@@ -16,6 +18,9 @@ struct QueueLimits {
   std::size_t max_records = 4096;    ///< records queued, default 4096; 0: no record limit
 };
 
+/// One encoded record, shared by every queue it is waiting in.
+using SharedRecord = std::shared_ptr<const std::string>;
+
 class OutputQueue {
  public:
   explicit OutputQueue(QueueLimits limits = {}) : limits_(limits) {}
@@ -24,7 +29,10 @@ class OutputQueue {
   /// the oldest stream records. Replies to commands are never dropped and never make room;
   /// returns false when more than kMaxReplyBytes of replies are waiting (a client that sends
   /// commands without reading the answers), and the caller closes that client.
-  bool push(std::string record, bool droppable);
+  bool push(SharedRecord record, bool droppable);
+  bool push(std::string record, bool droppable) {
+    return push(std::make_shared<const std::string>(std::move(record)), droppable);
+  }
   static constexpr std::size_t kMaxReplyBytes = 1u << 20;
 
   [[nodiscard]] bool empty() const noexcept { return items_.empty(); }
@@ -42,7 +50,7 @@ class OutputQueue {
 
  private:
   struct Item {
-    std::string data;
+    SharedRecord data;
     bool droppable;
   };
   bool over_limit() const noexcept;

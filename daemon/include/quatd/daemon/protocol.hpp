@@ -70,6 +70,11 @@ std::string error_line(std::string_view message);
 /// `{"class":"WATCH","enable":true,"format":...,"encoding":...,"rate":...,"frame":...}\n`.
 std::string watch_line(bool enable, const StreamSettings& s);
 
+/// The answer to `poll`: the JSON record of `snap` with `"poll":true`, so that a client that
+/// also watches a JSON stream can tell it from the stream's records.
+std::string poll_answer(const Snapshot& snap, Format format, EarthFrame frame,
+                        std::uint16_t extra_flags);
+
 /// One record of `snap` as the client asked for it: a JSON line ending in '\n', or a binary
 /// frame (docs/protocol.md). `extra_flags` are OR-ed in (kFlagStale).
 std::string encode_record(const Snapshot& snap, Format format, Encoding encoding, EarthFrame frame,

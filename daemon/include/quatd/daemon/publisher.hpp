@@ -49,6 +49,10 @@ struct PublisherSettings {
 
 class Publisher {
  public:
+  /// Command lines handled per client per loop turn: a client flooding commands waits its
+  /// turn behind the source and the other clients instead of holding the loop.
+  static constexpr std::size_t kLinesPerTurn = 16;
+
   Publisher(EventLoop& loop, PublisherHost& host, PublisherSettings settings,
             std::shared_ptr<spdlog::logger> log);
   ~Publisher();
@@ -90,7 +94,8 @@ class Publisher {
     Decimator decimator;
     bool read_closed = false;
     bool out_armed = false;
-    bool dead = false;  ///< a write found the peer gone
+    bool dead = false;        ///< a write found the peer gone
+    bool backlogged = false;  ///< lines left over after its budget; resume() is deferred
   };
   struct Listener {
     Fd fd;
@@ -99,8 +104,12 @@ class Publisher {
 
   void accept_on(Listener& l);
   void on_client_event(std::uint64_t id, std::uint32_t events);
-  /// Returns false when the client must be closed.
+  /// Reads and handles at most kLinesPerTurn lines; false when the client must be closed.
   bool read_from(Client& c);
+  /// Handles whole lines of c.inbuf while `budget` lasts (decremented); false: close it.
+  bool handle_lines(Client& c, std::size_t& budget);
+  /// The deferred continuation of a backlogged client's read_from().
+  void resume(std::uint64_t id);
   void handle_line(Client& c, std::string_view line);
   void send(Client& c, std::string record, bool droppable);
   /// Writes what the socket takes and arms/disarms EPOLLOUT; false when the peer is gone.
