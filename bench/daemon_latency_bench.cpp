@@ -2,10 +2,13 @@
 // daemon_latency_bench: end-to-end latency of the real quatd, from a sample's time stamp (the
 // host CLOCK_MONOTONIC time the sim source releases it, i.e. when it enters the pipeline) to a
 // client receiving its binary record, with 1, 10 and 100 clients at 1 kHz and 8 kHz input;
-// next to a bare Unix-socket round trip measured in the same run; the daemon's CPU time per
-// 1000 samples/s and its resident memory. Prints a table; not a test (no assertions).
+// next to a bare Unix-socket round trip measured in the same run, and to a bare fan-out (a
+// timerfd loop that only writes ready-made frames to the same number of sockets, read by the
+// same receiver): the floor that the kernel and the machine set for any publisher. Also the
+// daemon's CPU time per 1000 samples/s and its resident memory. Prints a table; not a test.
 //
-//   daemon_latency_bench [--seconds S] (default 3 per configuration)
+//   daemon_latency_bench [--seconds S] [--rate HZ] [--clients N]
+//   (default 3 s per configuration, every rate and client count above)
 #include <signal.h>
 #include <sys/epoll.h>
 #include <sys/socket.h>

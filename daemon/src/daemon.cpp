@@ -215,10 +215,11 @@ void Daemon::step_source() {
   } catch (const std::exception& e) {
     throw RuntimeError(fmt::format("source {}: {}", parts_.source->describe(), e.what()));
   }
+  snapshots_.clear();
   for (const auto& s : batch_)
-    publisher_->publish(pipeline_.process(s));
+    snapshots_.push_back(pipeline_.process(s));
   // One write per client per batch: a backlog goes out in large sendmsg() calls.
-  publisher_->flush_all();
+  publisher_->publish(snapshots_);
   if (!batch_.empty()) {
     last_sample_ns_ = now;
     if (!ready_sent_) {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Each sample is encoded at most once per (format, encoding, frame) however many clients ask
-// for it; clients are written right after each batch of samples (flush_all), so an idle client
+// for it, into one buffer that every such client's queue shares; each client is written right
+// after its records of a batch are queued (one write per client per batch), so an idle client
 // sees its record without waiting for another loop turn, and only a full socket leaves bytes
 // queued (then EPOLLOUT is armed until the queue is empty).
 #include "quatd/daemon/publisher.hpp"
@@ -317,31 +318,36 @@ bool Publisher::flush(Client& c) {
   return true;
 }
 
-void Publisher::publish(const Snapshot& snap) {
-  // [format][encoding][frame]
+void Publisher::publish(std::span<const Snapshot> batch) {
+  // [sample][format][encoding][frame], encoded on first use.
   constexpr std::size_t kFormats = 4, kEncodings = 2, kFrames = 3;
-  std::array<SharedRecord, kFormats * kEncodings * kFrames> cache;
+  constexpr std::size_t kVariants = kFormats * kEncodings * kFrames;
+  encoded_.assign(batch.size() * kVariants, nullptr);
+  std::vector<std::uint64_t> gone;
+  // One pass: each client gets its records and its write before the next client is looked
+  // at, so the first clients do not wait for every queue to be filled.
   for (auto& [id, cp] : clients_) {
     Client& c = *cp;
-    if (!c.watching || !c.decimator.accept(snap.raw.t_ns)) continue;
+    if (!c.watching) continue;
     const auto& s = c.settings;
     const std::size_t k =
         (static_cast<std::size_t>(s.format) * kEncodings + static_cast<std::size_t>(s.encoding)) *
             kFrames +
         static_cast<std::size_t>(s.frame);
-    if (!cache[k])
-      cache[k] =
-          std::make_shared<const std::string>(encode_record(snap, s.format, s.encoding, s.frame));
-    c.queue.push(cache[k], true);
+    bool queued = false;
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      if (!c.decimator.accept(batch[i].raw.t_ns)) continue;
+      SharedRecord& r = encoded_[i * kVariants + k];
+      if (!r)
+        r = std::make_shared<const std::string>(
+            encode_record(batch[i], s.format, s.encoding, s.frame));
+      c.queue.push(r, true);
+      queued = true;
+    }
+    // An armed client is written when its socket has room (EPOLLOUT), not here.
+    if (queued && !c.out_armed && !flush(c)) gone.push_back(id);
   }
-}
-
-void Publisher::flush_all() {
-  std::vector<std::uint64_t> gone;
-  for (auto& [id, cp] : clients_) {
-    Client& c = *cp;
-    if (!c.out_armed && !c.queue.empty() && !flush(c)) gone.push_back(id);
-  }
+  encoded_.clear();
   for (const auto id : gone)
     close_client(id, "peer gone");
 }

@@ -103,6 +103,7 @@ class Daemon final : public PublisherHost {
   std::uint64_t watch_commands_ = 0;
   std::deque<std::pair<std::int64_t, std::uint64_t>> rate_window_;  // (host ns, samples)
   std::vector<drivers::Sample> batch_;
+  std::vector<Snapshot> snapshots_;  // batch_ after the pipeline
 };
 
 }  // namespace quatd::daemon

@@ -10,7 +10,9 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
+#include <vector>
 
 #include <spdlog/logger.h>
 #include <nlohmann/json_fwd.hpp>
@@ -62,10 +64,9 @@ class Publisher {
   /// Takes a listening socket (made non-blocking here) and accepts on it.
   void add_listener(Fd listener, Transport transport);
 
-  /// Queues `snap` for every watching client whose decimator lets it through.
-  void publish(const Snapshot& snap);
-  /// Writes every client's queue as far as its socket takes it (after a batch of publish()).
-  void flush_all();
+  /// Queues the batch's snapshots (in order) for every watching client whose decimator lets
+  /// them through, and writes each such client's queue as far as its socket takes it.
+  void publish(std::span<const Snapshot> batch);
 
   /// SIGHUP: new limits, default frame and control policy; clients keep their streams.
   void set_settings(const PublisherSettings& settings);
@@ -124,7 +125,8 @@ class Publisher {
   std::vector<std::unique_ptr<Listener>> listeners_;
   std::map<std::uint64_t, std::unique_ptr<Client>> clients_;
   std::uint64_t next_id_ = 1;
-  std::uint64_t dropped_closed_ = 0;  // dropped counts of clients already gone
+  std::uint64_t dropped_closed_ = 0;   // dropped counts of clients already gone
+  std::vector<SharedRecord> encoded_;  // publish()'s encodings, kept for its capacity
 };
 
 }  // namespace quatd::daemon
