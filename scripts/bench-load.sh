@@ -12,17 +12,11 @@ seconds=${1:-120}
 clients=${2:-200}
 input_hz=${3:-8000}
 rate_hz=${4:-100}
-build=${QUATD_BUILD_DIR:-build}
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-cmake --build "$build" -j"$(nproc)" --target quatd quatd_load_client >/dev/null
-work=$(mktemp -d)
-trap 'kill "$pid" 2>/dev/null || true; rm -rf "$work"' EXIT
-root=()
-[[ $(id -u) == 0 ]] && root=(--allow-root)
-"$build/daemon/quatd" --source "sim:?motion=vehicle&rate=$input_hz" --socket "$work/q.sock" \
-  --max-clients $((clients + 8)) --log-target stderr "${root[@]}" 2>"$work/quatd.log" &
-pid=$!
-for _ in $(seq 200); do [[ -S $work/q.sock ]] && break; sleep 0.05; done
+# shellcheck source=lib/bench-daemon.sh
+source scripts/lib/bench-daemon.sh
+pid="" work=""
+trap 'kill "$pid" 2>/dev/null || true; [[ -n $work ]] && rm -rf "$work"' EXIT
+start_quatd "$input_hz" --max-clients $((clients + 8))
 ticks() { awk '{print $14 + $15}' "/proc/$pid/stat"; }
 hz=$(getconf CLK_TCK)
 t0=$(date +%s.%N)

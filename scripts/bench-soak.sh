@@ -10,17 +10,12 @@ seconds=${1:-600}
 interval=${2:-5}
 input_hz=${3:-1000}
 clients=${4:-20}
-build=${QUATD_BUILD_DIR:-build}
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-cmake --build "$build" -j"$(nproc)" --target quatd quatd_load_client >/dev/null
-work=$(mktemp -d)
-trap 'kill "$pid" "$load" 2>/dev/null || true; rm -rf "$work"' EXIT
-root=()
-[[ $(id -u) == 0 ]] && root=(--allow-root)
-"$build/daemon/quatd" --source "sim:?motion=vehicle&rate=$input_hz" --socket "$work/q.sock" \
-  --log-target stderr "${root[@]}" 2>"$work/quatd.log" &
-pid=$!
-for _ in $(seq 200); do [[ -S $work/q.sock ]] && break; sleep 0.05; done
+# shellcheck source=lib/bench-daemon.sh
+source scripts/lib/bench-daemon.sh
+pid="" work=""
+load=""
+trap 'kill "$pid" "$load" 2>/dev/null || true; [[ -n $work ]] && rm -rf "$work"' EXIT
+start_quatd "$input_hz"
 # Every 4th client at full rate, every 5th slow, every 10th never reads.
 "$build/bench/quatd_load_client" "$work/q.sock" "$clients" "$seconds" 50 4 5 10 >"$work/load.txt" &
 load=$!
