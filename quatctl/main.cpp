@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // quatctl: offline tools (fuse, eval, simulate, …) and the client of a running quatd.
 // Exit status: 0 success, 2 bad usage or bad input, 1 runtime failure (DESIGN.md §3).
+#include <cstdio>
 #include <exception>
 #include <system_error>
 
@@ -11,7 +12,9 @@
 #include "quatd/drivers/source_uri.hpp"
 #include "quatd/recording/format_error.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   CLI::App app{"quatctl: fuse, evaluate and simulate IMU logs; talk to a running quatd"};
   app.require_subcommand(1);
   app.set_version_flag("--version", QUATD_VERSION);
@@ -46,4 +49,20 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Building the command line can throw too (allocation); nothing may escape main.
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fputs("quatctl: ", stderr);
+    std::fputs(e.what(), stderr);
+    std::fputs("\n", stderr);
+  } catch (...) {
+    std::fputs("quatctl: unknown error\n", stderr);
+  }
+  return 1;
 }
