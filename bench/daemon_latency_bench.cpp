@@ -7,8 +7,8 @@
 // same receiver): the floor that the kernel and the machine set for any publisher. Also the
 // daemon's CPU time per 1000 samples/s and its resident memory. Prints a table; not a test.
 //
-//   daemon_latency_bench [--seconds S] [--rate HZ] [--clients N]
-//   (default 3 s per configuration, every rate and client count above)
+//   daemon_latency_bench [--seconds S] [--repeat N] [--rate HZ] [--clients N]
+//   (default 3 s per configuration, 1 run, every rate and client count above)
 #include <signal.h>
 #include <sys/epoll.h>
 #include <sys/socket.h>
@@ -261,28 +261,48 @@ std::pair<double, double> bare_round_trip_us(int count) {
 
 }  // namespace
 
+/// The run with the median p99 of `runs` (its p50, CPU and RSS come with it).
+Result median_run(std::vector<Result> runs) {
+  std::sort(runs.begin(), runs.end(),
+            [](const Result& x, const Result& y) { return x.p99_us < y.p99_us; });
+  return runs[runs.size() / 2];
+}
+
 int main(int argc, char** argv) {
   double seconds = 3.0;
+  int repeat = 1;
   std::vector<double> rates = {1000.0, 8000.0};
   std::vector<int> client_counts = {1, 10, 100};
   for (int i = 1; i + 1 < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--seconds") seconds = std::stod(argv[i + 1]);
+    if (a == "--repeat") repeat = std::max(1, std::stoi(argv[i + 1]));
     if (a == "--rate") rates = {std::stod(argv[i + 1])};
     if (a == "--clients") client_counts = {std::stoi(argv[i + 1])};
   }
   ::signal(SIGPIPE, SIG_IGN);
-  const auto [rt50, rt99] = bare_round_trip_us(20000);
+  std::vector<std::pair<double, double>> rts;
+  for (int k = 0; k < repeat; ++k)
+    rts.push_back(bare_round_trip_us(20000));
+  std::sort(rts.begin(), rts.end(), [](auto& x, auto& y) { return x.second < y.second; });
+  const auto [rt50, rt99] = rts[rts.size() / 2];
   fmt::print("bare Unix-socket round trip (1 byte, two threads): p50 {:.1f} us, p99 {:.1f} us\n",
              rt50, rt99);
-  fmt::print("fanout: a bare timerfd + write loop to the same sockets, the floor for any publisher\n\n");
-  fmt::print("{:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>16} {:>10}\n", "rate_hz", "clients", "who",
-             "records", "p50_us", "p99_us", "cpu_%_per_kHz", "rss_MiB");
+  fmt::print(
+      "fanout: a bare timerfd + write loop to the same sockets, the floor for any publisher\n");
+  if (repeat > 1)
+    fmt::print("each row: the run with the median p99 of {} runs (interleaved)\n", repeat);
+  fmt::print("\n{:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>16} {:>10}\n", "rate_hz", "clients",
+             "who", "records", "p50_us", "p99_us", "cpu_%_per_kHz", "rss_MiB");
   for (const double rate : rates) {
     for (const int clients : client_counts) {
+      std::vector<Result> floor_runs, quatd_runs;
+      for (int k = 0; k < repeat; ++k) {
+        floor_runs.push_back(run_fanout(rate, clients, seconds));
+        quatd_runs.push_back(run_quatd(QUATD_PATH, rate, clients, seconds));
+      }
       for (const bool floor : {true, false}) {
-        const Result r = floor ? run_fanout(rate, clients, seconds)
-                               : run_quatd(QUATD_PATH, rate, clients, seconds);
+        const Result r = median_run(floor ? floor_runs : quatd_runs);
         fmt::print("{:>8.0f} {:>8} {:>8} {:>10} {:>10.1f} {:>10.1f} {:>16.2f} {:>10.1f}\n", rate,
                    clients, floor ? "fanout" : "quatd", r.frames, r.p50_us, r.p99_us,
                    r.cpu_pct_per_khz, static_cast<double>(r.rss_kib) / 1024.0);
