@@ -9,7 +9,7 @@ packages=(
   libfmt-dev libspdlog-dev libexpected-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
   libserialport-dev libgpiod-dev libi2c-dev libsystemd-dev systemd
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 clang-format librsvg2-bin groff-base man-db
+  python3 clang-format librsvg2-bin groff-base man-db strace
   clang libclang-rt-14-dev
 )
 
