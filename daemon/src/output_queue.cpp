@@ -42,6 +42,30 @@ bool OutputQueue::push(SharedRecord record, bool droppable) {
   return true;
 }
 
+bool OutputQueue::send(int fd, SharedRecord record, bool droppable) {
+  if (!items_.empty()) {
+    // Order is kept: behind what is waiting. An over-full reply queue is the caller's to close.
+    if (!push(std::move(record), droppable)) return false;
+    return write_to(fd);
+  }
+  std::size_t sent = 0;
+  for (;;) {
+    const ssize_t n = ::send(fd, record->data(), record->size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n >= 0) {
+      sent = static_cast<std::size_t>(n);
+      break;
+    }
+    if (errno == EINTR) continue;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) return false;
+    break;
+  }
+  if (sent == record->size()) return true;
+  push(std::move(record), droppable);  // the only item: nothing to drop
+  front_sent_ = sent;
+  bytes_ -= sent;
+  return true;
+}
+
 bool OutputQueue::write_to(int fd) {
   while (!items_.empty()) {
     iovec iov[kIov];

@@ -290,21 +290,26 @@ void Publisher::handle_line(Client& c, std::string_view line) {
 }
 
 void Publisher::send(Client& c, std::string record, bool droppable) {
-  if (!c.queue.push(std::move(record), droppable)) {
-    log_->warn("client {}: sends commands without reading the answers, closing", c.id);
-    c.dead = true;
+  if (c.out_armed) {
+    // The socket is full: behind what waits, sent on EPOLLOUT.
+    if (!c.queue.push(std::move(record), droppable)) {
+      log_->warn("client {}: sends commands without reading the answers, closing", c.id);
+      c.dead = true;
+    }
     return;
   }
-  if (!c.out_armed) {
-    // Try at once; only arm EPOLLOUT when the socket could not take everything.
-    if (!c.queue.write_to(c.fd.get())) {
-      c.dead = true;  // closed by the caller at a point where that is safe
-      return;
-    }
-    if (!c.queue.empty()) {
-      c.out_armed = true;
-      loop_.modify(c.fd.get(), events_for(c));
-    }
+  if (!c.queue.send(c.fd.get(), std::make_shared<const std::string>(std::move(record)),
+                    droppable)) {
+    c.dead = true;  // closed by the caller at a point where that is safe
+    return;
+  }
+  arm_if_left(c);
+}
+
+void Publisher::arm_if_left(Client& c) {
+  if (!c.queue.empty() && !c.out_armed) {
+    c.out_armed = true;
+    loop_.modify(c.fd.get(), events_for(c));
   }
 }
 
@@ -334,18 +339,32 @@ void Publisher::publish(std::span<const Snapshot> batch) {
         (static_cast<std::size_t>(s.format) * kEncodings + static_cast<std::size_t>(s.encoding)) *
             kFrames +
         static_cast<std::size_t>(s.frame);
-    bool queued = false;
+    // A client that keeps up (nothing waiting) gets a lone record by one send(); anything
+    // more is queued and written in one sendmsg().
+    const bool direct = !c.out_armed && c.queue.empty();
+    SharedRecord lone;
+    std::size_t accepted = 0;
     for (std::size_t i = 0; i < batch.size(); ++i) {
       if (!c.decimator.accept(batch[i].raw.t_ns)) continue;
       SharedRecord& r = encoded_[i * kVariants + k];
       if (!r)
         r = std::make_shared<const std::string>(
             encode_record(batch[i], s.format, s.encoding, s.frame));
+      if (++accepted == 1 && direct) {
+        lone = r;
+        continue;
+      }
+      if (lone) c.queue.push(std::move(lone), true);
+      lone.reset();
       c.queue.push(r, true);
-      queued = true;
     }
-    // An armed client is written when its socket has room (EPOLLOUT), not here.
-    if (queued && !c.out_armed && !flush(c)) gone.push_back(id);
+    if (accepted == 0 || c.out_armed) continue;  // an armed client is written on EPOLLOUT
+    const bool alive = lone ? c.queue.send(c.fd.get(), std::move(lone), true) : flush(c);
+    if (!alive) {
+      gone.push_back(id);
+      continue;
+    }
+    arm_if_left(c);
   }
   encoded_.clear();
   for (const auto id : gone)

@@ -10,7 +10,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -372,9 +374,11 @@ class FakeSerialDevice {
 
 /// Reads the records already sent (waiting `wait_ms` for each); every orientation must be
 /// finite.
-std::size_t read_records(Connection& c, int wait_ms) {
+std::size_t read_records(Connection& c, int wait_ms, std::size_t stop_at = SIZE_MAX) {
   std::size_t got = 0;
-  for (Message m = c.read_line(wait_ms); m.kind == Message::Kind::kLine; m = c.read_line(wait_ms)) {
+  while (got < stop_at) {
+    const Message m = c.read_line(wait_ms);
+    if (m.kind != Message::Kind::kLine) break;
     const json j = json::parse(m.data);
     if (j["class"] != "ORIENTATION") continue;
     EXPECT_TRUE(all_finite_numbers(j["q"])) << m.data;
@@ -384,14 +388,16 @@ std::size_t read_records(Connection& c, int wait_ms) {
 }
 
 /// Feeds `n` samples in small bursts, reading the client's records between them; returns how
-/// many records the client received.
+/// many records the client received. It stops early once all `n` are in; otherwise it waits
+/// for a pause of half a second, long enough on a loaded machine for the daemon to catch up.
 std::size_t feed_and_read(FakeSerialDevice& dev, Connection& c, int n) {
   std::size_t got = 0;
+  const auto want = static_cast<std::size_t>(n);
   for (int i = 0; i < n; i += 20) {
     EXPECT_TRUE(dev.send(20));
-    got += read_records(c, 20);
+    got += read_records(c, 20, want - std::min(got, want));
   }
-  return got + read_records(c, 200);
+  return got + read_records(c, 500, want - std::min(got, want));
 }
 
 /// Asks for status until `pred` holds (bounded); returns the last status.
@@ -428,7 +434,8 @@ TEST(DaemonFaults, SerialDeviceThatVanishesMidFrameStallsAndSendsGarbageIsSurviv
       b = static_cast<std::uint8_t>(rng());
     ASSERT_TRUE(dev.send_raw(junk));
     EXPECT_GT(feed_and_read(dev, c, 100), 60u) << "cycle " << cycle;
-    EXPECT_GT(status(c)["bad_frames"].get<long>(), 0);
+    const json counted = status_until(c, [](const json& s) { return s["bad_frames"] > 0; });
+    EXPECT_GT(counted["bad_frames"].get<long>(), 0) << counted.dump();
 
     // Non-finite and absurd values, the device clock going back and jumping ahead.
     ASSERT_TRUE(dev.send_bad_values_and_times());

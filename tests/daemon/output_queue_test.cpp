@@ -105,5 +105,69 @@ TEST(OutputQueue, PeerGoneIsReported) {
   ::close(sv[0]);
 }
 
+SharedRecord record(std::string s) {
+  return std::make_shared<const std::string>(std::move(s));
+}
+
+TEST(OutputQueueSend, RecordMeetingAnEmptyQueueGoesStraightToTheSocket) {
+  int sv[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+  OutputQueue q;
+  ASSERT_TRUE(q.send(sv[0], record("a\n"), true));
+  EXPECT_TRUE(q.empty());
+  EXPECT_EQ(q.bytes(), 0u);
+  EXPECT_EQ(drain(sv[1]), "a\n");
+  ::close(sv[0]);
+  ::close(sv[1]);
+}
+
+TEST(OutputQueueSend, WhatTheSocketDoesNotTakeIsQueuedAndFinishedInOrder) {
+  int sv[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+  int small = 4096;
+  ::setsockopt(sv[0], SOL_SOCKET, SO_SNDBUF, &small, sizeof(small));
+  OutputQueue q({0, 100});
+  const std::string big(1 << 20, 'x');
+  ASSERT_TRUE(q.send(sv[0], record(big + "\n"), true));
+  ASSERT_FALSE(q.empty());  // only part of it fitted
+  EXPECT_LT(q.bytes(), big.size() + 1);
+  EXPECT_GT(q.bytes(), 0u);
+  // Behind a waiting record, a new one is queued, not sent ahead of it.
+  ASSERT_TRUE(q.send(sv[0], record("after\n"), true));
+  std::string got;
+  for (int i = 0; i < 10000 && !q.empty(); ++i) {
+    got += drain(sv[1]);
+    ASSERT_TRUE(q.write_to(sv[0]));
+  }
+  got += drain(sv[1]);
+  EXPECT_EQ(got, big + "\nafter\n");
+  EXPECT_EQ(q.bytes(), 0u);
+  ::close(sv[0]);
+  ::close(sv[1]);
+}
+
+TEST(OutputQueueSend, FullSocketQueuesTheWholeRecord) {
+  int sv[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK, 0, sv), 0);
+  const std::string fill(4096, 'f');
+  while (::send(sv[0], fill.data(), fill.size(), MSG_DONTWAIT) > 0) {
+  }
+  OutputQueue q;
+  ASSERT_TRUE(q.send(sv[0], record("r\n"), true));
+  EXPECT_EQ(q.records(), 1u);
+  EXPECT_EQ(q.bytes(), 2u);
+  ::close(sv[0]);
+  ::close(sv[1]);
+}
+
+TEST(OutputQueueSend, PeerGoneIsReported) {
+  int sv[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+  ::close(sv[1]);
+  OutputQueue q;
+  EXPECT_FALSE(q.send(sv[0], record("x\n"), true));
+  ::close(sv[0]);
+}
+
 }  // namespace
 }  // namespace quatd::daemon

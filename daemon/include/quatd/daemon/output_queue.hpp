@@ -45,6 +45,11 @@ class OutputQueue {
   /// gone (EPIPE, ECONNRESET, …); true otherwise, also when the socket is full.
   bool write_to(int fd);
 
+  /// push() then write_to(), except that a record meeting an empty queue goes straight to the
+  /// socket and is queued only for what the socket did not take: the common case of a client
+  /// that keeps up costs one send() and no queue operation. Same result as write_to().
+  bool send(int fd, SharedRecord record, bool droppable);
+
   void set_limits(QueueLimits limits) noexcept { limits_ = limits; }
   [[nodiscard]] const QueueLimits& limits() const noexcept { return limits_; }
 

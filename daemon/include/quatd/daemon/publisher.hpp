@@ -115,6 +115,8 @@ class Publisher {
   void send(Client& c, std::string record, bool droppable);
   /// Writes what the socket takes and arms/disarms EPOLLOUT; false when the peer is gone.
   bool flush(Client& c);
+  /// Arms EPOLLOUT when bytes are left in the queue after a write.
+  void arm_if_left(Client& c);
   void close_client(std::uint64_t id, std::string_view why);
   std::uint32_t events_for(const Client& c) const noexcept;
 
