@@ -10,7 +10,9 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
+#include <vector>
 
 #include <spdlog/logger.h>
 #include <nlohmann/json_fwd.hpp>
@@ -49,6 +51,10 @@ struct PublisherSettings {
 
 class Publisher {
  public:
+  /// Command lines handled per client per loop turn: a client flooding commands waits its
+  /// turn behind the source and the other clients instead of holding the loop.
+  static constexpr std::size_t kLinesPerTurn = 16;
+
   Publisher(EventLoop& loop, PublisherHost& host, PublisherSettings settings,
             std::shared_ptr<spdlog::logger> log);
   ~Publisher();
@@ -58,10 +64,9 @@ class Publisher {
   /// Takes a listening socket (made non-blocking here) and accepts on it.
   void add_listener(Fd listener, Transport transport);
 
-  /// Queues `snap` for every watching client whose decimator lets it through.
-  void publish(const Snapshot& snap);
-  /// Writes every client's queue as far as its socket takes it (after a batch of publish()).
-  void flush_all();
+  /// Queues the batch's snapshots (in order) for every watching client whose decimator lets
+  /// them through, and writes each such client's queue as far as its socket takes it.
+  void publish(std::span<const Snapshot> batch);
 
   /// SIGHUP: new limits, default frame and control policy; clients keep their streams.
   void set_settings(const PublisherSettings& settings);
@@ -90,7 +95,8 @@ class Publisher {
     Decimator decimator;
     bool read_closed = false;
     bool out_armed = false;
-    bool dead = false;  ///< a write found the peer gone
+    bool dead = false;        ///< a write found the peer gone
+    bool backlogged = false;  ///< lines left over after its budget; resume() is deferred
   };
   struct Listener {
     Fd fd;
@@ -99,12 +105,18 @@ class Publisher {
 
   void accept_on(Listener& l);
   void on_client_event(std::uint64_t id, std::uint32_t events);
-  /// Returns false when the client must be closed.
+  /// Reads and handles at most kLinesPerTurn lines; false when the client must be closed.
   bool read_from(Client& c);
+  /// Handles whole lines of c.inbuf while `budget` lasts (decremented); false: close it.
+  bool handle_lines(Client& c, std::size_t& budget);
+  /// The deferred continuation of a backlogged client's read_from().
+  void resume(std::uint64_t id);
   void handle_line(Client& c, std::string_view line);
   void send(Client& c, std::string record, bool droppable);
   /// Writes what the socket takes and arms/disarms EPOLLOUT; false when the peer is gone.
   bool flush(Client& c);
+  /// Arms EPOLLOUT when bytes are left in the queue after a write.
+  void arm_if_left(Client& c);
   void close_client(std::uint64_t id, std::string_view why);
   std::uint32_t events_for(const Client& c) const noexcept;
 
@@ -115,7 +127,8 @@ class Publisher {
   std::vector<std::unique_ptr<Listener>> listeners_;
   std::map<std::uint64_t, std::unique_ptr<Client>> clients_;
   std::uint64_t next_id_ = 1;
-  std::uint64_t dropped_closed_ = 0;  // dropped counts of clients already gone
+  std::uint64_t dropped_closed_ = 0;   // dropped counts of clients already gone
+  std::vector<SharedRecord> encoded_;  // publish()'s encodings, kept for its capacity
 };
 
 }  // namespace quatd::daemon
