@@ -4,5 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=${QUATD_BUILD_DIR:-build}
-cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+# The defaults are spelled out so that a tree that scripts/test.sh configured for CI comes back
+# to them; arguments override them.
+cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUATD_TEST_COMPILE_OPTIONS= \
+  "$@" >/dev/null
 cmake --build "$build_dir" -j"$(nproc)"

@@ -29,11 +29,12 @@ targets=$(sed -n 's/^quatd_fuzzer(\([a-z0-9_]*\).*/\1/p' fuzz/CMakeLists.txt)
 cmake --build "$build" -j"$(nproc)" --target $targets
 mkdir -p "$build/crashes"
 
-# seeds -> "<target>: N seeds, cov A -> B, E runs" from libFuzzer's INITED/DONE lines and stats.
+# One line per target from its log: seed files, coverage (libFuzzer's "cov", edges) once the
+# seeds are in and at the end, and the number of inputs run.
 summary() {
   awk -v t="$1" '
-    / INITED / { for (i = 1; i <= NF; i++) if ($i == "cov:") start = $(i + 1) }
-    / DONE /   { for (i = 1; i <= NF; i++) if ($i == "cov:") end = $(i + 1) }
+    $2 == "INITED" { for (i = 1; i <= NF; i++) if ($i == "cov:") start = $(i + 1) }
+    $2 == "DONE"   { for (i = 1; i <= NF; i++) if ($i == "cov:") end = $(i + 1) }
     /^INFO: seed corpus: files:/ { seeds = $5 }
     /stat::number_of_executed_units/ { runs = $2 }
     END { printf "   %-16s %4s seed files, coverage %s at the seeds -> %s, %s runs\n", t, seeds, start, end, runs }

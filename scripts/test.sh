@@ -33,9 +33,12 @@ stage "install dependencies"
 scripts/install-deps.sh
 
 stage "build and test (${QUATD_BUILD_DIR:-build}, g++)"
-# No debug information here: it costs a quarter of the compile time and CI only needs the
-# test output (scripts/build.sh alone keeps RelWithDebInfo). Same -O2 as RelWithDebInfo.
-scripts/build.sh -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG"
+# The libraries and programs at RelWithDebInfo's -O2 but without debug information, which
+# costs a quarter of the compile time (CI only needs the test output; scripts/build.sh alone
+# keeps RelWithDebInfo). The test executables' own code at -O0: it compiles in half the time,
+# and what it checks is the optimized code it links.
+scripts/build.sh -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
+  -DQUATD_TEST_COMPILE_OPTIONS=-O0
 (cd "${QUATD_BUILD_DIR:-build}" && ctest --output-on-failure -j"$(nproc)" --timeout 300)
 
 if [[ ${QUATD_SANITIZER_TESTS:-1} != 0 || ${QUATD_FUZZ:-1} != 0 ]]; then
