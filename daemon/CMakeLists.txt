@@ -26,7 +26,7 @@ quatd_library(daemon
 add_executable(quatd main.cpp)
 quatd_target_defaults(quatd)
 target_compile_definitions(quatd PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
-target_link_libraries(quatd PRIVATE quatd::daemon quatd::sim quatd::recording fmt::fmt)
+target_link_libraries(quatd PRIVATE quatd::daemon quatd::sim quatd::sim_i2c quatd::recording fmt::fmt)
 
 install(TARGETS quatd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
 # The unit names the installed paths of this build (/usr/sbin/quatd and /etc/quatd for the

@@ -22,8 +22,8 @@
 #include "quatd/drivers/i2c/i2c_source.hpp"
 #include "quatd/drivers/serial/serial_source.hpp"
 #include "quatd/recording/format_error.hpp"
+#include "quatd/sim/i2c/chip_sim_source.hpp"
 #include "quatd/sim/replay_source.hpp"
-#include "quatd/sim/sim_source.hpp"
 
 namespace {
 
@@ -33,7 +33,9 @@ quatd::daemon::SourceFactory make_source_factory(const std::shared_ptr<spdlog::s
   daemon::SourceFactory f;
   // One line per kind of source.
   f.add("replay", sim::make_replay_source);
-  f.add("sim", sim::make_sim_source);
+  f.add("sim", [=](const drivers::SourceUri& u, const drivers::Clock& c) {
+    return sim::make_sim_scheme_source(u, c, daemon::make_logger("sim.i2c", sink, level));
+  });
   f.add("serial", [=](const drivers::SourceUri& u, const drivers::Clock& c) {
     return drivers::make_serial_source(u, c, daemon::make_logger("drivers.serial", sink, level));
   });

@@ -7,3 +7,4 @@ quatd_library(sim
   PUBLIC_DEPS quatd::drivers quatd::recording quatd::fusion
   PRIVATE_DEPS fmt::fmt)
 add_subdirectory(chips)
+add_subdirectory(i2c)

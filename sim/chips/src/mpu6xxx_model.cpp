@@ -89,10 +89,13 @@ bool Ak8963Model::reachable() const {
 // --- MPU-6xxx --------------------------------------------------------------------------------
 
 Mpu6xxxModel::Mpu6xxxModel(MpuVariant variant, const drivers::Clock& clock, SampleFeed feed,
-                           ModelParams params)
+                           ModelParams params, SampleFeed mag_feed)
     : RegisterModel(clock, feed, params), variant_(variant) {
   regs_ = Mpu6xxxModel::reset_values();
-  if (variant_ == MpuVariant::kMpu9250) mag_ = std::make_unique<Ak8963Model>(clock, feed, *this);
+  if (variant_ == MpuVariant::kMpu9250) {
+    mag_ = std::make_unique<Ak8963Model>(clock, mag_feed ? std::move(mag_feed) : std::move(feed),
+                                         *this);
+  }
 }
 
 Mpu6xxxModel::~Mpu6xxxModel() = default;

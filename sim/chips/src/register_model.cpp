@@ -51,6 +51,11 @@ double RegisterModel::true_period_ns() const {
   return p > 0 ? static_cast<double>(p) / (1.0 + params_.rate_error) : 0.0;
 }
 
+std::optional<std::int64_t> RegisterModel::next_sample_ns() const noexcept {
+  if (configured_period_ns_ <= 0) return std::nullopt;
+  return static_cast<std::int64_t>(std::ceil(next_sample_ns_));
+}
+
 void RegisterModel::fail_transfers(std::size_t n, std::errc e) {
   fail_count_ = n;
   fail_errc_ = e;

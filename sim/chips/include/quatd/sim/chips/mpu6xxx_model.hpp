@@ -38,8 +38,11 @@ class Ak8963Model final : public RegisterModel {
 
 class Mpu6xxxModel final : public RegisterModel {
  public:
+  /// `mag_feed` gives the AK8963 its field (MPU-9250 only); empty = `feed`. A separate feed
+  /// lets a caller whose feed advances a generator keep the magnetometer's reads, which come at
+  /// their own times, from advancing it.
   Mpu6xxxModel(MpuVariant variant, const drivers::Clock& clock, SampleFeed feed,
-               ModelParams params = {});
+               ModelParams params = {}, SampleFeed mag_feed = {});
   ~Mpu6xxxModel() override;
 
   [[nodiscard]] MpuVariant variant() const noexcept { return variant_; }

@@ -81,6 +81,11 @@ class RegisterModel {
   [[nodiscard]] std::uint64_t resets() const noexcept { return resets_; }
   /// The true output period, ns (nominal / (1 + rate_error)); 0 while not producing.
   [[nodiscard]] double true_period_ns() const;
+  /// When the next sample will be produced (ns on the model's clock), as of the last access or
+  /// tick(); nullopt while the chip produces none (reset, sleep, sensors off). A caller that
+  /// runs the model on a clock of its own wakes then to tick() it, so that data-ready edges
+  /// come on time.
+  [[nodiscard]] std::optional<std::int64_t> next_sample_ns() const noexcept;
 
  protected:
   // --- chip specifics ---
