@@ -19,3 +19,8 @@ quatd_test(daemon_fault_test
        Threads::Threads)
 target_compile_definitions(daemon_fault_test PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>")
 add_dependencies(daemon_fault_test quatd)
+quatd_test(daemon_i2c_test
+  SOURCES daemon_i2c_test.cpp
+  LIBS quatd::client nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(daemon_i2c_test PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>")
+add_dependencies(daemon_i2c_test quatd)

@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "../drivers/pty_pair.hpp"
+#include "daemon_probe.hpp"
 #include "daemon_process.hpp"
 #include "e2e_client.hpp"
 #include "quatd/client/binary_frame.hpp"
@@ -39,44 +40,21 @@ namespace {
 using client::Connection;
 using client::Message;
 using nlohmann::json;
+using testing::all_finite_numbers;
+using testing::child_env;
 using testing::ChildProcess;
 using testing::connect_when_ready;
 using testing::quatd_args;
 using testing::read_json;
+using testing::read_records;
+using testing::rss_kib;
+using testing::status;
+using testing::status_until;
 using testing::TempDir;
 using testing::watch;
 
 constexpr int kTimeoutMs = 10000;
 const std::string kLog = QUATD_SOURCE_DIR "/data/broad_21_fast_combined_30-60s.csv";
-
-// Under AddressSanitizer freed memory sits in a quarantine of up to 256 MiB, which would
-// look like growth; a small quarantine keeps the RSS comparison meaningful.
-std::vector<std::pair<std::string, std::string>> child_env() {
-  const char* asan = std::getenv("ASAN_OPTIONS");
-  return {{"ASAN_OPTIONS", std::string(asan ? asan : "") + ":quarantine_size_mb=8"}};
-}
-
-json status(Connection& c) {
-  return json::parse(c.request(R"({"cmd":"status"})", "STATUS", kTimeoutMs));
-}
-
-/// VmRSS of `pid` in KiB, from /proc/PID/status.
-long rss_kib(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-  }
-  return -1;
-}
-
-bool all_finite_numbers(const json& a) {
-  if (!a.is_array() || a.empty()) return false;
-  for (const auto& v : a) {
-    if (!v.is_number() || !std::isfinite(v.get<double>())) return false;
-  }
-  return true;
-}
 
 // The first `rows` rows of the bundled excerpt with faults written into them: the returned
 // text is a valid log (the reader accepts nan/inf values and repeated times; a time going back
@@ -370,19 +348,6 @@ class FakeSerialDevice {
   std::int64_t t_us_ = 1'000'000;
 };
 
-/// Reads the records already sent (waiting `wait_ms` for each); every orientation must be
-/// finite.
-std::size_t read_records(Connection& c, int wait_ms) {
-  std::size_t got = 0;
-  for (Message m = c.read_line(wait_ms); m.kind == Message::Kind::kLine; m = c.read_line(wait_ms)) {
-    const json j = json::parse(m.data);
-    if (j["class"] != "ORIENTATION") continue;
-    EXPECT_TRUE(all_finite_numbers(j["q"])) << m.data;
-    ++got;
-  }
-  return got;
-}
-
 /// Feeds `n` samples in small bursts, reading the client's records between them; returns how
 /// many records the client received.
 std::size_t feed_and_read(FakeSerialDevice& dev, Connection& c, int n) {
@@ -392,18 +357,6 @@ std::size_t feed_and_read(FakeSerialDevice& dev, Connection& c, int n) {
     got += read_records(c, 20);
   }
   return got + read_records(c, 200);
-}
-
-/// Asks for status until `pred` holds (bounded); returns the last status.
-template <class Pred>
-json status_until(Connection& c, Pred pred) {
-  json s;
-  for (int tries = 0; tries < 300; ++tries) {
-    s = status(c);
-    if (pred(s)) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return s;
 }
 
 TEST(DaemonFaults, SerialDeviceThatVanishesMidFrameStallsAndSendsGarbageIsSurvived) {

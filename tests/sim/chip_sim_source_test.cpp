@@ -40,7 +40,9 @@ struct ChipRun {
   explicit ChipRun(const std::string& uri) {
     auto logger = std::make_shared<spdlog::logger>(
         "test", std::make_shared<spdlog::sinks::ostream_sink_st>(log));
-    source = make_chip_sim_source(SourceUri::parse(uri), host, logger);
+    ChipSimSettings s = parse_chip_sim_uri(SourceUri::parse(uri));
+    s.chip.keep_history = true;
+    source = std::make_unique<ChipSimSource>(s.config, s.pacing, s.chip, s.i2c, host, logger);
     wake = host.now_ns();
   }
   /// Steps the source at the times it asks for, like the daemon's timer, for `seconds` of host
@@ -137,6 +139,20 @@ TEST(ChipSimSource, EveryEmulatedChipDeliversTheGeneratedValuesQuantisedByItsFul
           << "not quantised at all, sample " << k;
     }
   }
+}
+
+// A daemon runs for months: the model behind a sim: URI keeps no per-sample history.
+TEST(ChipSimSource, TheModelBehindAUriKeepsNoHistory) {
+  ManualClock host;
+  auto source = make_chip_sim_source(SourceUri::parse("sim:?rate=500&chip=mpu9250"), host, nullptr);
+  std::vector<Sample> out;
+  for (int i = 0; i < 2000; ++i) {
+    host.advance(1'000'000);
+    (void)source->step(host.now_ns(), out);
+  }
+  EXPECT_GT(out.size(), 500u);
+  EXPECT_TRUE(source->model().produced().empty());
+  EXPECT_TRUE(source->model().read_log().empty());
 }
 
 TEST(ChipSimSource, ProbingWithChipAutoFindsTheEmulatedChip) {

@@ -23,8 +23,9 @@ constexpr std::uint8_t SMPLRT_DIV = 0x19, CONFIG = 0x1A, GYRO_CONFIG = 0x1B, ACC
 
 // --- AK8963 ----------------------------------------------------------------------------------
 
-Ak8963Model::Ak8963Model(const drivers::Clock& clock, SampleFeed feed, const Mpu6xxxModel& host)
-    : RegisterModel(clock, std::move(feed), ModelParams{}), host_(host) {
+Ak8963Model::Ak8963Model(const drivers::Clock& clock, SampleFeed feed, const Mpu6xxxModel& host,
+                         ModelParams params)
+    : RegisterModel(clock, std::move(feed), params), host_(host) {
   regs_ = Ak8963Model::reset_values();
 }
 
@@ -93,8 +94,10 @@ Mpu6xxxModel::Mpu6xxxModel(MpuVariant variant, const drivers::Clock& clock, Samp
     : RegisterModel(clock, feed, params), variant_(variant) {
   regs_ = Mpu6xxxModel::reset_values();
   if (variant_ == MpuVariant::kMpu9250) {
+    ModelParams mag_params;  // its own oscillator: only the history setting is shared
+    mag_params.keep_history = params.keep_history;
     mag_ = std::make_unique<Ak8963Model>(clock, mag_feed ? std::move(mag_feed) : std::move(feed),
-                                         *this);
+                                         *this, mag_params);
   }
 }
 

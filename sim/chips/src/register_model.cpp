@@ -122,7 +122,7 @@ std::uint8_t RegisterModel::pop_fifo_byte() {
   fifo_.pop_front();
   if (++front_consumed_ >= fifo_frame_bytes_.front()) {
     if (fifo_frame_index_.front() != std::numeric_limits<std::size_t>::max()) {
-      read_log_.push_back(fifo_frame_index_.front());
+      if (params_.keep_history) read_log_.push_back(fifo_frame_index_.front());
     }
     fifo_frame_index_.pop_front();
     fifo_frame_bytes_.pop_front();
@@ -150,7 +150,7 @@ void RegisterModel::push_fifo_frame(const drivers::Sample& s) {
     }
   }
   fifo_.insert(fifo_.end(), frame_.begin(), frame_.end());
-  fifo_frame_index_.push_back(produced_.size() - 1);
+  fifo_frame_index_.push_back(produced_count_ - 1);
   fifo_frame_bytes_.push_back(frame_.size());
 }
 
@@ -171,7 +171,8 @@ void RegisterModel::produce_until(std::int64_t now_ns) {
     const auto t = static_cast<std::int64_t>(std::llround(next_sample_ns_));
     drivers::Sample s = feed_(t);
     s.t_ns = t;
-    produced_.push_back(s);
+    if (params_.keep_history) produced_.push_back(s);
+    ++produced_count_;
     latch_data_registers(s);
     push_fifo_frame(s);
     if (drdy_ && !drdy_stuck_ && data_ready_enabled())

@@ -101,6 +101,7 @@ ChipSimSource::ChipSimSource(SimConfig config, const PacingOptions& pacing, Emul
   chip_clock_.set(chip_start_ns_);
   ModelParams params;
   params.rate_error = chip_.rate_error;
+  params.keep_history = chip_.keep_history;
   model_ = make_model(
       *id, chip_clock_, [this](std::int64_t t) { return feed(t); },
       [this](std::int64_t t) {
@@ -258,9 +259,7 @@ bool among(std::string_view key, std::span<const std::string_view> keys) {
 
 }  // namespace
 
-std::unique_ptr<ChipSimSource> make_chip_sim_source(const drivers::SourceUri& uri,
-                                                    const drivers::Clock& clock,
-                                                    std::shared_ptr<spdlog::logger> logger) {
+ChipSimSettings parse_chip_sim_uri(const drivers::SourceUri& uri) {
   const auto fail = [&](const std::string& why) -> drivers::UriError {
     return drivers::UriError(fmt::format("source URI '{}': {}", uri.original, why));
   };
@@ -329,13 +328,21 @@ std::unique_ptr<ChipSimSource> make_chip_sim_source(const drivers::SourceUri& ur
   if (!uri.options.count("mag_range")) config.sensors.mag.range = 0.0;
   config.sensors.gyro.range = 0.0;
   config.sensors.accel.range = 0.0;
+  return {std::move(config), pacing, std::move(chip), std::move(i2c)};
+}
+
+std::unique_ptr<ChipSimSource> make_chip_sim_source(const drivers::SourceUri& uri,
+                                                    const drivers::Clock& clock,
+                                                    std::shared_ptr<spdlog::logger> logger) {
+  ChipSimSettings s = parse_chip_sim_uri(uri);
   try {
-    return std::make_unique<ChipSimSource>(std::move(config), pacing, std::move(chip),
-                                           std::move(i2c), clock, std::move(logger));
+    return std::make_unique<ChipSimSource>(std::move(s.config), s.pacing, std::move(s.chip),
+                                           std::move(s.i2c), clock, std::move(logger));
   } catch (const drivers::UriError&) {
     throw;
   } catch (const std::invalid_argument& e) {
-    throw fail(e.what());
+    // The generator refuses what no option check caught (a motion parameter it cannot run).
+    throw drivers::UriError(fmt::format("source URI '{}': {}", uri.original, e.what()));
   }
 }
 

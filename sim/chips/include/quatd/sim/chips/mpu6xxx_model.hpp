@@ -17,7 +17,8 @@ class Mpu6xxxModel;
 /// AK8963 at 0x0C: WIA, fuse-ROM ASA, continuous 8/100 Hz modes, ST1.DRDY / ST2 release.
 class Ak8963Model final : public RegisterModel {
  public:
-  Ak8963Model(const drivers::Clock& clock, SampleFeed feed, const Mpu6xxxModel& host);
+  Ak8963Model(const drivers::Clock& clock, SampleFeed feed, const Mpu6xxxModel& host,
+              ModelParams params = {});
   /// Sensitivity adjustment values (fuse ROM); defaults 0xB0, 0xB4, 0xA8 (adjust 1.16..1.19).
   std::uint8_t asa[3] = {0xB0, 0xB4, 0xA8};
 

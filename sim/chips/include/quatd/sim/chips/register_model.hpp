@@ -34,6 +34,9 @@ struct ModelParams {
   std::int64_t drdy_latency_ns = 0;  ///< edge time after the sample time
   bool nak_during_reset = true;      ///< reads/writes NAK (ENXIO) while the chip resets
   double reset_time_scale = 1.0;     ///< the chip's reset takes this times its nominal time
+  /// Keep every produced sample and the read log (produced(), read_log()) for inspection;
+  /// false for a model that runs for hours (memory would grow with every sample).
+  bool keep_history = true;
 };
 
 class RegisterModel {
@@ -71,9 +74,11 @@ class RegisterModel {
   void attach_data_ready(FakeDataReadyLine* line) noexcept { drdy_ = line; }
 
   // --- inspection ---
-  /// Every sample produced so far with its true time (t_ns) and the value before quantising.
+  /// Every sample produced so far with its true time (t_ns) and the value before quantising
+  /// (empty unless ModelParams::keep_history).
   [[nodiscard]] const std::vector<drivers::Sample>& produced() const noexcept { return produced_; }
-  /// For every whole FIFO frame read out so far, in order: its index in produced().
+  /// For every whole FIFO frame read out so far, in order: its index in produced() (empty
+  /// unless ModelParams::keep_history).
   [[nodiscard]] const std::vector<std::size_t>& read_log() const noexcept { return read_log_; }
   [[nodiscard]] std::uint8_t peek(std::uint8_t reg) const noexcept { return regs_[reg]; }
   [[nodiscard]] std::size_t fifo_bytes() const noexcept { return fifo_.size(); }
@@ -138,6 +143,7 @@ class RegisterModel {
   std::int64_t configured_period_ns_ = 0;
   double next_sample_ns_ = 0.0;
   std::vector<drivers::Sample> produced_;
+  std::size_t produced_count_ = 0;            // kept or not
   std::deque<std::size_t> fifo_frame_index_;  // produced() index of each frame in fifo_
   std::deque<std::size_t> fifo_frame_bytes_;  // its size
   std::size_t front_consumed_ = 0;            // bytes of the front frame already read

@@ -36,6 +36,9 @@ struct EmulatedChip {
   bool drdy = false;              ///< wire its data-ready output to a (fake) line
   double rate_error = 0.0;        ///< the chip's oscillator error, fraction (+0.01 = 1 % fast)
   std::optional<FaultSchedule> faults;
+  /// Keep the model's history (RegisterModel::produced(), read_log()) for tests; off by
+  /// default, as it grows with every sample.
+  bool keep_history = false;
 };
 
 /// The chip runs on a clock of its own that follows the host clock at `speed` (PacingOptions):
@@ -111,13 +114,23 @@ class ChipSimSource final : public drivers::Source {
   std::optional<FaultInjector> faults_;
 };
 
+/// Everything a ChipSimSource is made of, as a URI says it.
+struct ChipSimSettings {
+  SimConfig config;
+  PacingOptions pacing;
+  EmulatedChip chip;
+  drivers::i2c::I2cOptions i2c;
+};
+
 /// `sim:?motion=...&chip=NAME` or `...&emulate=NAME`: the generator keys of sim: (rate and mag
 /// also reach the driver), the pacing keys speed, loop and time, the i2c: keys chip (the
 /// driver's choice, default the emulated chip; auto probes), addr, gyro_range, accel_range,
 /// lpf, check_ms, and emulate (the chip on the bus, default = chip; required with chip=auto),
 /// drdy (0/1, default 0), chip_rate_error (fraction, default 0), faults (FaultSchedule syntax),
-/// fault_repeat (s, default 0 = once). Throws drivers::UriError naming the bad option, and
-/// what the constructor throws.
+/// fault_repeat (s, default 0 = once). Throws drivers::UriError naming the bad option.
+ChipSimSettings parse_chip_sim_uri(const drivers::SourceUri& uri);
+
+/// parse_chip_sim_uri, then the source; throws what both throw (UriError, ChipError).
 std::unique_ptr<ChipSimSource> make_chip_sim_source(const drivers::SourceUri& uri,
                                                     const drivers::Clock& clock,
                                                     std::shared_ptr<spdlog::logger> logger);
