@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Bus and chip faults for every I2C chip model the same way (the MPU-6xxx has its own, more
-// detailed cases in mpu6xxx_test.cpp): a short NAK burst, a bus that fails for a while, a FIFO
+// Bus and chip faults for every I2C chip family's model the same way (the MPU-6xxx has its own,
+// more detailed cases in mpu6xxx_test.cpp): a short NAK burst, a bus that fails for a while, a FIFO
 // overflow and a spontaneous reset, one after the other; and a stuck data-ready line.
 // After each the source streams again, counts what happened, and every sample stays finite.
 #include <gtest/gtest.h>
@@ -11,6 +11,8 @@
 
 #include "quatd/sim/chips/bmi160_model.hpp"
 #include "quatd/sim/chips/icm42688p_model.hpp"
+#include "quatd/sim/chips/lsm6ds3_model.hpp"
+#include "quatd/sim/chips/lsm6dsox_model.hpp"
 #include "quatd/sim/chips/mpu6xxx_model.hpp"
 #include "rig.hpp"
 
@@ -122,6 +124,16 @@ INSTANTIATE_TEST_SUITE_P(
         ChipCase{"Bmi160", "i2c:/dev/i2c-1?rate=400&check_ms=10", "gpiochip0:4", 0x69,
                  [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
                    return std::make_unique<sim::Bmi160Model>(c, motion);
+                 }},
+        // ST parts have 416 Hz where the others have 400 or 1000 Hz.
+        ChipCase{"Lsm6ds3", "i2c:/dev/i2c-1?rate=416&check_ms=10", "gpiochip0:6", 0x6A,
+                 [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
+                   return std::make_unique<sim::Lsm6ds3Model>(sim::Lsm6ds3Variant::kLsm6ds3, c,
+                                                              motion);
+                 }},
+        ChipCase{"Lsm6dsox", "i2c:/dev/i2c-1?rate=416&check_ms=10", "gpiochip0:6", 0x6A,
+                 [](drivers::ManualClock& c) -> std::unique_ptr<sim::RegisterModel> {
+                   return std::make_unique<sim::Lsm6dsoxModel>(c, motion);
                  }}),
     [](const auto& param_info) { return param_info.param.name; });
 
