@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Each sample is encoded at most once per (format, encoding, frame) however many clients ask
-// for it; clients are written right after each batch of samples (flush_all), so an idle client
+// for it, into one buffer that every such client's queue shares; each client is written right
+// after its records of a batch are queued (one write per client per batch), so an idle client
 // sees its record without waiting for another loop turn, and only a full socket leaves bytes
 // queued (then EPOLLOUT is armed until the queue is empty).
 #include "quatd/daemon/publisher.hpp"
@@ -139,7 +140,8 @@ void Publisher::on_client_event(std::uint64_t id, std::uint32_t events) {
   if (it == clients_.end()) return;
   Client& c = *it->second;
   if (events & EPOLLERR) return close_client(id, "socket error");
-  if ((events & (EPOLLIN | EPOLLRDHUP | EPOLLHUP)) && !c.read_closed) {
+  // A backlogged client is read by its deferred resume(), within its budget.
+  if ((events & (EPOLLIN | EPOLLRDHUP | EPOLLHUP)) && !c.read_closed && !c.backlogged) {
     if (!read_from(c)) return close_client(id, "protocol violation");
     if (clients_.find(id) == clients_.end()) return;
   }
@@ -148,17 +150,30 @@ void Publisher::on_client_event(std::uint64_t id, std::uint32_t events) {
     if (!flush(c)) return close_client(id, "peer gone");
   }
   // A client that has said all it will say and wants no stream goes once its answers are out.
-  if (c.read_closed && !c.watching && c.queue.empty()) close_client(id, "finished");
+  if (c.read_closed && !c.watching && c.queue.empty() && !c.backlogged)
+    close_client(id, "finished");
 }
 
 bool Publisher::read_from(Client& c) {
-  char chunk[8192];
+  std::size_t budget = kLinesPerTurn;
   for (;;) {
+    const std::uint64_t id = c.id;
+    if (!handle_lines(c, budget)) return false;
+    if (clients_.find(id) == clients_.end()) return true;
+    if (budget == 0) {
+      // Lines are left over: come back next turn, after the source and the other clients.
+      if (!c.backlogged) {
+        c.backlogged = true;
+        loop_.defer([this, id] { resume(id); });
+      }
+      return true;
+    }
+    if (c.read_closed) return true;
+    char chunk[8192];
     const ssize_t n = ::recv(c.fd.get(), chunk, sizeof(chunk), 0);
     if (n < 0) {
       if (errno == EINTR) continue;
-      if (errno == EAGAIN || errno == EWOULDBLOCK) return true;
-      return false;
+      return errno == EAGAIN || errno == EWOULDBLOCK;
     }
     if (n == 0) {
       c.read_closed = true;
@@ -166,29 +181,47 @@ bool Publisher::read_from(Client& c) {
       return true;
     }
     c.inbuf.append(chunk, static_cast<std::size_t>(n));
-    std::size_t start = 0;
-    for (;;) {
-      const auto nl = c.inbuf.find('\n', start);
-      if (nl == std::string::npos) break;
-      std::string_view line(c.inbuf.data() + start, nl - start);
-      if (line.size() > kMaxLineBytes) {
-        log_->warn("client {}: line of {} bytes (limit {}), closing", c.id, line.size(),
-                   kMaxLineBytes);
-        return false;
-      }
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-      const std::uint64_t id = c.id;
-      handle_line(c, line);
-      if (clients_.find(id) == clients_.end()) return true;
-      if (c.dead) return false;
-      start = nl + 1;
-    }
-    c.inbuf.erase(0, start);
-    if (c.inbuf.size() > kMaxLineBytes) {
-      log_->warn("client {}: line longer than {} bytes, closing", c.id, kMaxLineBytes);
+  }
+}
+
+bool Publisher::handle_lines(Client& c, std::size_t& budget) {
+  std::size_t start = 0;
+  const std::uint64_t id = c.id;
+  while (budget > 0) {
+    const auto nl = c.inbuf.find('\n', start);
+    if (nl == std::string::npos) break;
+    std::string_view line(c.inbuf.data() + start, nl - start);
+    if (line.size() > kMaxLineBytes) {
+      log_->warn("client {}: line of {} bytes (limit {}), closing", c.id, line.size(),
+                 kMaxLineBytes);
       return false;
     }
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    --budget;
+    handle_line(c, line);
+    if (clients_.find(id) == clients_.end()) return true;
+    if (c.dead) return false;
+    start = nl + 1;
   }
+  c.inbuf.erase(0, start);
+  // Only an unfinished line can be over-long here (whole lines were checked above).
+  if (budget > 0 && c.inbuf.size() > kMaxLineBytes) {
+    log_->warn("client {}: line longer than {} bytes, closing", c.id, kMaxLineBytes);
+    return false;
+  }
+  return true;
+}
+
+void Publisher::resume(std::uint64_t id) {
+  const auto it = clients_.find(id);
+  if (it == clients_.end()) return;
+  Client& c = *it->second;
+  c.backlogged = false;
+  if (!read_from(c)) return close_client(id, "protocol violation");
+  if (clients_.find(id) == clients_.end()) return;
+  if (c.dead) return close_client(id, "peer gone");
+  if (c.read_closed && !c.watching && c.queue.empty() && !c.backlogged)
+    close_client(id, "finished");
 }
 
 void Publisher::handle_line(Client& c, std::string_view line) {
@@ -238,8 +271,8 @@ void Publisher::handle_line(Client& c, std::string_view line) {
                      return;
                    }
                    send(c,
-                        encode_record(*cur, c.settings.format, Encoding::kJson, c.settings.frame,
-                                      host_.stale() ? client::kFlagStale : 0),
+                        poll_answer(*cur, c.settings.format, c.settings.frame,
+                                    host_.stale() ? client::kFlagStale : 0),
                         false);
                  },
                  [&](const StatusCommand&) {
@@ -257,21 +290,26 @@ void Publisher::handle_line(Client& c, std::string_view line) {
 }
 
 void Publisher::send(Client& c, std::string record, bool droppable) {
-  if (!c.queue.push(std::move(record), droppable)) {
-    log_->warn("client {}: sends commands without reading the answers, closing", c.id);
-    c.dead = true;
+  if (c.out_armed) {
+    // The socket is full: behind what waits, sent on EPOLLOUT.
+    if (!c.queue.push(std::move(record), droppable)) {
+      log_->warn("client {}: sends commands without reading the answers, closing", c.id);
+      c.dead = true;
+    }
     return;
   }
-  if (!c.out_armed) {
-    // Try at once; only arm EPOLLOUT when the socket could not take everything.
-    if (!c.queue.write_to(c.fd.get())) {
-      c.dead = true;  // closed by the caller at a point where that is safe
-      return;
-    }
-    if (!c.queue.empty()) {
-      c.out_armed = true;
-      loop_.modify(c.fd.get(), events_for(c));
-    }
+  if (!c.queue.send(c.fd.get(), std::make_shared<const std::string>(std::move(record)),
+                    droppable)) {
+    c.dead = true;  // closed by the caller at a point where that is safe
+    return;
+  }
+  arm_if_left(c);
+}
+
+void Publisher::arm_if_left(Client& c) {
+  if (!c.queue.empty() && !c.out_armed) {
+    c.out_armed = true;
+    loop_.modify(c.fd.get(), events_for(c));
   }
 }
 
@@ -285,29 +323,50 @@ bool Publisher::flush(Client& c) {
   return true;
 }
 
-void Publisher::publish(const Snapshot& snap) {
-  // [format][encoding][frame]
+void Publisher::publish(std::span<const Snapshot> batch) {
+  // [sample][format][encoding][frame], encoded on first use.
   constexpr std::size_t kFormats = 4, kEncodings = 2, kFrames = 3;
-  std::array<std::optional<std::string>, kFormats * kEncodings * kFrames> cache;
+  constexpr std::size_t kVariants = kFormats * kEncodings * kFrames;
+  encoded_.assign(batch.size() * kVariants, nullptr);
+  std::vector<std::uint64_t> gone;
+  // One pass: each client gets its records and its write before the next client is looked
+  // at, so the first clients do not wait for every queue to be filled.
   for (auto& [id, cp] : clients_) {
     Client& c = *cp;
-    if (!c.watching || !c.decimator.accept(snap.raw.t_ns)) continue;
+    if (!c.watching) continue;
     const auto& s = c.settings;
     const std::size_t k =
         (static_cast<std::size_t>(s.format) * kEncodings + static_cast<std::size_t>(s.encoding)) *
             kFrames +
         static_cast<std::size_t>(s.frame);
-    if (!cache[k]) cache[k] = encode_record(snap, s.format, s.encoding, s.frame);
-    c.queue.push(*cache[k], true);
+    // A client that keeps up (nothing waiting) gets a lone record by one send(); anything
+    // more is queued and written in one sendmsg().
+    const bool direct = !c.out_armed && c.queue.empty();
+    SharedRecord lone;
+    std::size_t accepted = 0;
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      if (!c.decimator.accept(batch[i].raw.t_ns)) continue;
+      SharedRecord& r = encoded_[i * kVariants + k];
+      if (!r)
+        r = std::make_shared<const std::string>(
+            encode_record(batch[i], s.format, s.encoding, s.frame));
+      if (++accepted == 1 && direct) {
+        lone = r;
+        continue;
+      }
+      if (lone) c.queue.push(std::move(lone), true);
+      lone.reset();
+      c.queue.push(r, true);
+    }
+    if (accepted == 0 || c.out_armed) continue;  // an armed client is written on EPOLLOUT
+    const bool alive = lone ? c.queue.send(c.fd.get(), std::move(lone), true) : flush(c);
+    if (!alive) {
+      gone.push_back(id);
+      continue;
+    }
+    arm_if_left(c);
   }
-}
-
-void Publisher::flush_all() {
-  std::vector<std::uint64_t> gone;
-  for (auto& [id, cp] : clients_) {
-    Client& c = *cp;
-    if (!c.out_armed && !c.queue.empty() && !flush(c)) gone.push_back(id);
-  }
+  encoded_.clear();
   for (const auto id : gone)
     close_client(id, "peer gone");
 }

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <string>
@@ -65,12 +66,14 @@ inline bool all_finite_numbers(const nlohmann::json& a) {
   return true;
 }
 
-/// Reads the records already sent (waiting `wait_ms` for each); every orientation must be
-/// finite. Returns how many ORIENTATION records came.
-inline std::size_t read_records(client::Connection& c, int wait_ms) {
+/// Reads the records already sent (waiting `wait_ms` for each, at most `stop_at`); every
+/// orientation must be finite. Returns how many ORIENTATION records came.
+inline std::size_t read_records(client::Connection& c, int wait_ms,
+                                std::size_t stop_at = SIZE_MAX) {
   std::size_t got = 0;
-  for (client::Message m = c.read_line(wait_ms); m.kind == client::Message::Kind::kLine;
-       m = c.read_line(wait_ms)) {
+  while (got < stop_at) {
+    const client::Message m = c.read_line(wait_ms);
+    if (m.kind != client::Message::Kind::kLine) break;
     const nlohmann::json j = nlohmann::json::parse(m.data);
     if (j["class"] != "ORIENTATION") continue;
     EXPECT_TRUE(all_finite_numbers(j["q"])) << m.data;
