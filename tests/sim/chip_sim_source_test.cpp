@@ -236,6 +236,19 @@ TEST(ChipSimSource, TheChipClockFollowsTheHostAtTheChosenSpeed) {
   EXPECT_NEAR(static_cast<double>(max.out.size()), 2 * 200 - 20, 25);  // less the start-up
 }
 
+TEST(ChipSimSource, ALoopingMotionKeepsTheChipStreamingPastItsDuration) {
+  ChipRun run("sim:?rate=200&chip=mpu6500&duration=1&loop=1&noise=none&motion=rotation");
+  run.for_seconds(3.0);
+  EXPECT_FALSE(run.ended);
+  EXPECT_EQ(run.source->state(), drivers::SourceState::kStreaming);
+  EXPECT_GT(run.out.size(), 550u);  // 3 s at 200 Hz, less the start-up
+  for (std::size_t k = 1; k < run.out.size(); ++k)
+    ASSERT_GT(run.out[k].t_ns, run.out[k - 1].t_ns) << k;
+  // The motion restarts with each pass: the rotation's rate stays the generated one.
+  for (const auto& s : run.out)
+    ASSERT_NEAR(s.gyro.z, 30.0 * kDeg, 1e-3);
+}
+
 TEST(ChipSimSource, ScheduledFaultsHappenAtTheirTimesAndAreCounted) {
   ChipRun run(
       "sim:?rate=208&chip=lsm6dsox&drdy=1&check_ms=10&faults=nak@0.5,bus_error@1+0.2,reset@2,"
