@@ -17,7 +17,8 @@ class Mpu6xxxModel;
 /// AK8963 at 0x0C: WIA, fuse-ROM ASA, continuous 8/100 Hz modes, ST1.DRDY / ST2 release.
 class Ak8963Model final : public RegisterModel {
  public:
-  Ak8963Model(const drivers::Clock& clock, SampleFeed feed, const Mpu6xxxModel& host);
+  Ak8963Model(const drivers::Clock& clock, SampleFeed feed, const Mpu6xxxModel& host,
+              ModelParams params = {});
   /// Sensitivity adjustment values (fuse ROM); defaults 0xB0, 0xB4, 0xA8 (adjust 1.16..1.19).
   std::uint8_t asa[3] = {0xB0, 0xB4, 0xA8};
 
@@ -38,8 +39,11 @@ class Ak8963Model final : public RegisterModel {
 
 class Mpu6xxxModel final : public RegisterModel {
  public:
+  /// `mag_feed` gives the AK8963 its field (MPU-9250 only); empty = `feed`. A separate feed
+  /// lets a caller whose feed advances a generator keep the magnetometer's reads, which come at
+  /// their own times, from advancing it.
   Mpu6xxxModel(MpuVariant variant, const drivers::Clock& clock, SampleFeed feed,
-               ModelParams params = {});
+               ModelParams params = {}, SampleFeed mag_feed = {});
   ~Mpu6xxxModel() override;
 
   [[nodiscard]] MpuVariant variant() const noexcept { return variant_; }
