@@ -111,6 +111,7 @@ TEST(DaemonEndToEnd, ReplayRecordsEqualQuatctlFuseInEveryFormatAndEncoding) {
     expect_quaternion_near({bf.values[0], bf.values[1], bf.values[2], bf.values[3]}, q, i);
 
     const json m = read_json(mj);
+    ASSERT_EQ(m["class"], "ORIENTATION") << i;  // not a timeout, before its keys are read
     ASSERT_EQ(m["seq"].get<std::uint64_t>(), i);
     const auto r = fusion::to_matrix(orientation_in(EarthFrame::kNed, q));
     for (int k = 0; k < 9; ++k)
@@ -126,7 +127,7 @@ TEST(DaemonEndToEnd, ReplayRecordsEqualQuatctlFuseInEveryFormatAndEncoding) {
 
     const json s = read_json(rj);
     const auto rec = cols.record(*log.next());
-    ASSERT_EQ(s["class"], "SAMPLE");
+    ASSERT_EQ(s["class"], "SAMPLE") << i;
     ASSERT_EQ(s["g"], json::array({rec.gyro.x, rec.gyro.y, rec.gyro.z})) << i;
     ASSERT_EQ(s["a"], json::array({rec.accel.x, rec.accel.y, rec.accel.z})) << i;
   }

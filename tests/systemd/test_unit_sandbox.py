@@ -110,14 +110,23 @@ class Session:
         os.kill(self.child(), sig)
 
     def stop(self):
+        # quatd itself must never outlive the test: a daemon left reconnecting to a /dev/pts
+        # path would read the ptys that later tests create under the same number.
+        child = None
         if self.proc.poll() is None:
             try:
-                self.signal(15)
+                child = self.child()
+                os.kill(child, 15)
             except (AssertionError, ProcessLookupError, FileNotFoundError):
                 self.proc.terminate()
             try:
                 self.proc.wait(30)
             except subprocess.TimeoutExpired:
+                if child is not None:
+                    try:
+                        os.kill(child, 9)
+                    except ProcessLookupError:
+                        pass
                 self.proc.kill()
                 self.proc.wait()
         self.log.close()
