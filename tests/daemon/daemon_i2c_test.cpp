@@ -11,6 +11,7 @@
 #include <cmath>
 #include <functional>
 #include <numbers>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -82,6 +83,10 @@ struct ChipCase {
   std::string name;
   std::string chip;
   std::string rate;
+  /// How GoogleTest shows the parameter (else it dumps the object's bytes).
+  friend void PrintTo(const ChipCase& c, std::ostream* os) {
+    *os << c.chip << " at " << c.rate << " Hz";
+  }
 };
 
 class DaemonI2cFaults : public ::testing::TestWithParam<ChipCase> {};
