@@ -18,14 +18,7 @@ using drivers::i2c::ChipState;
 namespace bmi = drivers::chips::bmi160;
 constexpr std::int64_t kMs = 1'000'000;
 
-struct BmiRig : Rig {
-  std::unique_ptr<sim::Bmi160Model> model;
-  void make(const std::string& uri, bool drdy = false, sim::ModelParams p = {}) {
-    model = std::make_unique<sim::Bmi160Model>(clock, motion, p);
-    start(uri, {{0x69, model.get()}}, drdy);
-  }
-  void run(std::int64_t ns) { run_for(ns, {model.get()}); }
-};
+using BmiRig = OneChipRig<sim::Bmi160Model, 0x69>;
 
 TEST(Bmi160, IsProbedAtItsSecondAddressAndConfigured) {
   BmiRig r;

@@ -16,14 +16,7 @@ using drivers::i2c::ChipState;
 namespace icm = drivers::chips::icm42688p;
 constexpr std::int64_t kMs = 1'000'000;
 
-struct IcmRig : Rig {
-  std::unique_ptr<sim::Icm42688pModel> model;
-  void make(const std::string& uri, bool drdy = false, sim::ModelParams p = {}) {
-    model = std::make_unique<sim::Icm42688pModel>(clock, motion, p);
-    start(uri, {{0x68, model.get()}}, drdy);
-  }
-  void run(std::int64_t ns) { run_for(ns, {model.get()}); }
-};
+using IcmRig = OneChipRig<sim::Icm42688pModel, 0x68>;
 
 TEST(Icm42688p, ConfigurationIsWrittenAndVerified) {
   IcmRig r;

@@ -18,14 +18,7 @@ using drivers::i2c::ChipState;
 namespace lsm = drivers::chips::lsm6dsox;
 constexpr std::int64_t kMs = 1'000'000;
 
-struct LsmRig : Rig {
-  std::unique_ptr<sim::Lsm6dsoxModel> model;
-  void make(const std::string& uri, bool drdy = false, sim::ModelParams p = {}) {
-    model = std::make_unique<sim::Lsm6dsoxModel>(clock, motion, p);
-    start(uri, {{0x6A, model.get()}}, drdy);
-  }
-  void run(std::int64_t ns) { run_for(ns, {model.get()}); }
-};
+using LsmRig = OneChipRig<sim::Lsm6dsoxModel, 0x6A>;
 
 TEST(Lsm6dsox, IsProbedAt0x6AAndConfigured) {
   LsmRig r;

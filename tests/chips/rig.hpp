@@ -11,6 +11,7 @@
 #include <numbers>
 #include <random>
 #include <sstream>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -101,6 +102,18 @@ struct Rig {
       if (c.name == name) return c.value;
     return ~0ull;
   }
+};
+
+/// A Rig for one register model of type `Model` (constructed from the clock, the motion and
+/// its ModelParams) at I2C address `kAddress`.
+template <class Model, std::uint8_t kAddress>
+struct OneChipRig : Rig {
+  std::unique_ptr<Model> model;
+  void make(const std::string& uri, bool drdy = false, sim::ModelParams p = {}) {
+    model = std::make_unique<Model>(clock, motion, p);
+    start(uri, {{kAddress, model.get()}}, drdy);
+  }
+  void run(std::int64_t ns) { run_for(ns, {model.get()}); }
 };
 
 /// Driver output k against the model's produced sample behind the k-th frame read: every channel
