@@ -150,8 +150,11 @@ void Publisher::on_client_event(std::uint64_t id, std::uint32_t events) {
     if (!flush(c)) return close_client(id, "peer gone");
   }
   // A client that has said all it will say and wants no stream goes once its answers are out.
-  if (c.read_closed && !c.watching && c.queue.empty() && !c.backlogged)
-    close_client(id, "finished");
+  if (finished(c)) close_client(id, "finished");
+}
+
+bool Publisher::finished(const Client& c) noexcept {
+  return c.read_closed && !c.watching && c.queue.empty() && !c.backlogged;
 }
 
 bool Publisher::read_from(Client& c) {
@@ -220,8 +223,7 @@ void Publisher::resume(std::uint64_t id) {
   if (!read_from(c)) return close_client(id, "protocol violation");
   if (clients_.find(id) == clients_.end()) return;
   if (c.dead) return close_client(id, "peer gone");
-  if (c.read_closed && !c.watching && c.queue.empty() && !c.backlogged)
-    close_client(id, "finished");
+  if (finished(c)) close_client(id, "finished");
 }
 
 void Publisher::handle_line(Client& c, std::string_view line) {
@@ -339,28 +341,25 @@ void Publisher::publish(std::span<const Snapshot> batch) {
         (static_cast<std::size_t>(s.format) * kEncodings + static_cast<std::size_t>(s.encoding)) *
             kFrames +
         static_cast<std::size_t>(s.frame);
-    // A client that keeps up (nothing waiting) gets a lone record by one send(); anything
-    // more is queued and written in one sendmsg().
-    const bool direct = !c.out_armed && c.queue.empty();
-    SharedRecord lone;
-    std::size_t accepted = 0;
+    // All but the newest record join the queue; the newest goes out through
+    // OutputQueue::send(), which writes a lone record to a client that keeps up by one send()
+    // and otherwise the whole queue by one sendmsg().
+    SharedRecord newest;
     for (std::size_t i = 0; i < batch.size(); ++i) {
       if (!c.decimator.accept(batch[i].raw.t_ns)) continue;
       SharedRecord& r = encoded_[i * kVariants + k];
       if (!r)
         r = std::make_shared<const std::string>(
             encode_record(batch[i], s.format, s.encoding, s.frame));
-      if (++accepted == 1 && direct) {
-        lone = r;
-        continue;
-      }
-      if (lone) c.queue.push(std::move(lone), true);
-      lone.reset();
-      c.queue.push(r, true);
+      if (newest) c.queue.push(std::move(newest), true);
+      newest = r;
     }
-    if (accepted == 0 || c.out_armed) continue;  // an armed client is written on EPOLLOUT
-    const bool alive = lone ? c.queue.send(c.fd.get(), std::move(lone), true) : flush(c);
-    if (!alive) {
+    if (!newest) continue;
+    if (c.out_armed) {
+      c.queue.push(std::move(newest), true);  // written on EPOLLOUT
+      continue;
+    }
+    if (!c.queue.send(c.fd.get(), std::move(newest), true)) {
       gone.push_back(id);
       continue;
     }

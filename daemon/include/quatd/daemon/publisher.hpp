@@ -109,6 +109,8 @@ class Publisher {
   bool read_from(Client& c);
   /// Handles whole lines of c.inbuf while `budget` lasts (decremented); false: close it.
   bool handle_lines(Client& c, std::size_t& budget);
+  /// A client that has said all it will say, wants no stream and has its answers: it goes.
+  static bool finished(const Client& c) noexcept;
   /// The deferred continuation of a backlogged client's read_from().
   void resume(std::uint64_t id);
   void handle_line(Client& c, std::string_view line);
