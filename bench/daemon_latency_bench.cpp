@@ -130,13 +130,21 @@ Window receive(const std::vector<int>& fds, double seconds, double rate_hz, OnSt
   return w;
 }
 
-Result summarise(Window& w, double cpu_s, long rss, double rate_hz) {
-  const double seconds = static_cast<double>(w.end_ns - w.start_ns) * 1e-9;
+/// Receives from `fds` (see receive()) while sampling the CPU time of `pid` over the same
+/// window, then stops `pid` and sums up.
+Result measure(pid_t pid, const std::vector<int>& fds, double seconds, double rate_hz) {
+  double cpu0 = 0;
+  Window w = receive(fds, seconds, rate_hz, [&] { cpu0 = cpu_seconds(pid); });
+  const double cpu_s = cpu_seconds(pid) - cpu0;
+  const long rss = rss_kib(pid);
+  ::kill(pid, SIGTERM);
+  ::waitpid(pid, nullptr, 0);
+  const double window_s = static_cast<double>(w.end_ns - w.start_ns) * 1e-9;
   Result r{};
   r.frames = w.lat_us.size();
   r.p50_us = percentile(w.lat_us, 0.50);
   r.p99_us = percentile(w.lat_us, 0.99);
-  r.cpu_pct_per_khz = 100.0 * cpu_s / seconds / (rate_hz / 1000.0);
+  r.cpu_pct_per_khz = 100.0 * cpu_s / window_s / (rate_hz / 1000.0);
   r.rss_kib = rss;
   return r;
 }
@@ -173,13 +181,7 @@ Result run_quatd(const std::string& quatd, double rate_hz, int clients, double s
     conns.back().request(R"({"cmd":"watch","encoding":"binary"})", "WATCH", 5000);
     fds.push_back(conns.back().fd());
   }
-  double cpu0 = 0;
-  Window w = receive(fds, seconds, rate_hz, [&] { cpu0 = cpu_seconds(pid); });
-  const double cpu = cpu_seconds(pid) - cpu0;
-  const long rss = rss_kib(pid);
-  ::kill(pid, SIGTERM);
-  ::waitpid(pid, nullptr, 0);
-  return summarise(w, cpu, rss, rate_hz);
+  return measure(pid, fds, seconds, rate_hz);
 }
 
 /// The floor any publisher on this machine stands on: a process that does nothing but wake on
@@ -224,15 +226,10 @@ Result run_fanout(double rate_hz, int clients, double seconds) {
   }
   for (const int fd : theirs)
     ::close(fd);
-  double cpu0 = 0;
-  Window w = receive(ours, seconds, rate_hz, [&] { cpu0 = cpu_seconds(pid); });
-  const double cpu = cpu_seconds(pid) - cpu0;
-  const long rss = rss_kib(pid);
-  ::kill(pid, SIGTERM);
-  ::waitpid(pid, nullptr, 0);
+  const Result r = measure(pid, ours, seconds, rate_hz);
   for (const int fd : ours)
     ::close(fd);
-  return summarise(w, cpu, rss, rate_hz);
+  return r;
 }
 
 /// Round trip of one byte over a Unix stream socketpair between two threads.
