@@ -8,11 +8,11 @@ MemoryDenyWriteExecute=). The unit cannot be started under a real service manage
 this checks the same rules offline: a filtered call would fail with EPERM in the service.
 Environment: QUATD_PATH, QUATCTL_PATH, QUATD_SOURCE_DIR. Every wait is bounded."""
 
-import json
 import os
 import re
 import socket
 import subprocess
+import sys
 import tempfile
 import time
 import unittest
@@ -22,6 +22,8 @@ QUATD = os.environ["QUATD_PATH"]
 QUATCTL = os.environ["QUATCTL_PATH"]
 UNIT = os.path.join(SOURCE_DIR, "daemon", "systemd", "quatd.service")
 LOG = os.path.join(SOURCE_DIR, "data", "broad_21_fast_combined_30-60s.csv")
+sys.path.insert(0, os.path.join(SOURCE_DIR, "client", "python"))
+from quatd_client import Client  # noqa: E402
 
 
 def unit_settings(path):
@@ -133,40 +135,6 @@ class Session:
         return self.proc.returncode
 
 
-class Client:
-    def __init__(self, family, address):
-        self.sock = socket.socket(family, socket.SOCK_STREAM)
-        self.sock.settimeout(10)
-        self.sock.connect(address)
-        self.buf = b""
-
-    def line(self):
-        while b"\n" not in self.buf:
-            chunk = self.sock.recv(65536)
-            if not chunk:
-                raise AssertionError("connection closed")
-            self.buf += chunk
-        line, self.buf = self.buf.split(b"\n", 1)
-        return json.loads(line)
-
-    def ask(self, command, answer_class):
-        self.sock.sendall(json.dumps(command).encode() + b"\n")
-        for _ in range(100000):
-            rec = self.line()
-            if rec.get("class") == answer_class:
-                return rec
-        raise AssertionError(f"no {answer_class} answer")
-
-    def raw(self, n):
-        while len(self.buf) < n:
-            chunk = self.sock.recv(65536)
-            if not chunk:
-                raise AssertionError("connection closed")
-            self.buf += chunk
-        data, self.buf = self.buf[:n], self.buf[n:]
-        return data
-
-
 def free_port():
     s = socket.socket()
     s.bind(("127.0.0.1", 0))
@@ -190,23 +158,18 @@ def exercise(tmp, name, uri, extra=()):
     d = Session(tmp, name, args)
     try:
         wait_for(lambda: os.path.exists(sock), 20, "the socket")
-        u = Client(socket.AF_UNIX, sock)
-        assert u.line()["class"] == "VERSION"
-        wait_for(lambda: u.ask({"cmd": "status"}, "STATUS")["samples"] > 0, 20, "samples")
-        for fmt in ("quaternion", "matrix", "euler", "raw"):
-            u.ask({"cmd": "watch", "format": fmt, "rate": 50}, "WATCH")
-            u.ask({"cmd": "poll"}, "SAMPLE" if fmt == "raw" else "ORIENTATION")
-        u.ask({"cmd": "watch", "enable": False}, "WATCH")
-        t = Client(socket.AF_INET, ("127.0.0.1", port))
-        assert t.line()["class"] == "VERSION"
-        t.ask({"cmd": "watch", "encoding": "binary", "format": "matrix"}, "WATCH")
-        assert t.raw(96)[:4] == b"QATD"
-        d.signal(1)  # SIGHUP: reload
-        time.sleep(0.3)
-        assert u.ask({"cmd": "status"}, "STATUS")["class"] == "STATUS"
-        assert t.raw(96)[:4] == b"QATD"
-        u.sock.close()
-        t.sock.close()
+        with Client(sock, timeout=10) as u, Client(tcp=("127.0.0.1", port), timeout=10) as t:
+            wait_for(lambda: u.status()["samples"] > 0, 20, "samples")
+            for fmt in ("quaternion", "matrix", "euler", "raw"):
+                u.watch(format=fmt, rate=50)
+                u.poll()
+            u.stop_watching()
+            frames = t.watch(encoding="binary", format="matrix")
+            next(frames)
+            d.signal(1)  # SIGHUP: reload
+            time.sleep(0.3)
+            assert u.status()["class"] == "STATUS"
+            next(frames)
     finally:
         rc = d.stop()
     assert rc == 0, f"quatd exited {rc}; see {d.log.name}"
