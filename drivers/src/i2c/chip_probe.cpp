@@ -16,10 +16,14 @@
 
 namespace quatd::drivers::i2c {
 
-bool is_known_chip(std::string_view chip) noexcept {
+const ChipIdentity* find_chip(std::string_view chip) noexcept {
   for (const auto& c : kChipIdentities)
-    if (c.chip == chip) return true;
-  return false;
+    if (c.chip == chip) return &c;
+  return nullptr;
+}
+
+bool is_known_chip(std::string_view chip) noexcept {
+  return find_chip(chip) != nullptr;
 }
 
 std::string known_chip_names() {
@@ -37,9 +41,7 @@ const ChipIdentity* identify(std::uint8_t who_am_i_reg, std::uint8_t value) noex
 
 ProbeResult probe_chip(I2cAdapter& adapter, std::string_view chip,
                        std::optional<std::uint8_t> address) {
-  const ChipIdentity* wanted = nullptr;
-  for (const auto& c : kChipIdentities)
-    if (c.chip == chip) wanted = &c;
+  const ChipIdentity* wanted = find_chip(chip);
   if (!wanted && chip != "auto") {
     throw ChipError(fmt::format("unknown chip '{}' ({})", chip, known_chip_names()));
   }

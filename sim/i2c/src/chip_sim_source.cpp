@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "quatd/drivers/chips/mpu6xxx/ak8963_registers.hpp"
 #include "quatd/drivers/i2c/chip_probe.hpp"
 #include "quatd/sim/chips/bmi160_model.hpp"
 #include "quatd/sim/chips/fake_data_ready_line.hpp"
@@ -32,14 +33,6 @@ namespace {
 
 using drivers::i2c::ChipFamily;
 using drivers::i2c::ChipIdentity;
-
-constexpr std::uint8_t kAk8963Address = 0x0C;
-
-const ChipIdentity* identity(std::string_view chip) noexcept {
-  for (const auto& c : drivers::i2c::kChipIdentities)
-    if (c.chip == chip) return &c;
-  return nullptr;
-}
 
 std::unique_ptr<RegisterModel> make_model(const ChipIdentity& id, const drivers::Clock& clock,
                                           SampleFeed feed, SampleFeed aux_feed,
@@ -93,7 +86,7 @@ ChipSimSource::ChipSimSource(SimConfig config, const PacingOptions& pacing, Emul
   if (!(pacing_.speed >= 0.0) || !std::isfinite(pacing_.speed)) {
     throw std::invalid_argument(fmt::format("ChipSimSource: bad speed {}", pacing_.speed));
   }
-  const ChipIdentity* id = identity(chip_.model);
+  const ChipIdentity* id = drivers::i2c::find_chip(chip_.model);
   if (!id) {
     throw drivers::UriError(fmt::format("emulated chip '{}' is not one of {}", chip_.model,
                                         drivers::i2c::known_chip_names()));
@@ -115,7 +108,7 @@ ChipSimSource::ChipSimSource(SimConfig config, const PacingOptions& pacing, Emul
   auto adapter = std::make_unique<FakeI2cAdapter>("sim-i2c");
   adapter->attach(chip_.address, *model_);
   if (auto* mpu = dynamic_cast<Mpu6xxxModel*>(model_.get()); mpu && mpu->magnetometer()) {
-    adapter->attach(kAk8963Address, *mpu->magnetometer());
+    adapter->attach(drivers::chips::ak8963::I2C_ADDRESS, *mpu->magnetometer());
   }
   std::unique_ptr<drivers::DataReadyLine> line;
   if (chip_.drdy) {
@@ -272,7 +265,7 @@ ChipSimSettings parse_chip_sim_uri(const drivers::SourceUri& uri) {
   if (chip.model.empty() || chip.model == "auto") {
     throw fail("chip=auto needs emulate=NAME: which chip the emulated bus holds");
   }
-  const ChipIdentity* id = identity(chip.model);
+  const ChipIdentity* id = drivers::i2c::find_chip(chip.model);
   if (!id) {
     throw fail(fmt::format("option {}='{}' is not an emulated chip ({})",
                            uri.options.count("emulate") ? "emulate" : "chip", chip.model,

@@ -48,6 +48,8 @@ inline constexpr std::array<ChipIdentity, 9> kChipIdentities{{
 }};
 
 [[nodiscard]] bool is_known_chip(std::string_view chip) noexcept;
+/// The row of kChipIdentities named `chip` ("mpu6500", …), or nullptr.
+[[nodiscard]] const ChipIdentity* find_chip(std::string_view chip) noexcept;
 /// "mpu6050, mpu6500, ..." for messages.
 [[nodiscard]] std::string known_chip_names();
 /// The part with this WHO_AM_I value at this register, or nullptr.
