@@ -5,7 +5,9 @@ project(quatd VERSION 0.1.0 LANGUAGES CXX C DESCRIPTION "IMU orientation daemon"
 
 option(QUATD_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(QUATD_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
-option(QUATD_WERROR "Treat warnings as errors" ON)
+# Off by default so that a newer compiler's new warning never stops a user's build; CI,
+# scripts/build.sh and the dev preset (CMakePresets.json) turn it on.
+option(QUATD_WERROR "Treat warnings as errors" OFF)
 option(QUATD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUATD_TSAN "Build with ThreadSanitizer" OFF)
 option(QUATD_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)

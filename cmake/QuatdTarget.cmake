@@ -9,6 +9,12 @@ function(quatd_target_defaults target)
                                            -Wno-sign-conversion)
   if(QUATD_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+      # g++ 12 at -O3 reports -Wrestrict inside libstdc++'s std::string operator+ where no
+      # objects overlap (GCC bug 105329, fixed in g++ 13). It stays a visible warning; every
+      # other warning stays an error.
+      target_compile_options(${target} PRIVATE -Wno-error=restrict)
+    endif()
   endif()
   if(QUATD_SANITIZE)
     target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // quatd: the composition root. Reads the command line and the configuration, fills the table
 // of source kinds, builds the daemon and runs it. Exit status: 0 success, 2 bad usage or bad
-// configuration, 1 runtime failure (DESIGN.md §3).
+// configuration, 1 runtime failure (docs/configuration.md).
 #include <signal.h>
 #include <sys/prctl.h>
 #include <unistd.h>

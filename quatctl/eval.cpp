@@ -24,7 +24,7 @@ struct EvalOptions {
   bool json = false;
 };
 
-// Times are written with microsecond resolution (DESIGN.md §2); half of that absorbs the
+// Times are written with microsecond resolution (docs/log-format.md); half of that absorbs the
 // rounding of a tool that re-printed them.
 constexpr double kTimeToleranceS = 0.5e-6;
 

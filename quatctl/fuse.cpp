@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // quatctl fuse IN.csv -o OUT.csv [--no-mag]: the daemon's filter over a log, one output row
-// per input row (DESIGN.md §2). Prints a one-screen summary on stderr, with the BROAD errors
+// per input row (docs/log-format.md). Prints a one-screen summary on stderr, with the BROAD errors
 // when the log carries truth.
 #include <chrono>
 #include <memory>
@@ -94,7 +94,8 @@ void run_fuse(const FuseOptions& o) {
 void add_fuse_command(CLI::App& app) {
   auto opts = std::make_shared<FuseOptions>();
   auto* cmd = app.add_subcommand("fuse", "run the orientation filter over a recorded log");
-  cmd->add_option("input", opts->input, "input log (CSV, DESIGN.md §2; '-' for stdin)")->required();
+  cmd->add_option("input", opts->input, "input log (CSV, docs/log-format.md; '-' for stdin)")
+      ->required();
   cmd->add_option("-o,--output", opts->output, "output CSV t,qw,qx,qy,qz ('-' for stdout)")
       ->required();
   cmd->add_flag("--no-mag", opts->no_mag, "ignore magnetometer columns (6D fusion)");

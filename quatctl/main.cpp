@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // quatctl: offline tools (fuse, eval, simulate, …) and the client of a running quatd.
-// Exit status: 0 success, 2 bad usage or bad input, 1 runtime failure (DESIGN.md §3).
+// Exit status: 0 success, 2 bad usage or bad input, 1 runtime failure (docs/configuration.md).
 #include <cstdio>
 #include <exception>
 #include <system_error>

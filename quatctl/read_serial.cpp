@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // quatctl read-serial URI: runs a serial source (the daemon's own SerialSource) in the
-// foreground and writes what it delivers as a log (DESIGN.md §2), then the source's counters
+// foreground and writes what it delivers as a log (docs/log-format.md), then the source's counters
 // on stderr. For checking a device, a cable or an emulator without starting the daemon.
 #include <poll.h>
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // quatctl record OUT.csv [--socket PATH] [--count N | --duration S]: the raw samples a running
-// quatd reads, written in the log format (DESIGN.md §2). The stream is taken in the binary
+// quatd reads, written in the log format (docs/log-format.md). The stream is taken in the binary
 // encoding so times stay exact integer nanoseconds; SIGINT and SIGTERM end the recording
 // cleanly (through a signalfd, so the file is always closed properly).
 #include <signal.h>
@@ -128,7 +128,7 @@ void run_record(const RecordOptions& o) {
 void add_record_command(CLI::App& app) {
   auto opts = std::make_shared<RecordOptions>();
   auto* cmd = app.add_subcommand("record", "record the raw samples a running quatd reads");
-  cmd->add_option("output", opts->output, "output log (CSV, DESIGN.md §2; '-' for stdout)")
+  cmd->add_option("output", opts->output, "output log (CSV, docs/log-format.md; '-' for stdout)")
       ->required();
   add_address_options(*cmd, opts->address);
   cmd->add_option("--count", opts->count, "stop after N samples");

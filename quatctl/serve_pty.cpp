@@ -220,7 +220,7 @@ void add_serve_pty_command(CLI::App& app) {
   auto opts = std::make_shared<ServeOptions>();
   auto* cmd = app.add_subcommand(
       "serve-pty", "emulate a serial IMU: stream a log over a pseudo-terminal (path on line 1)");
-  cmd->add_option("log", opts->log, "log to stream (CSV, DESIGN.md §2)")->required();
+  cmd->add_option("log", opts->log, "log to stream (CSV, docs/log-format.md)")->required();
   cmd->add_option("--protocol", opts->protocol, drivers::protocols::protocol_names())->required();
   cmd->add_option("--speed", opts->speed,
                   "replay speed factor (default 1 = as recorded; 0 = as fast as the reader "

@@ -74,7 +74,8 @@ void run_simulate(const SimulateOptions& o) {
 void add_simulate_command(CLI::App& app) {
   auto opts = std::make_shared<SimulateOptions>();
   auto* cmd = app.add_subcommand("simulate", "write a synthetic log with exact truth columns");
-  cmd->add_option("-o,--output", opts->output, "output log (CSV, DESIGN.md §2; '-' for stdout)")
+  cmd->add_option("-o,--output", opts->output,
+                  "output log (CSV, docs/log-format.md; '-' for stdout)")
       ->required();
   cmd->add_option("--motion", opts->motion,
                   "static, rotation, sine, coning, random or vehicle (default sine)");

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The Linux bus implementations on a machine without I2C or GPIO hardware: only their error
-// paths can be exercised here (drivers.md §3.3).
+// paths can be exercised here (docs/driver-sources.md §3.3).
 #include <gtest/gtest.h>
 
 #include <cerrno>

@@ -161,7 +161,7 @@ TEST(OpenSerialPort, ChoosesTermiosForAPtyAndASymlinkToOne) {
 }
 
 TEST(OpenSerialPort, LibserialportRefusesPtysAsDocumented) {
-  // drivers.md §3.4: libserialport 0.1.1 looks the device up in /sys/class/tty.
+  // docs/driver-sources.md §3.4: libserialport 0.1.1 looks the device up in /sys/class/tty.
   testing::PtyPair pty;
   SerialPortOptions o;
   o.backend = PortBackend::kLibserialport;

@@ -38,7 +38,8 @@ Bytes cycle(std::int16_t i) {
 }
 
 TEST(WitmotionFrame, MatchesTheWorkedExampleOfTheReference) {
-  // drivers.md §2.1: 55 51 00 00 00 00 00 08 00 00 AE is az = 2048 (1 g), checksum 0xAE.
+  // docs/driver-sources.md §2.1: 55 51 00 00 00 00 00 08 00 00 AE is az = 2048 (1 g), checksum
+  // 0xAE.
   const Bytes expected{0x55, 0x51, 0x00, 0x00, 0x00, 0x00, 0x00, 0x08, 0x00, 0x00, 0xAE};
   EXPECT_EQ(frame(kAccel, {0, 0, 2048, 0}), expected);
 }

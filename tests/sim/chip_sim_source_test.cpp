@@ -79,7 +79,7 @@ struct ChipLsb {
 
 // One LSB at the driver's default full scales: InvenSense and Bosch BMI160 2000 °/s and 16 g
 // over 32768 (their datasheets round it to 16.4 LSB/(°/s) and 2048 LSB/g); ST LSM6DSx 70 m°/s
-// and 0.488 mg (drivers.md §1.6). ST chips have 208 Hz where the others have 200 Hz.
+// and 0.488 mg (docs/driver-sources.md §1.6). ST chips have 208 Hz where the others have 200 Hz.
 constexpr double kG = 9.80665;
 constexpr double kInvGyro = 2000.0 / 32768 * kDeg, kInvAccel = 16.0 / 32768 * kG;
 constexpr double kStGyro = 0.070 * kDeg, kStAccel = 0.000488 * kG;

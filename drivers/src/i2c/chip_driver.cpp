@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The shared chip state machine. Every step does a bounded amount of bus work and returns a
-// deadline instead of sleeping (STYLE.md §4). Faults never throw: a failed transfer is counted
-// and retried; kMaxConsecutiveErrors in a row, a configuration that does not verify, or a row
-// that changed under us (spontaneous chip reset, brown-out) re-initialise the chip from Reset.
+// deadline instead of sleeping (docs/contributing.md §4). Faults never throw: a failed transfer is
+// counted and retried; kMaxConsecutiveErrors in a row, a configuration that does not verify, or a
+// row that changed under us (spontaneous chip reset, brown-out) re-initialise the chip from Reset.
 #include "quatd/drivers/i2c/chip_driver.hpp"
 
 #include <algorithm>

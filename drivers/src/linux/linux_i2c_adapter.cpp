@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// i2c-dev through I2C_RDWR (drivers.md §3.1): one ioctl per register read (write the register
-// number, repeated start, read), chunked at the adapter's limit. Transfer errors are returned as
-// errno codes (ENXIO = address NAK, EIO = data NAK / bus error, ETIMEDOUT, EAGAIN = arbitration
-// lost); only opening the bus throws.
+// i2c-dev through I2C_RDWR (docs/driver-sources.md §3.1): one ioctl per register read (write the
+// register number, repeated start, read), chunked at the adapter's limit. Transfer errors are
+// returned as errno codes (ENXIO = address NAK, EIO = data NAK / bus error, ETIMEDOUT, EAGAIN =
+// arbitration lost); only opening the bus throws.
 #include "quatd/drivers/linux/linux_i2c_adapter.hpp"
 
 #include <fcntl.h>

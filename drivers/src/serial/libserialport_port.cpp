@@ -2,7 +2,7 @@
 // LibserialportPort: libserialport does the line configuration (including DTR/DSR flow
 // control and non-standard baud rates that termios constants cannot express); reads go
 // through sp_nonblocking_read with the same hang-up check as the termios port, because after
-// an unplug libserialport reads 0 bytes without an error (drivers.md §3.4).
+// an unplug libserialport reads 0 bytes without an error (docs/driver-sources.md §3.4).
 #include "quatd/drivers/serial/libserialport_port.hpp"
 
 #include <libserialport.h>

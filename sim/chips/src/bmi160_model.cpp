@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// BMI160 register semantics (drivers.md §1.7), written from the chip's side.
+// BMI160 register semantics (docs/driver-sources.md §1.7), written from the chip's side.
 #include "quatd/sim/chips/bmi160_model.hpp"
 
 #include <cmath>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// ICM-42688-P register semantics (drivers.md §1.5), written from the chip's side.
+// ICM-42688-P register semantics (docs/driver-sources.md §1.5), written from the chip's side.
 #include "quatd/sim/chips/icm42688p_model.hpp"
 
 #include <cmath>

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
-// LSM6DS3 / LSM6DSL register semantics (drivers.md §1.6; ST lsm6ds3_reg.h, Linux st_lsm6dsx),
-// written from the chip's side. Only undecimated data sets are modelled (one gyro and/or one
-// accel set per sample); other decimation factors put nothing into the FIFO. The FIFO-threshold
-// interrupt rises when a sample lifts the level from below the threshold to at or above it.
+// LSM6DS3 / LSM6DSL register semantics (docs/driver-sources.md §1.6; ST lsm6ds3_reg.h, Linux
+// st_lsm6dsx), written from the chip's side. Only undecimated data sets are modelled (one gyro
+// and/or one accel set per sample); other decimation factors put nothing into the FIFO. The
+// FIFO-threshold interrupt rises when a sample lifts the level from below the threshold to at or
+// above it.
 #include "quatd/sim/chips/lsm6ds3_model.hpp"
 
 #include "quatd/sim/chips/st_lsm6dsx_outputs.hpp"

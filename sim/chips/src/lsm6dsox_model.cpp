@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// LSM6DSOX register semantics (drivers.md §1.6), written from the chip's side.
+// LSM6DSOX register semantics (docs/driver-sources.md §1.6), written from the chip's side.
 #include "quatd/sim/chips/lsm6dsox_model.hpp"
 
 #include "quatd/sim/chips/st_lsm6dsx_outputs.hpp"

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
-// MPU-6xxx and AK8963 register semantics, from the same facts the driver uses (drivers.md §1.2,
-// §1.3) but written from the chip's side: what each register does when written and read.
+// MPU-6xxx and AK8963 register semantics, from the same facts the driver uses
+// (docs/driver-sources.md §1.2, §1.3) but written from the chip's side: what each register does
+// when written and read.
 #include "quatd/sim/chips/mpu6xxx_model.hpp"
 
 #include <cmath>

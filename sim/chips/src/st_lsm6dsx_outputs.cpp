@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// ST LSM6DSx output registers as the chip fills them (drivers.md §1.6: ST sensitivities, not
-// full scale / 32768).
+// ST LSM6DSx output registers as the chip fills them (docs/driver-sources.md §1.6: ST
+// sensitivities, not full scale / 32768).
 #include "quatd/sim/chips/st_lsm6dsx_outputs.hpp"
 
 #include <cmath>

@@ -44,7 +44,7 @@ std::unique_ptr<RegisterModel> make_model(const ChipIdentity& id, const drivers:
                                                   : MpuVariant::kMpu9250;
       auto m =
           std::make_unique<Mpu6xxxModel>(v, clock, std::move(feed), params, std::move(aux_feed));
-      // The MPU-9255 is an MPU-9250 with another WHO_AM_I (drivers.md §1.2).
+      // The MPU-9255 is an MPU-9250 with another WHO_AM_I (docs/driver-sources.md §1.2).
       if (id.chip == "mpu9255") m->set_who_am_i(id.who_am_i);
       return m;
     }

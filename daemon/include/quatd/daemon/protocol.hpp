@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Socket protocol v1 (DESIGN.md §4, docs/protocol.md): command parsing and record encoding.
+// Socket protocol v1 (docs/protocol.md): command parsing and record encoding.
 // Pure functions: no sockets, no clocks, so every byte can be tested.
 #pragma once
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Result<T>: the hot-path error channel (STYLE.md §8). tl::expected today; the alias lets
-// std::expected replace it once the toolchain has it.
+// Result<T>: the hot-path error channel (docs/contributing.md §8). tl::expected today; the alias
+// lets std::expected replace it once the toolchain has it.
 #pragma once
 
 #include <cerrno>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Source: anything that delivers Samples — a serial IMU, an I2C chip, a replayed log, a
-// simulation. Sources are state machines with time passed in (STYLE.md §4): the loop calls
-// step() when the source's fd is readable or its deadline has come, and never blocks in it.
+// simulation. Sources are state machines with time passed in (docs/contributing.md §4): the loop
+// calls step() when the source's fd is readable or its deadline has come, and never blocks in it.
 #pragma once
 
 #include <cstdint>

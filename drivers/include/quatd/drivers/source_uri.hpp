@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// SourceUri: "scheme:path?key=value&key=value" (DESIGN.md §3), parsed and checked.
+// SourceUri: "scheme:path?key=value&key=value" (docs/configuration.md), parsed and checked.
 #pragma once
 
 #include <map>

@@ -2,7 +2,7 @@
 // BMI160 driver. Headerless FIFO frames carry no marker, so alignment rests on reading whole
 // frames: a byte count that is not a multiple of 12, or one that reaches the FIFO size (the FIFO
 // then overwrites its oldest bytes), means lost or misaligned data and a flush (ArduPilot
-// flushes on backlog too, drivers.md §1.7).
+// flushes on backlog too, docs/driver-sources.md §1.7).
 #include "quatd/drivers/chips/bmi160/bmi160.hpp"
 
 #include <cmath>
@@ -22,7 +22,7 @@ namespace {
 
 constexpr double kG = 9.80665;
 constexpr std::int64_t kTempPeriodNs = 100'000'000;
-// ACC_RANGE codes for ±2/4/8/16 g and GYR_RANGE codes 0..4 for ±2000..125 dps (K-160 ✔).
+// ACC_RANGE codes for ±2/4/8/16 g and GYR_RANGE codes 0..4 for ±2000..125 dps (LNX-BMI160 ✔).
 constexpr int kAccelFs[4] = {2, 4, 8, 16};
 constexpr std::uint8_t kAccelRangeCode[4] = {0x03, 0x05, 0x08, 0x0C};
 constexpr int kGyroFs[5] = {2000, 1000, 500, 250, 125};
@@ -83,7 +83,7 @@ Bmi160::Bmi160(std::unique_ptr<RegisterBus> bus, const i2c::ChipOptions& options
     : ChipDriver(std::move(bus), std::move(logger)),
       settings_(bmi160_settings(options)),
       table_(bmi160_configuration(settings_)) {
-  // Full scale / 32768 per LSB: matches the kernel's 1065 µrad/s and 598 µm/s² (K-160 ✔).
+  // Full scale / 32768 per LSB: matches the kernel's 1065 µrad/s and 598 µm/s² (LNX-BMI160 ✔).
   gyro_scale_ = settings_.gyro_fs_dps / 32768.0 * std::numbers::pi / 180.0;
   accel_scale_ = settings_.accel_fs_g / 32768.0 * kG;
 }

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // ICM-42688-P driver. The FIFO runs STOP-on-FULL with 16-byte packets; a FIFO_FULL flag or a
 // count that reaches the FIFO size means lost samples: flush and mark a gap (PX4 and the kernel
-// do the same, drivers.md §1.5). A packet whose header is not accel+gyro, or whose values read
-// -32768 (the chip's "invalid"), is skipped and counted.
+// do the same, docs/driver-sources.md §1.5). A packet whose header is not accel+gyro, or whose
+// values read -32768 (the chip's "invalid"), is skipped and counted.
 #include "quatd/drivers/chips/icm42688p/icm42688p.hpp"
 
 #include <cmath>
@@ -22,7 +22,7 @@ namespace {
 
 constexpr double kG = 9.80665;
 // GYRO_CONFIG0 FS_SEL 0..4 (5..7 = ±62.5..±15.625 dps are not offered) and ACCEL_CONFIG0
-// FS_SEL 0..3 (K-426 ✔).
+// FS_SEL 0..3 (LNX-ICM426 ✔).
 constexpr int kGyroRanges[5] = {2000, 1000, 500, 250, 125};
 constexpr int kAccelRanges[4] = {16, 8, 4, 2};
 // UI filter bandwidth as ODR / divisor for codes 0..7: code 0 = ODR/2 is what the kernel and

@@ -5,7 +5,7 @@
 // that count (words were overwritten in continuous mode, or a read was lost) it drops words up
 // to the next pattern start and counts them, so gyro and accel are never mixed up. Overflow
 // (OVER_RUN, or a count near the capacity) resets the FIFO through bypass mode, as the kernel
-// does (drivers.md §1.6).
+// does (docs/driver-sources.md §1.6).
 #include "quatd/drivers/chips/lsm6ds3/lsm6ds3.hpp"
 
 #include <cmath>

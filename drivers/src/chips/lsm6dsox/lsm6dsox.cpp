@@ -3,7 +3,7 @@
 // sample is emitted when one of each has arrived, in either order. A second word of the same
 // kind before its partner means a word was lost: the older one is dropped and counted. Overflow
 // (FIFO_OVR_IA, or a count near the 3 KiB size) resets the FIFO through bypass mode, as the
-// kernel does (drivers.md §1.6).
+// kernel does (docs/driver-sources.md §1.6).
 #include "quatd/drivers/chips/lsm6dsox/lsm6dsox.hpp"
 
 #include <array>

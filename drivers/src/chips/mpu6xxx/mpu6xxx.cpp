@@ -2,8 +2,8 @@
 // MPU-6050/6500/9250 driver. FIFO frames are accel, temperature, gyro (14 bytes, big-endian).
 // Overflow: both the 6050 (which overwrites the oldest bytes, breaking frame alignment) and the
 // 6500 family in stop-on-full mode are reset when the count cannot take another frame or is not
-// a whole number of frames (kernel resets at size − 3 frames, PX4 at size: drivers.md §1.2).
-// The AK8963 of the 9250 is read through the I2C bypass at its own 100 Hz; its reading goes
+// a whole number of frames (kernel resets at size − 3 frames, PX4 at size: docs/driver-sources.md
+// §1.2). The AK8963 of the 9250 is read through the I2C bypass at its own 100 Hz; its reading goes
 // with the newest IMU sample of the read that found it ready.
 #include "quatd/drivers/chips/mpu6xxx/mpu6xxx.hpp"
 
@@ -80,7 +80,7 @@ Mpu6xxx::Mpu6xxx(std::unique_ptr<RegisterBus> bus, const i2c::ChipIdentity& id, 
       settings_(mpu6xxx_settings(id, options)),
       table_(mpu6xxx_configuration(settings_)) {
   fifo_size_ = settings_.mpu6500_family ? FIFO_SIZE_MPU6500 : FIFO_SIZE_MPU6050;
-  // Full scale / 32768 per LSB (K-MPU ✔).
+  // Full scale / 32768 per LSB (LNX-MPU ✔).
   gyro_scale_ = kGyroRanges[settings_.gyro_fs_sel] / 32768.0 * std::numbers::pi / 180.0;
   accel_scale_ = kAccelRanges[settings_.accel_fs_sel] / 32768.0 * kG;
   temp_sensitivity_ =
@@ -136,7 +136,7 @@ Result<std::int64_t> Mpu6xxx::start_streaming(std::int64_t now_ns) {
     start_magnetometer();
     next_mag_ns_ = now_ns + kMagPeriodNs;
   }
-  // Gyro start-up: the kernel waits 60 ms (6050) / 70 ms (6500 family) (K-MPU ✔).
+  // Gyro start-up: the kernel waits 60 ms (6050) / 70 ms (6500 family) (LNX-MPU ✔).
   return settings_.mpu6500_family ? 70'000'000 : 60'000'000;
 }
 
@@ -153,7 +153,7 @@ void Mpu6xxx::start_magnetometer() {
         wia ? fmt::format("WIA reads 0x{:02X}, expected 0x48", *wia) : wia.error().message());
     return;
   }
-  // Power-down → fuse ROM → read ASA → power-down → continuous 100 Hz, 16-bit (K-MPU ✔). The
+  // Power-down → fuse ROM → read ASA → power-down → continuous 100 Hz, 16-bit (LNX-MPU ✔). The
   // datasheet's 100 µs between mode changes is covered by the transfer in between (≥ 75 µs at
   // 400 kHz) ◐.
   std::uint8_t asa[3] = {128, 128, 128};
@@ -192,7 +192,7 @@ void Mpu6xxx::read_magnetometer(std::int64_t now_ns, std::vector<Sample>& out,
   const double hx = le16(b + 1) * SENSITIVITY_UT_PER_LSB * mag_adjust_[0];
   const double hy = le16(b + 3) * SENSITIVITY_UT_PER_LSB * mag_adjust_[1];
   const double hz = le16(b + 5) * SENSITIVITY_UT_PER_LSB * mag_adjust_[2];
-  // AK8963 axes in the IMU frame: x_imu = y_mag, y_imu = x_mag, z_imu = −z_mag (K-MPU ✔).
+  // AK8963 axes in the IMU frame: x_imu = y_mag, y_imu = x_mag, z_imu = −z_mag (LNX-MPU ✔).
   out.back().mag = fusion::Vec3{hy, hx, -hz};
 }
 

@@ -8,7 +8,7 @@
 
 namespace quatd::fusion {
 
-/// Row-major: m[r][c]. As a rotation, v_E = R · v_S (DESIGN.md §1).
+/// Row-major: m[r][c]. As a rotation, v_E = R · v_S (docs/conventions.md).
 struct Mat3 {
   std::array<std::array<double, 3>, 3> m{{{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}}};
 

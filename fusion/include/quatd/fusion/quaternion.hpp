@@ -2,7 +2,7 @@
 // Quaternion: Hamilton convention (i·j = k), stored (w, x, y, z).
 //
 // An orientation q rotates sensor-frame vectors into the earth frame:
-//   v_E = q ⊗ (0, v_S) ⊗ q*            (DESIGN.md §1)
+//   v_E = q ⊗ (0, v_S) ⊗ q*            (docs/conventions.md)
 // so composing "a then b" (a: S→B, b: B→E) is b ⊗ a, and the gyro (body rates, sensor frame)
 // enters on the right: q̇ = ½ q ⊗ (0, ω).
 #pragma once

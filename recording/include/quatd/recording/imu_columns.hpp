@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// ImuColumns / ImuRecord: the typed view of a log row (DESIGN.md §2 known columns).
+// ImuColumns / ImuRecord: the typed view of a log row (docs/log-format.md known columns).
 #pragma once
 
 #include <array>

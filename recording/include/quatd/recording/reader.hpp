@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Reader: streams a recorded log (DESIGN.md §2) row by row in constant memory.
+// Reader: streams a recorded log (docs/log-format.md) row by row in constant memory.
 #pragma once
 
 #include <cstddef>
@@ -26,7 +26,7 @@ struct Header {
   [[nodiscard]] std::optional<std::string> meta(std::string_view key) const;
 };
 
-/// True for the columns DESIGN.md §2 defines as numbers (t, g*, a*, m*, q*, temp, movement).
+/// True for the columns docs/log-format.md defines as numbers (t, g*, a*, m*, q*, temp, movement).
 bool is_numeric_column(std::string_view name);
 
 /// One data row; a view into the reader's buffer, valid until the next call of next().

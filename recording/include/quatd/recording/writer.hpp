@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Writer: writes a log (DESIGN.md §2) through a large buffer, one row at a time.
+// Writer: writes a log (docs/log-format.md) through a large buffer, one row at a time.
 #pragma once
 
 #include <string>

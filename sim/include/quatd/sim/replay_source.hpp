@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// ReplaySource: a recorded log (DESIGN.md §2) delivered as a live source, `replay:PATH?...`.
+// ReplaySource: a recorded log (docs/log-format.md) delivered as a live source, `replay:PATH?...`.
 #pragma once
 
 #include <memory>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// write_sim_log: a generated run as a log (DESIGN.md §2) with truth columns.
+// write_sim_log: a generated run as a log (docs/log-format.md) with truth columns.
 #pragma once
 
 #include <cstdint>

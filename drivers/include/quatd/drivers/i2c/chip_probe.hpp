@@ -24,8 +24,8 @@ namespace quatd::drivers::i2c {
 /// Which driver serves a part.
 enum class ChipFamily { kMpu6xxx, kIcm42688p, kBmi160, kLsm6dsox, kLsm6ds3 };
 
-/// One identifiable part. Sources: drivers.md §1.2 (K-MPU ✔), §1.5 (K-426, PX4-42688 ✔),
-/// §1.6 (K-LSM, ST-DSOX, ST-DS3 ✔), §1.7 (BS-160, K-160 ✔).
+/// One identifiable part. Sources: docs/driver-sources.md §1.2 (LNX-MPU ✔), §1.5 (LNX-ICM426,
+/// PX4-42688 ✔), §1.6 (LNX-LSM, ST-DSOX, ST-DS3 ✔), §1.7 (BS-160, LNX-BMI160 ✔).
 struct ChipIdentity {
   std::string_view chip;  ///< URI name: "mpu6050"
   std::string_view part;  ///< "MPU-6050"

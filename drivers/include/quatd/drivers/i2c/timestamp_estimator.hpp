@@ -11,7 +11,8 @@
 
 namespace quatd::drivers::i2c {
 
-/// How the estimator works (see drivers.md §4, after the kernel's inv_sensors_timestamp):
+/// How the estimator works (see docs/driver-sources.md §4, after the kernel's
+/// inv_sensors_timestamp):
 /// - the period is the least-squares slope of observation time over sample count across about
 ///   `window_ns` (points every 10 ms); a baseline whose end-to-end period is more than
 ///   `max_rate_error` from nominal is an outlier (lost samples, a stalled reader) and restarts;

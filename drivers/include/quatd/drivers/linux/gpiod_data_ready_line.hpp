@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // GpiodDataReadyLine: a chip's data-ready pin through libgpiod 1.6 (GPIO uAPI v1), requested
 // for rising-edge events. Edge times come from the kernel: CLOCK_MONOTONIC on Linux >= 5.7
-// (CLOCK_REALTIME before, which this class cannot correct; drivers.md §3.2).
+// (CLOCK_REALTIME before, which this class cannot correct; docs/driver-sources.md §3.2).
 #pragma once
 
 #include <memory>

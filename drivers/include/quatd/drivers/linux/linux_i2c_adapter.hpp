@@ -14,7 +14,7 @@ namespace quatd::drivers::linux_io {
 
 class LinuxI2cAdapter final : public I2cAdapter {
  public:
-  /// i2c-dev refuses messages longer than this (drivers.md §3.1, K-I2C ✔).
+  /// i2c-dev refuses messages longer than this (docs/driver-sources.md §3.1, LNX-I2C ✔).
   static constexpr std::size_t kMaxMessageBytes = 8192;
 
   /// Opens the bus and checks I2C_FUNCS for plain I2C transfers. Throws std::system_error whose

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Protocol: what every serial IMU protocol provides — a pure Parser (bytes in, device samples
-// and counted rejects out; no port, no clock; STYLE.md §5) and an Encoder that produces the
-// same bytes a device would send (emulation with `quatctl serve-pty`, round-trip tests).
+// and counted rejects out; no port, no clock; docs/contributing.md §5) and an Encoder that produces
+// the same bytes a device would send (emulation with `quatctl serve-pty`, round-trip tests).
 #pragma once
 
 #include <cstdint>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// Bosch BMI160 register map, datasheet names. Values: drivers.md §1.7 — the Linux bmi160 driver
-// (K-160 ✔; its ODR and scale tables re-read for this file), Bosch BMI160_SensorAPI
-// bmi160_defs.h (BS-160 ✔) and ArduPilot's AP_InertialSensor_BMI160 (AP-160 ✔).
+// Bosch BMI160 register map, datasheet names. Values: docs/driver-sources.md §1.7 — the Linux
+// bmi160 driver (LNX-BMI160 ✔; its ODR and scale tables re-read for this file), Bosch
+// BMI160_SensorAPI bmi160_defs.h (BS-160 ✔) and ArduPilot's AP_InertialSensor_BMI160 (AP-160 ✔).
 #pragma once
 
 #include <cstddef>
@@ -34,7 +34,7 @@ inline constexpr std::uint8_t CMD = 0x7E;
 
 inline constexpr std::uint8_t CHIP_ID_VALUE = 0xD1;
 
-// CMD values (K-160, AP-160 ✔)
+// CMD values (LNX-BMI160, AP-160 ✔)
 inline constexpr std::uint8_t CMD_SOFTRESET = 0xB6;
 inline constexpr std::uint8_t CMD_FIFO_FLUSH = 0xB0;
 inline constexpr std::uint8_t CMD_ACC_NORMAL = 0x11;
@@ -65,7 +65,7 @@ inline constexpr std::uint8_t FIFO_CONFIG_1_TAG_INT1_EN = 1u << 3;
 inline constexpr std::uint8_t FIFO_CONFIG_1_TAG_INT2_EN = 1u << 2;
 inline constexpr std::uint8_t FIFO_CONFIG_1_TIME_EN = 1u << 1;
 
-// Interrupts (K-160, AP-160, BS-160 ✔)
+// Interrupts (LNX-BMI160, AP-160, BS-160 ✔)
 inline constexpr std::uint8_t INT_EN_1_DRDY_EN = 1u << 4;
 inline constexpr std::uint8_t INT_OUT_CTRL_INT1_EDGE = 1u << 0;
 inline constexpr std::uint8_t INT_OUT_CTRL_INT1_LVL = 1u << 1;  // 1 = active high
@@ -77,11 +77,11 @@ inline constexpr std::uint8_t INT_MAP_1_INT1_DRDY = 1u << 7;
 /// Headerless FIFO frame with gyro and accel enabled: gyro xyz then accel xyz, s16 LE (BS-160,
 /// AP-160 ✔).
 inline constexpr std::size_t FIFO_FRAME_BYTES = 12;
-/// FIFO size 1024 bytes (◐ drivers.md §1.7).
+/// FIFO size 1024 bytes (◐ docs/driver-sources.md §1.7).
 inline constexpr std::size_t FIFO_SIZE = 1024;
 
 /// ODR code for a rate: 100 Hz · 2^(code − 8); accel 0x05..0x0C (12.5..1600 Hz), gyro
-/// 0x06..0x0D (25..3200 Hz) (K-160 ✔). Both run at the same rate here: 25..1600 Hz.
+/// 0x06..0x0D (25..3200 Hz) (LNX-BMI160 ✔). Both run at the same rate here: 25..1600 Hz.
 inline constexpr std::uint8_t ODR_CODE_MIN = 0x06;
 inline constexpr std::uint8_t ODR_CODE_MAX = 0x0C;
 
@@ -89,8 +89,8 @@ inline constexpr std::uint8_t ODR_CODE_MAX = 0x0C;
 inline constexpr double TEMP_SENSITIVITY = 512.0;
 inline constexpr double TEMP_OFFSET = 23.0;
 
-/// Soft reset: ≥ 1 ms (K-160, BS-160 ✔); accel normal ≥ 3.8 ms, gyro normal ≥ 80 ms (K-160,
-/// AP-160 ✔).
+/// Soft reset: ≥ 1 ms (LNX-BMI160, BS-160 ✔); accel normal ≥ 3.8 ms, gyro normal ≥ 80 ms
+/// (LNX-BMI160, AP-160 ✔).
 inline constexpr std::int64_t RESET_WAIT_NS = 2'000'000;
 
 }  // namespace quatd::drivers::chips::bmi160

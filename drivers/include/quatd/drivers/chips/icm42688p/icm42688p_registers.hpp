@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// TDK ICM-42688-P register map (bank 0), datasheet names. Values: drivers.md §1.5 — the Linux
-// inv_icm42600 driver (K-426 ✔) and PX4's InvenSense_ICM42688P_registers.hpp (PX4-42688 ✔, read
-// again for this file: register addresses, FIFO header bits, STOP-on-FULL = 0b11).
+// TDK ICM-42688-P register map (bank 0), datasheet names. Values: docs/driver-sources.md §1.5 — the
+// Linux inv_icm42600 driver (LNX-ICM426 ✔) and PX4's InvenSense_ICM42688P_registers.hpp (PX4-42688
+// ✔, read again for this file: register addresses, FIFO header bits, STOP-on-FULL = 0b11).
 #pragma once
 
 #include <cstddef>
@@ -80,7 +80,7 @@ inline constexpr std::uint8_t FIFO_CONFIG1_TMST_FSYNC_EN = 1u << 3;
 inline constexpr std::uint8_t FIFO_CONFIG1_TEMP_EN = 1u << 2;
 inline constexpr std::uint8_t FIFO_CONFIG1_GYRO_EN = 1u << 1;
 inline constexpr std::uint8_t FIFO_CONFIG1_ACCEL_EN = 1u << 0;
-// INT_CONFIG1: INT_ASYNC_RESET b4 must be cleared for correct INT operation (PX4, K-426 ✔)
+// INT_CONFIG1: INT_ASYNC_RESET b4 must be cleared for correct INT operation (PX4, LNX-ICM426 ✔)
 inline constexpr std::uint8_t INT_CONFIG1_INT_TPULSE_DURATION = 1u << 6;
 inline constexpr std::uint8_t INT_CONFIG1_INT_TDEASSERT_DISABLE = 1u << 5;
 inline constexpr std::uint8_t INT_CONFIG1_INT_ASYNC_RESET = 1u << 4;
@@ -91,7 +91,7 @@ inline constexpr std::uint8_t INT_SOURCE0_FIFO_THS_INT1_EN = 1u << 2;
 inline constexpr std::uint8_t INT_SOURCE0_FIFO_FULL_INT1_EN = 1u << 1;
 
 // FIFO packet 3 (accel + gyro): header, accel xyz (6), gyro xyz (6), temperature s8, timestamp
-// u16; all big-endian (K-426 buffer, PX4-42688 ✔). Header 0b0110_10xx: ACCEL b6, GYRO b5,
+// u16; all big-endian (LNX-ICM426 buffer, PX4-42688 ✔). Header 0b0110_10xx: ACCEL b6, GYRO b5,
 // TIMESTAMP_FSYNC [3:2] = 10 (ODR timestamp); MSG b7 = FIFO empty.
 inline constexpr std::size_t FIFO_PACKET3_BYTES = 16;
 inline constexpr std::uint8_t FIFO_HEADER_MSG = 1u << 7;
@@ -101,7 +101,7 @@ inline constexpr std::uint8_t FIFO_HEADER_20 = 1u << 4;
 inline constexpr std::uint8_t FIFO_HEADER_TIMESTAMP_ODR = 0x08;
 inline constexpr std::size_t FIFO_SIZE = 2048;
 
-/// ODR codes of GYRO_CONFIG0 / ACCEL_CONFIG0 [3:0] (K-426 ✔ for 3..15, PX4-42688 ✔ for 1, 2).
+/// ODR codes of GYRO_CONFIG0 / ACCEL_CONFIG0 [3:0] (LNX-ICM426 ✔ for 3..15, PX4-42688 ✔ for 1, 2).
 struct OdrCode {
   double rate_hz;
   std::uint8_t code;
@@ -110,13 +110,13 @@ inline constexpr OdrCode ODR_CODES[] = {{32000, 1}, {16000, 2}, {8000, 3}, {4000
                                         {2000, 5},  {1000, 6},  {500, 15}, {200, 7},
                                         {100, 8},   {50, 9},    {25, 10},  {12.5, 11}};
 
-/// Register temperature T = raw / 132.48 + 25 °C (K-426, PX4-42688 ✔); FIFO s8 temperature
-/// T = raw / 2.07 + 25 °C (◐ drivers.md §6 open item).
+/// Register temperature T = raw / 132.48 + 25 °C (LNX-ICM426, PX4-42688 ✔); FIFO s8 temperature
+/// T = raw / 2.07 + 25 °C (◐ docs/driver-sources.md §6 open item).
 inline constexpr double TEMP_SENSITIVITY = 132.48;
 inline constexpr double FIFO_TEMP_SENSITIVITY = 2.07;
 inline constexpr double TEMP_OFFSET = 25.0;
 
-/// Soft reset: wait 1 ms, then RESET_DONE in INT_STATUS (K-426, PX4-42688 ✔).
+/// Soft reset: wait 1 ms, then RESET_DONE in INT_STATUS (LNX-ICM426, PX4-42688 ✔).
 inline constexpr std::int64_t RESET_WAIT_NS = 1'000'000;
 /// After turning sensors on, no register writes for 200 µs; gyro needs ~30-60 ms to settle
 /// (PX4 waits 30 ms, kernel 60 ms ✔).

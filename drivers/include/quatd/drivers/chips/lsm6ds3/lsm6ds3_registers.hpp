@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// ST LSM6DS3 / LSM6DSL register map, datasheet names. Values: drivers.md §1.6 and, re-read for
-// this driver, ST's lsm6ds3-pid lsm6ds3_reg.h (ST-DS3 ✔: addresses, bit fields, FIFO modes,
-// decimation and FIFO ODR codes, FIFO_STATUS1..4 layout, T = raw/16 + 25) and the Linux
-// st_lsm6dsx settings table and FIFO reader (K-LSM ✔: WHO_AM_I 0x69 / 0x6A, FIFO sizes 1365 /
+// ST LSM6DS3 / LSM6DSL register map, datasheet names. Values: docs/driver-sources.md §1.6 and,
+// re-read for this driver, ST's lsm6ds3-pid lsm6ds3_reg.h (ST-DS3 ✔: addresses, bit fields, FIFO
+// modes, decimation and FIFO ODR codes, FIFO_STATUS1..4 layout, T = raw/16 + 25) and the Linux
+// st_lsm6dsx settings table and FIFO reader (LNX-LSM ✔: WHO_AM_I 0x69 / 0x6A, FIFO sizes 1365 /
 // 682 six-byte data sets, DIFF_FIFO 12 / 11 bits, decimator FIFO_CTRL3, threshold in 2-byte words).
 #pragma once
 
@@ -62,7 +62,7 @@ inline constexpr std::uint8_t WHO_AM_I_LSM6DS3 = 0x69;  // also LSM6DS3H (4 KiB 
 inline constexpr std::uint8_t WHO_AM_I_LSM6DSL = 0x6A;  // also LSM6DSM, ISM330DLC, LSM6DS3TR-C
 
 // INT1_CTRL: INT1_DRDY_XL b0, INT1_DRDY_G b1, INT1_BOOT b2, INT1_FTH b3, INT1_FIFO_OVR b4,
-// INT1_FULL_FLAG b5 (ST-DS3 ✔; the kernel routes INT1_FTH, K-LSM irq1 = 0x0D bit 3).
+// INT1_FULL_FLAG b5 (ST-DS3 ✔; the kernel routes INT1_FTH, LNX-LSM irq1 = 0x0D bit 3).
 using st_lsm6dsx::INT1_CTRL_DRDY_G;
 inline constexpr std::uint8_t INT1_CTRL_FTH = 1u << 3;
 // FIFO_CTRL2
@@ -84,12 +84,12 @@ inline constexpr std::uint8_t FIFO_STATUS2_FIFO_EMPTY = 1u << 4;
 inline constexpr std::uint8_t FIFO_STATUS4_PATTERN_MASK = 0x03;
 
 /// The FIFO holds untagged 16-bit words; with gyro and accel both undecimated the pattern is
-/// six words: gyro x, y, z, then accel x, y, z (K-LSM buffer comment: "1st data set is reserved
+/// six words: gyro x, y, z, then accel x, y, z (LNX-LSM buffer comment: "1st data set is reserved
 /// for gyroscope data, 2nd for accelerometer"). FIFO_PATTERN is the index of the next word.
 inline constexpr std::size_t FIFO_WORD_BYTES = 2;
 inline constexpr std::size_t PATTERN_WORDS = 6;
 
-/// Per-part differences (K-LSM settings ✔; DSL temperature ST-DSOX family / ADA-LSM ✔).
+/// Per-part differences (LNX-LSM settings ✔; DSL temperature ST-DSOX family / ADA-LSM ✔).
 struct Variant {
   const char* part;
   std::uint8_t who_am_i;

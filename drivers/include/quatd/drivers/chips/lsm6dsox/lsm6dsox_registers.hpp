@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// ST LSM6DSO / LSM6DSOX register map, datasheet names. Values: drivers.md §1.6 — ST's
-// lsm6dsox-pid lsm6dsox_reg.h (ST-DSOX ✔), the Linux st_lsm6dsx driver (K-LSM ✔) and Adafruit
+// ST LSM6DSO / LSM6DSOX register map, datasheet names. Values: docs/driver-sources.md §1.6 — ST's
+// lsm6dsox-pid lsm6dsox_reg.h (ST-DSOX ✔), the Linux st_lsm6dsx driver (LNX-LSM ✔) and Adafruit
 // LSM6DS (ADA-LSM ✔).
 #pragma once
 
@@ -77,7 +77,7 @@ inline constexpr std::uint8_t TAG_GYRO_NC = 0x01;
 inline constexpr std::uint8_t TAG_ACCEL_NC = 0x02;
 inline constexpr std::uint8_t TAG_TEMPERATURE = 0x03;
 inline constexpr std::uint8_t TAG_TIMESTAMP = 0x04;
-/// FIFO size 3 KiB (K-LSM ✔).
+/// FIFO size 3 KiB (LNX-LSM ✔).
 inline constexpr std::size_t FIFO_SIZE_BYTES = 3072;
 
 /// Temperature T = raw / 256 + 25 °C (DSO/DSOX; ST-DSOX ✔).

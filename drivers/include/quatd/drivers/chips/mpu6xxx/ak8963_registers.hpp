@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // AKM AK8963 magnetometer (the second die of the MPU-9250/9255), datasheet names.
-// Values: drivers.md §1.3 (K-MPU inv_mpu_magn.c ✔, PX4 AKM_AK8963_registers.hpp ✔).
+// Values: docs/driver-sources.md §1.3 (LNX-MPU inv_mpu_magn.c ✔, PX4 AKM_AK8963_registers.hpp ✔).
 #pragma once
 
 #include <cstdint>
@@ -32,7 +32,7 @@ inline constexpr std::uint8_t CNTL1_MODE_CONTINUOUS_100HZ = 0x06;
 inline constexpr std::uint8_t CNTL1_MODE_FUSE_ROM = 0x0F;
 inline constexpr std::uint8_t CNTL2_SRST = 1u << 0;
 
-/// 0.15 µT/LSB in 16-bit mode; H_adj = H · (1 + (ASA − 128) / 256) (K-MPU ✔).
+/// 0.15 µT/LSB in 16-bit mode; H_adj = H · (1 + (ASA − 128) / 256) (LNX-MPU ✔).
 inline constexpr double SENSITIVITY_UT_PER_LSB = 0.15;
 
 }  // namespace quatd::drivers::chips::ak8963

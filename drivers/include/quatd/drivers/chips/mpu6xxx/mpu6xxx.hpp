@@ -33,7 +33,8 @@ constexpr i2c::ConfigTable mpu6xxx_configuration(const Mpu6xxxSettings& s);
 /// Checks `options` against what the part can do; throws drivers::UriError naming the key.
 Mpu6xxxSettings mpu6xxx_settings(const i2c::ChipIdentity& id, const i2c::ChipOptions& options);
 
-/// Gyro low-pass bandwidths of DLPF_CFG 1..6, Hz (6050 / 6500 family; drivers.md §1.2 ◐).
+/// Gyro low-pass bandwidths of DLPF_CFG 1..6, Hz (6050 / 6500 family; docs/driver-sources.md §1.2
+/// ◐).
 inline constexpr double kMpu6050GyroBandwidthHz[7] = {256, 188, 98, 42, 20, 10, 5};
 inline constexpr double kMpu6500GyroBandwidthHz[7] = {250, 184, 92, 41, 20, 10, 5};
 
@@ -87,7 +88,7 @@ class Mpu6xxx final : public i2c::ChipDriver {
 constexpr i2c::ConfigTable mpu6xxx_configuration(const Mpu6xxxSettings& s) {
   using namespace mpu6xxx;
   i2c::ConfigTable t;
-  // Wake with the gyro PLL as clock (K-MPU, PX4-6500 ✔); all sensors out of standby.
+  // Wake with the gyro PLL as clock (LNX-MPU, PX4-6500 ✔); all sensors out of standby.
   t.add({reg::PWR_MGMT_1, PWR_MGMT_1_CLKSEL_PLL,
          static_cast<std::uint8_t>(PWR_MGMT_1_H_RESET | PWR_MGMT_1_SLEEP | PWR_MGMT_1_CYCLE |
                                    PWR_MGMT_1_TEMP_DIS | 0x06)});
@@ -106,7 +107,7 @@ constexpr i2c::ConfigTable mpu6xxx_configuration(const Mpu6xxxSettings& s) {
   t.add({reg::ACCEL_CONFIG, afs,
          static_cast<std::uint8_t>(0xE0 | (ACCEL_CONFIG_AFS_SEL_MASK & ~afs))});
   if (s.mpu6500_family) {
-    // Kernel writes the gyro DLPF code to the accel DLPF too (K-MPU ✔).
+    // Kernel writes the gyro DLPF code to the accel DLPF too (LNX-MPU ✔).
     t.add({reg::ACCEL_CONFIG2, dlpf,
            static_cast<std::uint8_t>(ACCEL_CONFIG2_FCHOICE_B |
                                      (ACCEL_CONFIG2_A_DLPF_CFG_MASK & ~dlpf))});
@@ -116,7 +117,7 @@ constexpr i2c::ConfigTable mpu6xxx_configuration(const Mpu6xxxSettings& s) {
                                    FIFO_EN_ACCEL),
          FIFO_EN_SLV_MASK});
   // Active high, push-pull, 50 µs pulse: a rising edge per sample (kernel's rising-edge setting
-  // = 0x00, K-MPU ✔).
+  // = 0x00, LNX-MPU ✔).
   t.add({reg::INT_PIN_CFG, static_cast<std::uint8_t>(s.bypass ? INT_PIN_CFG_BYPASS_EN : 0),
          static_cast<std::uint8_t>(INT_PIN_CFG_ACTL | INT_PIN_CFG_OPEN | INT_PIN_CFG_LATCH_INT_EN |
                                    INT_PIN_CFG_INT_ANYRD_2CLEAR |

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // InvenSense MPU-6050 / MPU-6500 / MPU-9250 register map, datasheet names (grep-able against the
-// register-map PDFs). Values: drivers.md §1.2, from the Linux inv_mpu6050 driver (K-MPU ✔) and
-// PX4's mpu6500 / mpu9250 register headers (PX4-6500 ✔, read again for this file).
+// register-map PDFs). Values: docs/driver-sources.md §1.2, from the Linux inv_mpu6050 driver
+// (LNX-MPU ✔) and PX4's mpu6500 / mpu9250 register headers (PX4-6500 ✔, read again for this file).
 #pragma once
 
 #include <cstddef>
@@ -80,25 +80,25 @@ inline constexpr std::uint8_t PWR_MGMT_1_CLKSEL_PLL = 0x01;  // gyro PLL / auto
 // PWR_MGMT_2: accel standby [5:3], gyro standby [2:0]
 inline constexpr std::uint8_t PWR_MGMT_2_STBY_MASK = 0x3F;
 
-/// WHO_AM_I values (K-MPU ✔).
+/// WHO_AM_I values (LNX-MPU ✔).
 inline constexpr std::uint8_t WHO_AM_I_MPU6050 = 0x68;
 inline constexpr std::uint8_t WHO_AM_I_MPU6500 = 0x70;
 inline constexpr std::uint8_t WHO_AM_I_MPU9250 = 0x71;
 inline constexpr std::uint8_t WHO_AM_I_MPU9255 = 0x73;
 
-/// FIFO sizes, bytes: 6050 1024, 6500/9250/9255 512 (K-MPU hw_info ✔; PX4-6500 SIZE = 512 ✔).
+/// FIFO sizes, bytes: 6050 1024, 6500/9250/9255 512 (LNX-MPU hw_info ✔; PX4-6500 SIZE = 512 ✔).
 inline constexpr std::size_t FIFO_SIZE_MPU6050 = 1024;
 inline constexpr std::size_t FIFO_SIZE_MPU6500 = 512;
 /// FIFO frame with FIFO_EN = ACCEL | TEMP_OUT | XG | YG | ZG, in register order: accel (6),
-/// temp (2), gyro (6), all s16 big-endian (K-MPU scan order ✔).
+/// temp (2), gyro (6), all s16 big-endian (LNX-MPU scan order ✔).
 inline constexpr std::size_t FIFO_FRAME_BYTES = 14;
 
-/// Internal sample rate with the DLPF on (DLPF_CFG 1..6): 1 kHz (K-MPU ✔).
+/// Internal sample rate with the DLPF on (DLPF_CFG 1..6): 1 kHz (LNX-MPU ✔).
 inline constexpr double INTERNAL_RATE_DLPF_HZ = 1000.0;
-/// Reset: wait 100 ms after H_RESET (K-MPU, PX4-6500 ✔).
+/// Reset: wait 100 ms after H_RESET (LNX-MPU, PX4-6500 ✔).
 inline constexpr std::int64_t RESET_WAIT_NS = 100'000'000;
 
-/// Temperature: 6050 T = raw/340 + 36.53; 6500/9250 T = raw/333.87 + 21 (K-MPU, PX4-6500 ✔).
+/// Temperature: 6050 T = raw/340 + 36.53; 6500/9250 T = raw/333.87 + 21 (LNX-MPU, PX4-6500 ✔).
 inline constexpr double TEMP_SENSITIVITY_MPU6050 = 340.0;
 inline constexpr double TEMP_OFFSET_MPU6050 = 36.53;
 inline constexpr double TEMP_SENSITIVITY_MPU6500 = 333.87;

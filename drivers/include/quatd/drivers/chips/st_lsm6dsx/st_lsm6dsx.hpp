@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // What the ST LSM6DSx family (LSM6DS3, LSM6DSL, LSM6DSO/DSOX) shares: the CTRL1_XL / CTRL2_G /
 // CTRL3_C layout, ODR codes, output registers and ST's sensitivities, and the conversion of a raw
-// gyro+accel set to SI. Values: drivers.md §1.6 — ST lsm6dsox_reg.h and lsm6ds3_reg.h
-// (ST-DSOX, ST-DS3 ✔), the Linux st_lsm6dsx driver's settings table (K-LSM ✔).
+// gyro+accel set to SI. Values: docs/driver-sources.md §1.6 — ST lsm6dsox_reg.h and lsm6ds3_reg.h
+// (ST-DSOX, ST-DS3 ✔), the Linux st_lsm6dsx driver's settings table (LNX-LSM ✔).
 #pragma once
 
 #include <cstdint>
@@ -43,15 +43,15 @@ inline constexpr std::uint8_t CTRL2_G_FS_125 = 1u << 1;
 inline constexpr std::uint8_t INT1_CTRL_DRDY_XL = 1u << 0;
 inline constexpr std::uint8_t INT1_CTRL_DRDY_G = 1u << 1;
 // FIFO_MODE [2:0] codes, in FIFO_CTRL5 (DS3/DSL) or FIFO_CTRL4 (DSO/DSOX): 0 bypass (empties
-// the FIFO), 6 continuous (overwrites the oldest when full; ST "STREAM_MODE", K-LSM FIFO_CONT).
+// the FIFO), 6 continuous (overwrites the oldest when full; ST "STREAM_MODE", LNX-LSM FIFO_CONT).
 inline constexpr std::uint8_t FIFO_MODE_MASK = 0x07;
 inline constexpr std::uint8_t FIFO_MODE_BYPASS = 0x00;
 inline constexpr std::uint8_t FIFO_MODE_CONTINUOUS = 0x06;
 
-/// ODR codes 1..10 of CTRL1_XL / CTRL2_G (K-LSM 1–6, ST-DSOX and ST-DS3 up to 10 ✔), Hz.
+/// ODR codes 1..10 of CTRL1_XL / CTRL2_G (LNX-LSM 1–6, ST-DSOX and ST-DS3 up to 10 ✔), Hz.
 inline constexpr double ODR_HZ[11] = {0, 12.5, 26, 52, 104, 208, 416, 833, 1666, 3332, 6667};
 
-/// Sensitivities (ST-DSOX, ST-DS3 lsm6ds3_from_fs*_to_m*, K-LSM fs_avl ✔): accel mg/LSB by FS_XL
+/// Sensitivities (ST-DSOX, ST-DS3 lsm6ds3_from_fs*_to_m*, LNX-LSM fs_avl ✔): accel mg/LSB by FS_XL
 /// code 0..3 (±2, ±16, ±4, ±8 g); gyro mdps/LSB for ±125, 250, 500, 1000, 2000 dps. Not full
 /// scale / 32768: ±2000 dps is 70 mdps/LSB and ±16 g 0.488 mg/LSB.
 inline constexpr double ACCEL_MG_PER_LSB[4] = {0.061, 0.488, 0.122, 0.244};
@@ -61,7 +61,7 @@ inline constexpr double GYRO_MDPS_PER_LSB[5] = {4.375, 8.75, 17.5, 35.0, 70.0};
 /// DSO/DSOX 256 LSB/°C; ST-DS3, ST-DSOX ✔).
 inline constexpr double TEMP_OFFSET = 25.0;
 
-/// After SW_RESET the kernel waits 50 ms (K-LSM ✔).
+/// After SW_RESET the kernel waits 50 ms (LNX-LSM ✔).
 inline constexpr std::int64_t RESET_WAIT_NS = 50'000'000;
 
 /// The full-scale choice: CTRL1_XL FS_XL code and gyro index (0 = ±125 via FS_125, 1..4 =

@@ -15,7 +15,7 @@ namespace quatd::sim {
 
 class FakeDataReadyLine final : public drivers::DataReadyLine {
  public:
-  static constexpr std::size_t kKernelBuffer = 16;  ///< drivers.md §3.2 (GPIOD ✔)
+  static constexpr std::size_t kKernelBuffer = 16;  ///< docs/driver-sources.md §3.2 (GPIOD ✔)
 
   FakeDataReadyLine();
   ~FakeDataReadyLine() override;

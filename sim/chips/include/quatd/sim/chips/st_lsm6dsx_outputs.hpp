@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // What sim's ST LSM6DSx models share: ODR codes, ST's sensitivities by CTRL1_XL / CTRL2_G and
 // the output registers (temperature, gyro, accel; s16 LE), written from the chip's side
-// (drivers.md §1.6).
+// (docs/driver-sources.md §1.6).
 #pragma once
 
 #include <array>
