@@ -28,6 +28,8 @@ struct ChipCase {
   std::string drdy;  ///< the data-ready line option, for the stuck-line case
   std::uint8_t address;
   std::function<std::unique_ptr<sim::RegisterModel>(drivers::ManualClock&)> make;
+  // ctest and gtest print the case by its name, not as a dump of its bytes.
+  friend void PrintTo(const ChipCase& c, std::ostream* os) { *os << c.name; }
 };
 
 class ChipFaults : public ::testing::TestWithParam<ChipCase> {

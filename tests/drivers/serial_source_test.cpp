@@ -113,6 +113,8 @@ struct ProtocolCase {
   std::string name;
   std::string options;
   double gyro_tol, accel_tol, mag_tol;
+  // ctest and gtest print the case by its name, not as a dump of its bytes.
+  friend void PrintTo(const ProtocolCase& c, std::ostream* os) { *os << c.name; }
 };
 
 class SerialSourceProtocols : public ::testing::TestWithParam<ProtocolCase> {};

@@ -77,6 +77,8 @@ struct Malformed {
   std::size_t line;
   std::size_t column;
   const char* message;
+  // ctest and gtest print the case by its name, not as a dump of its bytes.
+  friend void PrintTo(const Malformed& c, std::ostream* os) { *os << c.name; }
 };
 
 class LogReaderMalformed : public ::testing::TestWithParam<Malformed> {};
