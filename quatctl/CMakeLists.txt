@@ -2,6 +2,8 @@
 # quatctl: one file per subcommand.
 add_executable(quatctl
   main.cpp
+  allan.cpp
+  allan_deviation.cpp
   eval.cpp
   fuse.cpp
   plot.cpp

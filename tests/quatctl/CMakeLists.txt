@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 quatd_test(quatctl_cli_test
   SOURCES
+    allan_cli_test.cpp
     eval_cli_test.cpp
     fuse_cli_test.cpp
     plot_cli_test.cpp
@@ -19,3 +20,7 @@ quatd_test(quatctl_client_cli_test
 target_compile_definitions(quatctl_client_cli_test PRIVATE QUATCTL_PATH="$<TARGET_FILE:quatctl>"
                                                            QUATD_PATH="$<TARGET_FILE:quatd>")
 add_dependencies(quatctl_client_cli_test quatctl quatd)
+
+quatd_test(allan_deviation_test SOURCES allan_deviation_test.cpp
+           ${CMAKE_SOURCE_DIR}/quatctl/allan_deviation.cpp LIBS quatd::sim)
+target_include_directories(allan_deviation_test PRIVATE ${CMAKE_SOURCE_DIR}/quatctl)
