@@ -10,4 +10,6 @@ build_dir=${QUATD_BUILD_DIR:-build}
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUATD_TEST_COMPILE_OPTIONS= \
   -DQUATD_WERROR=ON \
   "$@" >/dev/null
-cmake --build "$build_dir" -j"$(nproc)"
+# QUATD_TARGETS="quatd quatctl" builds only those (the quick start builds no tests).
+# shellcheck disable=SC2086
+cmake --build "$build_dir" -j"$(nproc)" ${QUATD_TARGETS:+--target $QUATD_TARGETS}

@@ -6,7 +6,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
-scripts/build.sh
+# Only the two programs it runs (the test suite is scripts/test.sh's business), with the flags
+# of test.sh's plain build, so that the second quick-start command reuses these objects.
+QUATD_TARGETS="quatd quatctl" scripts/build.sh -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG"
 build=${QUATD_BUILD_DIR:-build}
 log=data/broad_21_fast_combined_30-60s.csv
 quatctl=$build/quatctl/quatctl
