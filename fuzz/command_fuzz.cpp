@@ -29,7 +29,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)daemon::command_name(*cmd);
   (void)daemon::is_control(*cmd);
   if (const auto* w = std::get_if<daemon::WatchCommand>(&*cmd); w && w->rate_hz)
-    fuzz::require(std::isfinite(*w->rate_hz) && *w->rate_hz >= 0.0, "watch rate out of range");
+    fuzz::require(std::isfinite(*w->rate_hz) &&
+                      (*w->rate_hz == 0.0 || (*w->rate_hz >= daemon::kMinWatchRateHz &&
+                                              *w->rate_hz <= daemon::kMaxWatchRateHz)),
+                  "watch rate out of range");
   if (const auto* h = std::get_if<daemon::SetHeadingCommand>(&*cmd))
     fuzz::require(std::isfinite(h->deg), "heading is not finite");
   return 0;

@@ -81,8 +81,11 @@ tl::expected<Command, std::string> parse_watch(const json& j) {
     const json& r = j["rate"];
     if (!r.is_number()) return Unexpected("watch: 'rate' must be a number (Hz)");
     const double hz = r.get<double>();
-    if (!std::isfinite(hz) || hz < 0.0 || hz > 1e6)
-      return Unexpected(fmt::format("watch: 'rate' {} out of range [0, 1e6] Hz", hz));
+    static_assert(kMaxWatchRateHz == 1e6, "the message below spells it");
+    if (!std::isfinite(hz) || hz < 0.0 || hz > kMaxWatchRateHz ||
+        (hz > 0.0 && hz < kMinWatchRateHz))
+      return Unexpected(fmt::format(
+          "watch: 'rate' {} out of range: 0 (every sample) or [{}, 1e6] Hz", hz, kMinWatchRateHz));
     w.rate_hz = hz;
   }
   if (j.contains("frame")) {

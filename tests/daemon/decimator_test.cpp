@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "quatd/daemon/decimator.hpp"
+#include "quatd/daemon/protocol.hpp"
 
 namespace quatd::daemon {
 namespace {
@@ -12,6 +15,32 @@ int count_accepted(Decimator& d, double input_hz, double seconds, std::int64_t s
   for (int i = 0; i < samples; ++i)
     n += d.accept(start_ns + static_cast<std::int64_t>(i * 1e9 / input_hz)) ? 1 : 0;
   return n;
+}
+
+// Rates whose period does not fit 64-bit nanoseconds (the protocol refuses them, but a
+// Decimator may still be made with one) once overflowed the period computation and let every
+// sample through.
+TEST(Decimator, TinyRatesLetTheFirstSampleThroughAndThenWaitALongPeriod) {
+  for (const double hz : {1e-10, 1e-300, 5e-324}) {
+    Decimator d(hz);
+    EXPECT_EQ(count_accepted(d, 1000, 2.0), 1) << hz;
+  }
+}
+
+TEST(Decimator, TheSlowestProtocolRateSendsOneRecordPerPeriod) {
+  Decimator d(kMinWatchRateHz);
+  const auto period = static_cast<std::int64_t>(1e9 / kMinWatchRateHz);
+  EXPECT_TRUE(d.accept(0));
+  EXPECT_FALSE(d.accept(period - 1));
+  EXPECT_TRUE(d.accept(period));
+}
+
+TEST(Decimator, TimesNearTheEndOfTheClockDoNotOverflow) {
+  constexpr auto kMax = std::numeric_limits<std::int64_t>::max();
+  Decimator d(kMinWatchRateHz);
+  EXPECT_TRUE(d.accept(kMax - 10));
+  EXPECT_FALSE(d.accept(kMax - 5));
+  EXPECT_TRUE(d.accept(std::numeric_limits<std::int64_t>::min()));  // back: the grid restarts
 }
 
 TEST(Decimator, ZeroRateLetsEverySampleThrough) {

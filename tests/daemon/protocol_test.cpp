@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -24,6 +25,14 @@ TEST(CommandParsing, WatchWithEveryFieldIsParsed) {
   EXPECT_EQ(w.encoding, Encoding::kBinary);
   EXPECT_EQ(w.rate_hz, 50.0);
   EXPECT_EQ(w.frame, EarthFrame::kNed);
+}
+
+TEST(CommandParsing, WatchRateRangeEndsAreAccepted) {
+  for (const double hz : {0.0, kMinWatchRateHz, 1e6}) {
+    const auto c = parse_command(fmt::format(R"({{"cmd":"watch","rate":{}}})", hz));
+    ASSERT_TRUE(c) << hz << ": " << c.error();
+    EXPECT_EQ(std::get<WatchCommand>(*c).rate_hz, hz);
+  }
 }
 
 TEST(CommandParsing, WatchDisableAndBareCommands) {
@@ -66,6 +75,10 @@ TEST(CommandParsing, BadCommandsNameWhatIsWrong) {
       {R"({"cmd":"watch","encoding":"xml"})", "unknown encoding 'xml'"},
       {R"({"cmd":"watch","rate":"fast"})", "'rate' must be a number"},
       {R"({"cmd":"watch","rate":-1})", "'rate' -1 out of range"},
+      {R"({"cmd":"watch","rate":1e-10})", "'rate' 1e-10 out of range"},
+      {R"({"cmd":"watch","rate":1e-300})", "out of range: 0 (every sample) or [0.001, 1e6]"},
+      {R"({"cmd":"watch","rate":5e-324})", "'rate' 5e-324 out of range"},
+      {R"({"cmd":"watch","rate":0.000999})", "out of range"},
       {R"({"cmd":"watch","frame":"XYZ"})", "unknown frame 'XYZ'"},
       {R"({"cmd":"watch","enable":"no"})", "'enable' must be true or false"},
       {R"({"cmd":"poll","x":1})", "poll: unknown key 'x'"},

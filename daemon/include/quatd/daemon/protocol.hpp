@@ -19,6 +19,11 @@ namespace quatd::daemon {
 inline constexpr int kProtocolVersion = 1;
 /// A command line longer than this (without its '\n') closes the connection.
 inline constexpr std::size_t kMaxLineBytes = 4096;
+/// `watch` rates: 0 (every sample) or [kMinWatchRateHz, kMaxWatchRateHz]. The floor is one
+/// record per 1000 s of sample time; below it the period would no longer be a useful number
+/// of nanoseconds (1e-10 Hz is 317 years) and is refused with an ERROR rather than clamped.
+inline constexpr double kMinWatchRateHz = 1e-3;
+inline constexpr double kMaxWatchRateHz = 1e6;
 
 enum class Format { kQuaternion, kMatrix, kEuler, kRaw };
 enum class Encoding { kJson, kBinary };
