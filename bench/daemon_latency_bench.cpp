@@ -5,10 +5,15 @@
 // next to a bare Unix-socket round trip measured in the same run, and to a bare fan-out (a
 // timerfd loop that only writes ready-made frames to the same number of sockets, read by the
 // same receiver): the floor that the kernel and the machine set for any publisher. Also the
-// daemon's CPU time per 1000 samples/s and its resident memory. Prints a table; not a test.
+// daemon's CPU time per 1000 samples/s and its resident memory. With `--flood N`, N more
+// connections send `status` as fast as the daemon takes them while quatd is measured (the
+// fan-out floor has no flood). Prints a table; not a test.
 //
-//   daemon_latency_bench [--seconds S] [--repeat N] [--rate HZ] [--clients N]
-//   (default 3 s per configuration, 1 run, every rate and client count above)
+//   daemon_latency_bench [--seconds S] [--repeat N] [--rate HZ] [--clients N] [--flood N]
+//                        [--quatd PATH]
+//   (default 3 s per configuration, 1 run, every rate and client count above, no flood, the
+//   quatd of this build)
+#include <poll.h>
 #include <signal.h>
 #include <sys/epoll.h>
 #include <sys/socket.h>
@@ -18,6 +23,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -73,6 +79,7 @@ struct Result {
   double p50_us, p99_us, cpu_pct_per_khz;
   long rss_kib;
   std::size_t frames;
+  std::uint64_t flood_answers = 0;  ///< status answers the flooders received, whole run
 };
 
 /// Connections whose binary frames carry the time their sample was due; receive() reads them
@@ -149,7 +156,55 @@ Result measure(pid_t pid, const std::vector<int>& fds, double seconds, double ra
   return r;
 }
 
-Result run_quatd(const std::string& quatd, double rate_hz, int clients, double seconds) {
+/// `count` connections that each send `status` lines whenever their socket takes them and
+/// throw the answers away, from one thread, until destroyed.
+class StatusFlood {
+ public:
+  StatusFlood(const std::string& sock, int count) {
+    for (int i = 0; i < count; ++i) {
+      auto c = quatd::client::Connection::connect_unix(sock);
+      c.expect_greeting(5000);
+      conns_.push_back(std::move(c));
+    }
+    if (count > 0) thread_ = std::thread([this] { run(); });
+  }
+  ~StatusFlood() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  StatusFlood(const StatusFlood&) = delete;
+  StatusFlood& operator=(const StatusFlood&) = delete;
+  [[nodiscard]] std::uint64_t answers() const noexcept { return answers_; }
+
+ private:
+  void run() {
+    std::string burst;
+    for (int i = 0; i < 64; ++i)
+      burst += "{\"cmd\":\"status\"}\n";
+    std::vector<pollfd> pfds;
+    for (auto& c : conns_)
+      pfds.push_back({c.fd(), POLLIN | POLLOUT, 0});
+    char sink[65536];
+    while (!stop_) {
+      if (::poll(pfds.data(), pfds.size(), 50) <= 0) continue;
+      for (auto& p : pfds) {
+        if (p.revents & POLLIN) {
+          const ssize_t n = ::recv(p.fd, sink, sizeof(sink), MSG_DONTWAIT);
+          for (ssize_t k = 0; k < n; ++k)
+            answers_ += sink[k] == '\n' ? 1 : 0;
+        }
+        if (p.revents & POLLOUT) [[maybe_unused]]
+          const auto n = ::send(p.fd, burst.data(), burst.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+      }
+    }
+  }
+  std::vector<quatd::client::Connection> conns_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> answers_{0};
+  std::thread thread_;
+};
+
+Result run_quatd(const std::string& quatd, double rate_hz, int clients, double seconds, int flood) {
   const std::string sock = fmt::format("/tmp/quatd-bench-{}.sock", ::getpid());
   const std::string uri = fmt::format("sim:?motion=sine&rate={}&noise=none", rate_hz);
   const pid_t pid = ::fork();
@@ -181,7 +236,10 @@ Result run_quatd(const std::string& quatd, double rate_hz, int clients, double s
     conns.back().request(R"({"cmd":"watch","encoding":"binary"})", "WATCH", 5000);
     fds.push_back(conns.back().fd());
   }
-  return measure(pid, fds, seconds, rate_hz);
+  StatusFlood flooders(sock, flood);
+  Result r = measure(pid, fds, seconds, rate_hz);
+  r.flood_answers = flooders.answers();
+  return r;
 }
 
 /// The floor any publisher on this machine stands on: a process that does nothing but wake on
@@ -270,12 +328,16 @@ int main(int argc, char** argv) {
   int repeat = 1;
   std::vector<double> rates = {1000.0, 8000.0};
   std::vector<int> client_counts = {1, 10, 100};
+  int flood = 0;
+  std::string quatd = QUATD_PATH;
   for (int i = 1; i + 1 < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--seconds") seconds = std::stod(argv[i + 1]);
     if (a == "--repeat") repeat = std::max(1, std::stoi(argv[i + 1]));
     if (a == "--rate") rates = {std::stod(argv[i + 1])};
     if (a == "--clients") client_counts = {std::stoi(argv[i + 1])};
+    if (a == "--flood") flood = std::max(0, std::stoi(argv[i + 1]));
+    if (a == "--quatd") quatd = argv[i + 1];
   }
   ::signal(SIGPIPE, SIG_IGN);
   std::vector<std::pair<double, double>> rts;
@@ -287,22 +349,27 @@ int main(int argc, char** argv) {
              rt50, rt99);
   fmt::print(
       "fanout: a bare timerfd + write loop to the same sockets, the floor for any publisher\n");
+  if (flood > 0) fmt::print("quatd rows: {} more connections flood `status` meanwhile\n", flood);
   if (repeat > 1)
     fmt::print("each row: the run with the median p99 of {} runs (interleaved)\n", repeat);
-  fmt::print("\n{:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>16} {:>10}\n", "rate_hz", "clients",
-             "who", "records", "p50_us", "p99_us", "cpu_%_per_kHz", "rss_MiB");
+  fmt::print("\n{:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>16} {:>10}", "rate_hz", "clients", "who",
+             "records", "p50_us", "p99_us", "cpu_%_per_kHz", "rss_MiB");
+  if (flood > 0) fmt::print("{:>12}", "flood_answers");
+  fmt::print("\n");
   for (const double rate : rates) {
     for (const int clients : client_counts) {
       std::vector<Result> floor_runs, quatd_runs;
       for (int k = 0; k < repeat; ++k) {
         floor_runs.push_back(run_fanout(rate, clients, seconds));
-        quatd_runs.push_back(run_quatd(QUATD_PATH, rate, clients, seconds));
+        quatd_runs.push_back(run_quatd(quatd, rate, clients, seconds, flood));
       }
       for (const bool floor : {true, false}) {
         const Result r = median_run(floor ? floor_runs : quatd_runs);
-        fmt::print("{:>8.0f} {:>8} {:>8} {:>10} {:>10.1f} {:>10.1f} {:>16.2f} {:>10.1f}\n", rate,
+        fmt::print("{:>8.0f} {:>8} {:>8} {:>10} {:>10.1f} {:>10.1f} {:>16.2f} {:>10.1f}", rate,
                    clients, floor ? "fanout" : "quatd", r.frames, r.p50_us, r.p99_us,
                    r.cpu_pct_per_khz, static_cast<double>(r.rss_kib) / 1024.0);
+        if (flood > 0 && !floor) fmt::print("{:>12}", r.flood_answers);
+        fmt::print("\n");
       }
     }
   }
