@@ -12,6 +12,7 @@ quatd_library(daemon
     src/event_loop.cpp
     src/frames.cpp
     src/listeners.cpp
+    src/log_limiter.cpp
     src/logging.cpp
     src/notifier.cpp
     src/output_queue.cpp

@@ -1,7 +1,19 @@
 // SPDX-License-Identifier: MIT
 #include "quatd/daemon/command_line.hpp"
 
+#include <fmt/format.h>
+
 namespace quatd::daemon {
+namespace {
+
+/// The flag's value when within [min, max] (the bounds of its TOML key), else ConfigError.
+std::size_t count_in_range(const char* flag, std::size_t v, std::int64_t min, std::int64_t max) {
+  if (static_cast<std::int64_t>(v) < min || v > static_cast<std::size_t>(max))
+    throw ConfigError(fmt::format("{}: {} is out of range [{}, {}]", flag, v, min, max));
+  return v;
+}
+
+}  // namespace
 
 void CommandLine::add_to(CLI::App& app) {
   app.add_option("--source", source, "source URI: replay:PATH?speed=1, serial:, i2c:, sim:");
@@ -11,6 +23,14 @@ void CommandLine::add_to(CLI::App& app) {
   app.add_option("--socket-group", socket_group, "group owning the Unix socket");
   app.add_option("--listen", listen, "also listen on TCP IPv4 HOST:PORT (default off)");
   app.add_option("--max-clients", max_clients, "connections accepted at once (default 64)");
+  app.add_option("--max-tcp-clients", max_tcp_clients, "of which TCP at most (default 16)");
+  app.add_option("--reserved-local-clients", reserved_local_clients,
+                 "of --max-clients, slots never given to TCP (default 4)");
+  app.add_option("--max-clients-per-peer", max_clients_per_peer,
+                 "connections per TCP address or Unix uid (default 0: no limit)");
+  app.add_option("--line-timeout", line_timeout_s,
+                 "seconds a connection may go without completing a command line (default 10; 0 "
+                 "off)");
   app.add_option("--frame", frame, "default output earth frame: ENU, NED or NWU");
   app.add_option("--queue-bytes", queue_bytes, "per-client output queue limit in bytes");
   app.add_option("--queue-records", queue_records, "per-client output queue limit in records");
@@ -31,9 +51,21 @@ void CommandLine::apply(Config& c) const {
   if (socket_mode) c.socket_mode = parse_octal_mode(*socket_mode, "--socket-mode");
   if (socket_group) c.socket_group = *socket_group;
   if (listen) c.listen = *listen;
-  if (max_clients) {
-    if (*max_clients == 0) throw ConfigError("--max-clients: must be at least 1");
-    c.max_clients = *max_clients;
+  if (max_clients)
+    c.max_clients = count_in_range("--max-clients", *max_clients, 1, kMaxClientCount);
+  if (max_tcp_clients)
+    c.max_tcp_clients = count_in_range("--max-tcp-clients", *max_tcp_clients, 0, kMaxClientCount);
+  if (reserved_local_clients)
+    c.reserved_local_clients =
+        count_in_range("--reserved-local-clients", *reserved_local_clients, 0, kMaxClientCount);
+  if (max_clients_per_peer)
+    c.max_clients_per_peer =
+        count_in_range("--max-clients-per-peer", *max_clients_per_peer, 0, kMaxClientCount);
+  if (line_timeout_s) {
+    if (!(*line_timeout_s >= 0.0 && *line_timeout_s <= kMaxLineTimeoutS))
+      throw ConfigError(fmt::format("--line-timeout: {} is out of range [0, {}] s", *line_timeout_s,
+                                    kMaxLineTimeoutS));
+    c.line_timeout_s = *line_timeout_s;
   }
   if (frame) c.default_frame = parse_frame_option(*frame, "--frame");
   if (queue_bytes) c.queue.max_bytes = *queue_bytes;

@@ -205,7 +205,11 @@ Config parse_config(std::string_view text, std::string_view origin) {
     if (const auto* n = s.node("mode")) c.socket_mode = parse_mode(*n, s.key("mode"));
     s.get("group", c.socket_group);
     s.get("listen", c.listen);
-    s.get_int("max_clients", c.max_clients, 1, 100000);
+    s.get_int("max_clients", c.max_clients, 1, kMaxClientCount);
+    s.get_int("max_tcp_clients", c.max_tcp_clients, 0, kMaxClientCount);
+    s.get_int("reserved_local_clients", c.reserved_local_clients, 0, kMaxClientCount);
+    s.get_int("max_clients_per_peer", c.max_clients_per_peer, 0, kMaxClientCount);
+    s.get("line_timeout_s", c.line_timeout_s, 0.0, kMaxLineTimeoutS);
     s.check_unknown();
   }
   {
@@ -286,6 +290,10 @@ void validate(const Config& c) {
     fail("socket.path",
          fmt::format("'{}' is longer than a Unix socket path may be", c.socket_path));
   if (!c.listen.empty()) parse_host_port(c.listen, "socket.listen");
+  if (!c.listen.empty() && c.reserved_local_clients >= c.max_clients)
+    fail("socket.reserved_local_clients",
+         fmt::format("{} leaves no slot for TCP clients (socket.max_clients = {})",
+                     c.reserved_local_clients, c.max_clients));
   if (c.queue.max_bytes == 0 && c.queue.max_records == 0)
     fail("output.queue_bytes", "output.queue_bytes and output.queue_records may not both be 0");
   static const std::set<std::string> levels{"trace", "debug", "info", "warn", "error", "off"};

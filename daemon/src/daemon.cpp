@@ -58,6 +58,10 @@ PublisherSettings publisher_settings(const Config& c, const std::string& release
   s.queue = c.queue;
   s.default_frame = c.default_frame;
   s.max_clients = c.max_clients;
+  s.max_tcp_clients = c.max_tcp_clients;
+  s.reserved_local_clients = c.reserved_local_clients;
+  s.max_clients_per_peer = c.max_clients_per_peer;
+  s.line_timeout_ns = static_cast<std::int64_t>(c.line_timeout_s * 1e9);
   s.control = c.control;
   s.release = release;
   return s;
@@ -258,6 +262,7 @@ double Daemon::input_rate_hz() const {
 
 void Daemon::housekeeping() {
   const std::int64_t now = parts_.clock->now_ns();
+  publisher_->tick();
   rate_window_.emplace_back(now, pipeline_.samples());
   while (rate_window_.size() > 2 && now - rate_window_[1].first >= kRateWindowNs)
     rate_window_.pop_front();

@@ -5,6 +5,7 @@
 #include "quatd/daemon/listeners.hpp"
 
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <grp.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -15,6 +16,7 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -39,7 +41,8 @@ sockaddr_un unix_address(const std::string& path) {
 
 }  // namespace
 
-Fd listen_unix(const std::string& path, mode_t mode, const std::string& group) {
+Fd listen_unix(const std::string& path, mode_t mode, const std::string& group,
+               const std::function<void()>& after_bind) {
   const sockaddr_un addr = unix_address(path);
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   if (!parent.empty()) {
@@ -60,19 +63,33 @@ Fd listen_unix(const std::string& path, mode_t mode, const std::string& group) {
   }
   Fd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
   if (!fd.valid()) throw RuntimeError(fmt::format("socket: {}", errno_text()));
-  // The mode is applied to the file after bind; a umask keeps it closed in between.
-  const mode_t old = ::umask(0177);
-  const int rc = ::bind(fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof(addr));
-  ::umask(old);
-  if (rc != 0) throw RuntimeError(fmt::format("binding {}: {}", path, errno_text()));
+  // Resolve the group before anything exists on disk.
+  std::optional<gid_t> gid;
   if (!group.empty()) {
     const struct group* g = ::getgrnam(group.c_str());
     if (!g) throw RuntimeError(fmt::format("socket.group: no group named '{}'", group));
-    if (::chown(path.c_str(), static_cast<uid_t>(-1), g->gr_gid) != 0)
+    gid = g->gr_gid;
+  }
+  // On Linux fchmod() of a socket descriptor changes the socket's own inode, not the file that
+  // bind() makes, and a chmod() by path after bind() follows a symlink put in its place. So
+  // the umask gives the file its final mode as bind() creates it (0777 & ~umask).
+  const mode_t old = ::umask(~mode & 0777);
+  const int rc = ::bind(fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof(addr));
+  ::umask(old);
+  if (rc != 0) throw RuntimeError(fmt::format("binding {}: {}", path, errno_text()));
+  struct stat bound {};
+  if (::lstat(path.c_str(), &bound) != 0 || !S_ISSOCK(bound.st_mode))
+    throw RuntimeError(fmt::format("{}: replaced by something else right after bind", path));
+  if (after_bind) after_bind();
+  if (gid) {
+    // Never follows a symlink: at worst the link itself changes group, and the check below
+    // refuses to go on.
+    if (::fchownat(AT_FDCWD, path.c_str(), static_cast<uid_t>(-1), *gid, AT_SYMLINK_NOFOLLOW) != 0)
       throw RuntimeError(fmt::format("chown {} to group {}: {}", path, group, errno_text()));
   }
-  if (::chmod(path.c_str(), mode) != 0)
-    throw RuntimeError(fmt::format("chmod {}: {}", path, errno_text()));
+  struct stat now {};
+  if (::lstat(path.c_str(), &now) != 0 || now.st_dev != bound.st_dev || now.st_ino != bound.st_ino)
+    throw RuntimeError(fmt::format("{}: replaced by something else while setting it up", path));
   if (::listen(fd.get(), 64) != 0)
     throw RuntimeError(fmt::format("listen on {}: {}", path, errno_text()));
   return fd;

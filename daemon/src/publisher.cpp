@@ -6,10 +6,13 @@
 // queued (then EPOLLOUT is armed until the queue is empty).
 #include "quatd/daemon/publisher.hpp"
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <sys/epoll.h>
 #include <sys/socket.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <vector>
@@ -45,7 +48,7 @@ Publisher::~Publisher() {
 
 void Publisher::add_listener(Fd listener, Transport transport) {
   set_nonblocking(listener.get());
-  auto l = std::make_unique<Listener>(Listener{std::move(listener), transport});
+  auto l = std::make_unique<Listener>(Listener{std::move(listener), transport, std::nullopt});
   Listener* raw = l.get();
   loop_.add(raw->fd.get(), EPOLLIN, [this, raw](std::uint32_t) { accept_on(*raw); });
   listeners_.push_back(std::move(l));
@@ -92,32 +95,62 @@ void Publisher::set_settings(const PublisherSettings& s) {
 std::uint32_t Publisher::events_for(const Client& c) const noexcept {
   // EPOLLRDHUP is level-triggered: once the peer has shut down its side it would fire on every
   // wait, so it is only asked for while reading. EPOLLHUP and EPOLLERR always come.
-  std::uint32_t ev = c.read_closed ? 0u : std::uint32_t{EPOLLIN | EPOLLRDHUP};
+  // A throttled client is not read, so its readable socket must not wake every turn.
+  std::uint32_t ev = c.read_closed || c.throttled ? 0u : std::uint32_t{EPOLLIN | EPOLLRDHUP};
   if (c.out_armed) ev |= std::uint32_t{EPOLLOUT};
   return ev;
 }
 
 void Publisher::accept_on(Listener& l) {
   for (;;) {
-    const int fd = ::accept4(l.fd.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+    sockaddr_storage addr{};
+    socklen_t addr_len = sizeof(addr);
+    const int fd = ::accept4(l.fd.get(), reinterpret_cast<sockaddr*>(&addr), &addr_len,
+                             SOCK_NONBLOCK | SOCK_CLOEXEC);
     if (fd < 0) {
-      if (errno == EINTR) continue;
-      if (errno != EAGAIN && errno != EWOULDBLOCK)
-        log_->warn("accept: {}", std::error_code(errno, std::generic_category()).message());
+      const int err = errno;
+      if (err == EINTR || err == ECONNABORTED) continue;
+      if (err == EAGAIN || err == EWOULDBLOCK) return;
+      const std::int64_t now = host_.now_ns();
+      if (err == EMFILE || err == ENFILE || err == ENOBUFS || err == ENOMEM) {
+        // The connection stays in the backlog; retrying at once would spin until a
+        // descriptor frees up.
+        loop_.remove(l.fd.get());
+        l.paused_until_ns = now + kAcceptPauseNs;
+        warn_limited(*log_, accept_log_, now, "accept: {}; not accepting for {} ms",
+                     std::error_code(err, std::generic_category()).message(),
+                     kAcceptPauseNs / 1'000'000);
+      } else {
+        warn_limited(*log_, accept_log_, now, "accept: {}",
+                     std::error_code(err, std::generic_category()).message());
+      }
       return;
     }
     Fd owned(fd);
-    if (clients_.size() >= settings_.max_clients) {
-      const std::string msg = error_line(
-          fmt::format("too many clients (socket.max_clients = {})", settings_.max_clients));
+    std::optional<PeerCredentials> peer;
+    std::string peer_key;
+    if (l.transport == Transport::kUnix) {
+      peer = peer_credentials(fd);
+      if (peer) peer_key = fmt::format("uid:{}", peer->uid);
+    } else if (addr.ss_family == AF_INET) {
+      char text[INET_ADDRSTRLEN] = {};
+      ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(&addr)->sin_addr, text,
+                  sizeof(text));
+      peer_key = fmt::format("tcp:{}", text);
+    }
+    if (auto why = admission(l.transport, peer_key)) {
+      const std::string msg = error_line(*why);
       [[maybe_unused]] const auto n = ::send(fd, msg.data(), msg.size(), MSG_NOSIGNAL);
-      log_->warn("refused a connection: {} clients already", clients_.size());
+      warn_limited(*log_, refused_log_, host_.now_ns(), "refused a connection: {}", *why);
       continue;
     }
     auto c = std::make_unique<Client>();
     c->id = next_id_++;
     c->transport = l.transport;
-    if (l.transport == Transport::kUnix) c->peer = peer_credentials(fd);
+    c->peer = peer;
+    c->peer_key = std::move(peer_key);
+    c->connected_ns = host_.now_ns();
+    c->tokens_ns = c->connected_ns;
     c->queue.set_limits(settings_.queue);
     c->settings.frame = settings_.default_frame;
     c->fd = std::move(owned);
@@ -135,17 +168,107 @@ void Publisher::accept_on(Listener& l) {
   }
 }
 
+std::optional<std::string> Publisher::admission(Transport transport,
+                                                const std::string& peer_key) const {
+  const std::size_t all = clients_.size();
+  if (all >= settings_.max_clients)
+    return fmt::format("too many clients (socket.max_clients = {})", settings_.max_clients);
+  if (transport == Transport::kTcp) {
+    std::size_t tcp = 0;
+    for (const auto& [id, c] : clients_)
+      tcp += c->transport == Transport::kTcp ? 1 : 0;
+    if (tcp >= settings_.max_tcp_clients)
+      return fmt::format("too many TCP clients (socket.max_tcp_clients = {})",
+                         settings_.max_tcp_clients);
+    if (all + settings_.reserved_local_clients >= settings_.max_clients)
+      return fmt::format(
+          "too many clients for TCP (the last socket.reserved_local_clients = {} of "
+          "socket.max_clients = {} are kept for local clients)",
+          settings_.reserved_local_clients, settings_.max_clients);
+  }
+  if (settings_.max_clients_per_peer > 0 && !peer_key.empty()) {
+    std::size_t same = 0;
+    for (const auto& [id, c] : clients_)
+      same += c->peer_key == peer_key ? 1 : 0;
+    if (same >= settings_.max_clients_per_peer)
+      return fmt::format("too many connections from {} (socket.max_clients_per_peer = {})",
+                         peer_key, settings_.max_clients_per_peer);
+  }
+  return std::nullopt;
+}
+
+void Publisher::tick() {
+  const std::int64_t now = host_.now_ns();
+  for (auto& l : listeners_) {
+    if (!l->paused_until_ns || now < *l->paused_until_ns) continue;
+    l->paused_until_ns.reset();
+    Listener* raw = l.get();
+    loop_.add(raw->fd.get(), EPOLLIN, [this, raw](std::uint32_t) { accept_on(*raw); });
+    accept_on(*raw);
+  }
+  std::vector<std::uint64_t> expired, refilled;
+  for (auto& [id, cp] : clients_) {
+    Client& c = *cp;
+    if (timed_out(c, now)) {
+      expired.push_back(id);
+      continue;
+    }
+    if (!c.throttled) continue;
+    refill(c, now);
+    if (c.tokens >= 1.0) refilled.push_back(id);
+  }
+  for (const auto id : expired) {
+    warn_limited(*log_, timeout_log_, now,
+                 "client {}: no complete command line within {} s, closing", id,
+                 static_cast<double>(settings_.line_timeout_ns) * 1e-9);
+    close_client(id, "line timeout");
+  }
+  for (const auto id : refilled) {
+    const auto it = clients_.find(id);
+    if (it == clients_.end()) continue;
+    it->second->throttled = false;
+    loop_.modify(it->second->fd.get(), events_for(*it->second));
+    resume(id);
+  }
+}
+
+bool Publisher::timed_out(const Client& c, std::int64_t now_ns) const noexcept {
+  const std::int64_t limit = settings_.line_timeout_ns;
+  if (limit <= 0) return false;
+  if (!c.sent_command && !c.read_closed && now_ns - c.connected_ns >= limit) return true;
+  return c.partial_since_ns && now_ns - *c.partial_since_ns >= limit;
+}
+
+void Publisher::refill(Client& c, std::int64_t now_ns) const noexcept {
+  if (now_ns > c.tokens_ns) {
+    c.tokens = std::min(kCommandBurst, c.tokens + static_cast<double>(now_ns - c.tokens_ns) * 1e-9 *
+                                                      kCommandsPerSecond);
+  }
+  c.tokens_ns = now_ns;
+}
+
+void Publisher::note_partial(Client& c) const {
+  // Complete lines left over are waiting for us (budget, rate), not for the peer.
+  if (c.inbuf.empty() || c.inbuf.find('\n') != std::string::npos) {
+    c.partial_since_ns.reset();
+  } else if (!c.partial_since_ns) {
+    c.partial_since_ns = host_.now_ns();
+  }
+}
+
 void Publisher::on_client_event(std::uint64_t id, std::uint32_t events) {
   const auto it = clients_.find(id);
   if (it == clients_.end()) return;
   Client& c = *it->second;
   if (events & EPOLLERR) return close_client(id, "socket error");
   // A backlogged client is read by its deferred resume(), within its budget.
-  if ((events & (EPOLLIN | EPOLLRDHUP | EPOLLHUP)) && !c.read_closed && !c.backlogged) {
+  if ((events & (EPOLLIN | EPOLLRDHUP | EPOLLHUP)) && !c.read_closed && !c.backlogged &&
+      !c.throttled) {
     if (!read_from(c)) return close_client(id, "protocol violation");
     if (clients_.find(id) == clients_.end()) return;
   }
-  if ((events & EPOLLHUP) && c.read_closed) return close_client(id, "hang-up");
+  // A throttled peer that hung up entirely can no longer take its answers.
+  if ((events & EPOLLHUP) && (c.read_closed || c.throttled)) return close_client(id, "hang-up");
   if (events & EPOLLOUT) {
     if (!flush(c)) return close_client(id, "peer gone");
   }
@@ -158,27 +281,42 @@ bool Publisher::finished(const Client& c) noexcept {
 }
 
 bool Publisher::read_from(Client& c) {
-  std::size_t budget = kLinesPerTurn;
+  refill(c, host_.now_ns());
+  // Whole tokens only; what this turn's lines use is taken off on every way out.
+  const auto allowed =
+      static_cast<std::size_t>(std::min(c.tokens, static_cast<double>(kLinesPerTurn)));
+  std::size_t budget = allowed;
+  const auto spend = [&c, &budget, allowed] { c.tokens -= static_cast<double>(allowed - budget); };
   for (;;) {
     const std::uint64_t id = c.id;
     if (!handle_lines(c, budget)) return false;
     if (clients_.find(id) == clients_.end()) return true;
     if (budget == 0) {
-      // Lines are left over: come back next turn, after the source and the other clients.
-      if (!c.backlogged) {
+      spend();
+      if (c.tokens < 1.0) {
+        // Over its command rate: the rest waits, unread, until tick() has tokens for it.
+        c.throttled = true;
+        loop_.modify(c.fd.get(), events_for(c));
+      } else if (!c.backlogged) {
+        // Lines are left over: come back next turn, after the source and the other clients.
         c.backlogged = true;
         loop_.defer([this, id] { resume(id); });
       }
       return true;
     }
-    if (c.read_closed) return true;
+    if (c.read_closed) {
+      spend();
+      return true;
+    }
     char chunk[8192];
     const ssize_t n = ::recv(c.fd.get(), chunk, sizeof(chunk), 0);
     if (n < 0) {
       if (errno == EINTR) continue;
+      spend();
       return errno == EAGAIN || errno == EWOULDBLOCK;
     }
     if (n == 0) {
+      spend();
       c.read_closed = true;
       loop_.modify(c.fd.get(), events_for(c));
       return true;
@@ -195,21 +333,25 @@ bool Publisher::handle_lines(Client& c, std::size_t& budget) {
     if (nl == std::string::npos) break;
     std::string_view line(c.inbuf.data() + start, nl - start);
     if (line.size() > kMaxLineBytes) {
-      log_->warn("client {}: line of {} bytes (limit {}), closing", c.id, line.size(),
-                 kMaxLineBytes);
+      warn_limited(*log_, overlong_log_, host_.now_ns(),
+                   "client {}: line of {} bytes (limit {}), closing", c.id, line.size(),
+                   kMaxLineBytes);
       return false;
     }
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     --budget;
+    if (line.find_first_not_of(" \t") != std::string_view::npos) c.sent_command = true;
     handle_line(c, line);
     if (clients_.find(id) == clients_.end()) return true;
     if (c.dead) return false;
     start = nl + 1;
   }
   c.inbuf.erase(0, start);
+  note_partial(c);
   // Only an unfinished line can be over-long here (whole lines were checked above).
   if (budget > 0 && c.inbuf.size() > kMaxLineBytes) {
-    log_->warn("client {}: line longer than {} bytes, closing", c.id, kMaxLineBytes);
+    warn_limited(*log_, overlong_log_, host_.now_ns(),
+                 "client {}: line longer than {} bytes, closing", c.id, kMaxLineBytes);
     return false;
   }
   return true;
@@ -235,7 +377,7 @@ void Publisher::handle_line(Client& c, std::string_view line) {
   }
   if (is_control(*cmd)) {
     if (auto why = control_refusal(settings_.control, c.transport, c.peer)) {
-      log_->warn("client {}: {}", c.id, *why);
+      warn_limited(*log_, c.refusal_log, host_.now_ns(), "client {}: {}", c.id, *why);
       send(c, error_line(*why), false);
       return;
     }
@@ -295,7 +437,8 @@ void Publisher::send(Client& c, std::string record, bool droppable) {
   if (c.out_armed) {
     // The socket is full: behind what waits, sent on EPOLLOUT.
     if (!c.queue.push(std::move(record), droppable)) {
-      log_->warn("client {}: sends commands without reading the answers, closing", c.id);
+      warn_limited(*log_, unread_log_, host_.now_ns(),
+                   "client {}: sends commands without reading the answers, closing", c.id);
       c.dead = true;
     }
     return;

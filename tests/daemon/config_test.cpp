@@ -37,6 +37,10 @@ mode = "0600"
 group = "quatd"
 listen = "127.0.0.1:2947"
 max_clients = 5
+max_tcp_clients = 3
+reserved_local_clients = 2
+max_clients_per_peer = 4
+line_timeout_s = 2.5
 [output]
 queue_bytes = 1000
 queue_records = 10
@@ -76,6 +80,10 @@ log_target = "stderr"
   EXPECT_EQ(c.socket_group, "quatd");
   EXPECT_EQ(c.listen, "127.0.0.1:2947");
   EXPECT_EQ(c.max_clients, 5u);
+  EXPECT_EQ(c.max_tcp_clients, 3u);
+  EXPECT_EQ(c.reserved_local_clients, 2u);
+  EXPECT_EQ(c.max_clients_per_peer, 4u);
+  EXPECT_EQ(c.line_timeout_s, 2.5);
   EXPECT_EQ(c.queue.max_bytes, 1000u);
   EXPECT_EQ(c.queue.max_records, 10u);
   EXPECT_EQ(c.default_frame, EarthFrame::kNed);
@@ -141,6 +149,13 @@ TEST(Config, EveryBadValueNamesItsKey) {
       {"[socket]\nlisten = \"127.0.0.1:70000\"", "socket.listen"},
       {"[socket]\nmax_clients = 0", "socket.max_clients"},
       {"[socket]\nmax_clients = 1.5", "socket.max_clients"},
+      {"[socket]\nmax_clients = 100001", "socket.max_clients"},
+      {"[socket]\nmax_tcp_clients = -1", "socket.max_tcp_clients"},
+      {"[socket]\nmax_tcp_clients = 100001", "socket.max_tcp_clients"},
+      {"[socket]\nreserved_local_clients = 100001", "socket.reserved_local_clients"},
+      {"[socket]\nmax_clients_per_peer = -2", "socket.max_clients_per_peer"},
+      {"[socket]\nline_timeout_s = -1", "socket.line_timeout_s"},
+      {"[socket]\nline_timeout_s = 3601", "socket.line_timeout_s"},
       {"[output]\nqueue_bytes = -1", "output.queue_bytes"},
       {"[output]\nqueue_bytes = 0\nqueue_records = 0", "output.queue_bytes"},
       {"[output]\nframe = \"NEU\"", "output.frame"},
@@ -235,6 +250,14 @@ TEST(CommandLine, BadFlagValuesNameTheFlag) {
       {{"--source", "replay:x", "--frame", "up"}, "--frame"},
       {{"--source", "replay:x", "--bias-policy", "maybe"}, "--bias-policy"},
       {{"--source", "replay:x", "--max-clients", "0"}, "--max-clients"},
+      {{"--source", "replay:x", "--max-clients", "100001"}, "--max-clients"},
+      {{"--source", "replay:x", "--max-tcp-clients", "100001"}, "--max-tcp-clients"},
+      {{"--source", "replay:x", "--reserved-local-clients", "100001"}, "--reserved-local-clients"},
+      {{"--source", "replay:x", "--max-clients-per-peer", "100001"}, "--max-clients-per-peer"},
+      {{"--source", "replay:x", "--line-timeout", "-1"}, "--line-timeout"},
+      {{"--source", "replay:x", "--line-timeout", "3601"}, "--line-timeout"},
+      {{"--source", "replay:x", "--listen", "2947", "--max-clients", "4"},
+       "socket.reserved_local_clients"},
       {{"--source", "replay:x", "--drain-timeout", "-3"}, "--drain-timeout"},
       {{"--source", "replay:x", "--listen", "nowhere"}, "socket.listen"},
       {{"--source", "replay:x", "--log-level", "chatty"}, "daemon.log_level"},

@@ -7,7 +7,10 @@
 // (VmRSS, generous bound: no timing) and close every client cleanly. Every wait is bounded.
 #include <fcntl.h>
 #include <grp.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -274,6 +277,103 @@ TEST(DaemonFaults, HundredsOfHostileClientsLeaveTheStreamTheCountsAndTheMemoryIn
   }
   EXPECT_EQ(closed, last.size());
   EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+std::size_t open_fds(pid_t pid) {
+  std::size_t n = 0;
+  for ([[maybe_unused]] const auto& e :
+       std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd"))
+    ++n;
+  return n;
+}
+
+std::size_t lines_with(const std::string& text, const std::string& what) {
+  std::istringstream in(text);
+  std::size_t n = 0;
+  for (std::string line; std::getline(in, line);)
+    n += line.find(what) != std::string::npos ? 1 : 0;
+  return n;
+}
+
+/// A connection that the daemon may or may not have accepted yet (no greeting is read).
+int raw_connect(const std::string& path) {
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  path.copy(a.sun_path, sizeof(a.sun_path) - 1);
+  [[maybe_unused]] const int rc = ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+  return fd;
+}
+
+// At the fd limit accept() failed with EMFILE on every turn: the loop spun and logged each
+// failure (tens of thousands of lines a second). Now the listener pauses and the warning is
+// rate-limited; once descriptors free up the waiting connections are served.
+TEST(DaemonLimits, AtTheFdLimitTheListenerBacksOffLogsLittleAndServesAgain) {
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?loop=1", {"--max-clients", "200"}),
+                 child_env(), dir.file("quatd.log"));
+  Connection good = watch(sock, R"({"cmd":"watch","rate":50})");
+  const auto limit = static_cast<rlim_t>(open_fds(d.pid()) + 4);
+  const rlimit lim{limit, limit};
+  ASSERT_EQ(::prlimit(d.pid(), RLIMIT_NOFILE, &lim, nullptr), 0);
+  std::vector<int> held;
+  for (int i = 0; i < 40; ++i)
+    held.push_back(raw_connect(sock));
+  // A while at the limit, measured in the good client's records (no clock).
+  for (int k = 0; k < 100; ++k)
+    ASSERT_EQ(read_json(good)["class"], "ORIENTATION") << k;
+  EXPECT_EQ(status(good)["class"], "STATUS");
+  const std::size_t accept_lines = lines_with(d.log(), "accept:");
+  EXPECT_GE(accept_lines, 1u);
+  EXPECT_LE(accept_lines, 3u) << "one line per 10 s is allowed";
+  for (const int fd : held)
+    ::close(fd);
+  Connection fresh = connect_when_ready(sock);
+  EXPECT_EQ(read_json(fresh)["class"], "VERSION");
+  EXPECT_EQ(status(fresh)["class"], "STATUS");
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+// With stderr on a pipe that nobody reads, the daemon blocked in write() once the pipe was
+// full and every client froze. Its log lines are now dropped (and counted) instead.
+TEST(DaemonLimits, StderrOnAFullPipeThatNobodyReadsDoesNotStopTheDaemon) {
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  int p[2];
+  ASSERT_EQ(::pipe2(p, O_CLOEXEC), 0);
+  ::fcntl(p[1], F_SETPIPE_SZ, 4096);  // one page: filled by a few dozen lines
+  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?loop=1"), child_env(),
+                 dir.file("unused.log"), std::nullopt, p[1]);
+  ::close(p[1]);
+  Connection good = watch(sock, R"({"cmd":"watch","rate":100})");
+  // Each connection logs two lines ("connected", "closed"): 200 of them are far more than
+  // the pipe holds.
+  for (int i = 0; i < 200; ++i) {
+    Connection c = connect_when_ready(sock);
+    ASSERT_EQ(read_json(c)["class"], "VERSION") << "connection " << i;
+  }
+  for (int k = 0; k < 100; ++k)
+    ASSERT_EQ(read_json(good)["class"], "ORIENTATION") << k;
+  EXPECT_EQ(status(good)["class"], "STATUS");
+  // Read the pipe empty: the next line that gets through says how many were lost.
+  ::fcntl(p[0], F_SETFL, O_NONBLOCK);
+  char buf[65536];
+  while (::read(p[0], buf, sizeof(buf)) > 0) {
+  }
+  {
+    Connection once = connect_when_ready(sock);
+    EXPECT_EQ(read_json(once)["class"], "VERSION");  // accepted, so its line was logged
+  }
+  EXPECT_EQ(status(good)["class"], "STATUS");  // after the close was logged
+  std::string after;
+  for (ssize_t n; (n = ::read(p[0], buf, sizeof(buf))) > 0;)
+    after.append(buf, static_cast<std::size_t>(n));
+  EXPECT_NE(after.find("log lines dropped: stderr was full]"), std::string::npos) << after;
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait(20), 0);
+  ::close(p[0]);
 }
 
 // An IMUF device on a pty that the test writes, replaced by a fresh pty at the same path.

@@ -22,10 +22,12 @@ namespace quatd::testing {
 
 class ChildProcess {
  public:
-  /// Starts argv with `env` added to the environment; stderr and stdout go to `log_path`.
+  /// Starts argv with `env` added to the environment; stderr and stdout go to `log_path`, or
+  /// to `output_fd` when that is given (a pipe the test holds, say).
   /// When `watchdog_usec` is set, WATCHDOG_USEC and WATCHDOG_PID (the child's own pid) are set.
   ChildProcess(std::vector<std::string> argv, std::vector<std::pair<std::string, std::string>> env,
-               std::string log_path, std::optional<long> watchdog_usec = std::nullopt)
+               std::string log_path, std::optional<long> watchdog_usec = std::nullopt,
+               int output_fd = -1)
       : log_path_(std::move(log_path)) {
     pid_ = ::fork();
     if (pid_ == 0) {
@@ -35,7 +37,8 @@ class ChildProcess {
         ::setenv("WATCHDOG_USEC", std::to_string(*watchdog_usec).c_str(), 1);
         ::setenv("WATCHDOG_PID", std::to_string(::getpid()).c_str(), 1);
       }
-      const int fd = ::open(log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int fd = output_fd >= 0 ? output_fd
+                                    : ::open(log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       ::dup2(fd, 1);
       ::dup2(fd, 2);
       const int null = ::open("/dev/null", O_RDONLY);

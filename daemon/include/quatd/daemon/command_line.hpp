@@ -17,9 +17,10 @@ struct CommandLine {
   std::string config_path;  ///< --config FILE; "" = defaults only
   std::optional<std::string> source, socket, socket_mode, socket_group, listen, frame, state_file,
       bias_policy, log_level, log_target;
-  std::optional<std::size_t> max_clients, queue_bytes, queue_records;
+  std::optional<std::size_t> max_clients, max_tcp_clients, reserved_local_clients,
+      max_clients_per_peer, queue_bytes, queue_records;
   std::optional<unsigned> wait_clients;
-  std::optional<double> drain_timeout_s;
+  std::optional<double> drain_timeout_s, line_timeout_s;
   bool allow_root = false;
 
   /// Registers every flag on `app`.

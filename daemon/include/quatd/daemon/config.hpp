@@ -6,6 +6,7 @@
 #include <sys/types.h>
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -27,6 +28,10 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Bounds that a TOML key and its command-line flag share.
+inline constexpr std::int64_t kMaxClientCount = 100000;  ///< every socket.*clients* count
+inline constexpr double kMaxLineTimeoutS = 3600.0;       ///< socket.line_timeout_s
+
 /// What to do with the gyro bias saved by the previous run ([state] bias_policy).
 enum class BiasPolicy {
   kTrust,    ///< start from the saved bias (default)
@@ -40,9 +45,13 @@ struct Config {
   // [socket]
   std::string socket_path = "/run/quatd/quatd.sock";  ///< socket.path / --socket
   mode_t socket_mode = 0660;                          ///< socket.mode / --socket-mode
-  std::string socket_group;      ///< socket.group / --socket-group; "" keeps the daemon's group
-  std::string listen;            ///< socket.listen / --listen, IPv4 "HOST:PORT"; "" = no TCP
-  std::size_t max_clients = 64;  ///< socket.max_clients / --max-clients
+  std::string socket_group;          ///< socket.group / --socket-group; "" keeps the daemon's group
+  std::string listen;                ///< socket.listen / --listen, IPv4 "HOST:PORT"; "" = no TCP
+  std::size_t max_clients = 64;      ///< socket.max_clients / --max-clients
+  std::size_t max_tcp_clients = 16;  ///< socket.max_tcp_clients / --max-tcp-clients
+  std::size_t reserved_local_clients = 4;  ///< socket.reserved_local_clients: never for TCP
+  std::size_t max_clients_per_peer = 0;    ///< socket.max_clients_per_peer; 0: no limit
+  double line_timeout_s = 10.0;            ///< socket.line_timeout_s / --line-timeout; 0: off
 
   // [output]
   QueueLimits queue;                            ///< output.queue_bytes, output.queue_records

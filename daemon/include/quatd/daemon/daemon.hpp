@@ -63,6 +63,7 @@ class Daemon final : public PublisherHost {
   [[nodiscard]] bool stale() const override;
   std::optional<std::string> control(const Command& command) override;
   void on_watch() override;
+  [[nodiscard]] std::int64_t now_ns() const override { return parts_.clock->now_ns(); }
 
  private:
   void open_listeners();

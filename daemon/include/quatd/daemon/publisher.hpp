@@ -2,7 +2,9 @@
 // Publisher: the listening sockets and every connected client of socket protocol v1. All
 // sockets are non-blocking; each client has its own bounded OutputQueue, written when the
 // socket accepts data (EPOLLOUT only while the queue is non-empty), so a slow client costs the
-// fusion loop one queue push per record and never a wait.
+// fusion loop one queue push per record and never a wait. What one peer may take is bounded:
+// connection caps (all, TCP, per peer, slots kept for local clients), a command rate per
+// client, and a time limit on connections that never complete a command line.
 #pragma once
 
 #include <cstddef>
@@ -20,6 +22,7 @@
 #include "quatd/daemon/control_policy.hpp"
 #include "quatd/daemon/decimator.hpp"
 #include "quatd/daemon/event_loop.hpp"
+#include "quatd/daemon/log_limiter.hpp"
 #include "quatd/daemon/output_queue.hpp"
 #include "quatd/daemon/protocol.hpp"
 
@@ -39,12 +42,20 @@ class PublisherHost {
   virtual std::optional<std::string> control(const Command& command) = 0;
   /// A client sent an enabled watch command (for --wait-clients).
   virtual void on_watch() = 0;
+  /// The host's monotonic clock, ns: command rates, line timeouts, accept back-off.
+  [[nodiscard]] virtual std::int64_t now_ns() const = 0;
 };
 
 struct PublisherSettings {
   QueueLimits queue;                            ///< per-client queue limits
   EarthFrame default_frame = EarthFrame::kEnu;  ///< frame of a watch without "frame"
   std::size_t max_clients = 64;                 ///< further connections get an ERROR and close
+  std::size_t max_tcp_clients = 16;             ///< of which TCP at most
+  std::size_t reserved_local_clients = 4;       ///< of max_clients, never given to TCP
+  std::size_t max_clients_per_peer = 0;         ///< per TCP address / Unix uid; 0: no limit
+  /// A connection with no command line this long after connecting, or with an unfinished line
+  /// pending this long, is closed; 0: never.
+  std::int64_t line_timeout_ns = 10'000'000'000;
   ControlPolicy control;
   std::string release = "0.0.0";  ///< VERSION greeting
 };
@@ -54,6 +65,13 @@ class Publisher {
   /// Command lines handled per client per loop turn: a client flooding commands waits its
   /// turn behind the source and the other clients instead of holding the loop.
   static constexpr std::size_t kLinesPerTurn = 16;
+  /// Each client's command rate (a token bucket of kCommandBurst commands refilled at this
+  /// rate): lines beyond it wait in the socket, unread, until tick() finds tokens again.
+  static constexpr double kCommandsPerSecond = 100.0;
+  static constexpr double kCommandBurst = 100.0;
+  /// accept() failing for want of descriptors (EMFILE, ENFILE, ENOBUFS, ENOMEM) stops the
+  /// listener for at least this long instead of retrying on every turn.
+  static constexpr std::int64_t kAcceptPauseNs = 100'000'000;
 
   Publisher(EventLoop& loop, PublisherHost& host, PublisherSettings settings,
             std::shared_ptr<spdlog::logger> log);
@@ -63,6 +81,10 @@ class Publisher {
 
   /// Takes a listening socket (made non-blocking here) and accepts on it.
   void add_listener(Fd listener, Transport transport);
+
+  /// Periodic work (the daemon calls it at 10 Hz): listeners paused at the fd limit resume,
+  /// clients out of command tokens are read again, and connections past the line timeout close.
+  void tick();
 
   /// Queues the batch's snapshots (in order) for every watching client whose decimator lets
   /// them through, and writes each such client's queue as far as its socket takes it.
@@ -97,13 +119,30 @@ class Publisher {
     bool out_armed = false;
     bool dead = false;        ///< a write found the peer gone
     bool backlogged = false;  ///< lines left over after its budget; resume() is deferred
+    bool throttled = false;   ///< out of command tokens: not read until tick() refills them
+    double tokens = kCommandBurst;
+    std::int64_t tokens_ns = 0;  ///< when `tokens` was last refilled
+    std::int64_t connected_ns = 0;
+    bool sent_command = false;                     ///< a non-blank line has come
+    std::optional<std::int64_t> partial_since_ns;  ///< an unfinished line waits since then
+    std::string peer_key;  ///< for max_clients_per_peer: "tcp:ADDRESS" or "uid:N"; "" none
+    LogLimiter refusal_log;
   };
   struct Listener {
     Fd fd;
     Transport transport;
+    std::optional<std::int64_t> paused_until_ns;  ///< out of the loop until then (fd limit)
   };
 
   void accept_on(Listener& l);
+  /// Why a new connection of `transport` from `peer_key` is refused; nullopt: accepted.
+  [[nodiscard]] std::optional<std::string> admission(Transport transport,
+                                                     const std::string& peer_key) const;
+  /// Adds the tokens earned since the last refill (at most kCommandBurst).
+  void refill(Client& c, std::int64_t now_ns) const noexcept;
+  /// Records whether c.inbuf holds an unfinished line only (for the line timeout).
+  void note_partial(Client& c) const;
+  [[nodiscard]] bool timed_out(const Client& c, std::int64_t now_ns) const noexcept;
   void on_client_event(std::uint64_t id, std::uint32_t events);
   /// Reads and handles at most kLinesPerTurn lines; false when the client must be closed.
   bool read_from(Client& c);
@@ -131,6 +170,8 @@ class Publisher {
   std::uint64_t next_id_ = 1;
   std::uint64_t dropped_closed_ = 0;   // dropped counts of clients already gone
   std::vector<SharedRecord> encoded_;  // publish()'s encodings, kept for its capacity
+  // Repeated warnings that peers or the system can cause, one line per interval each.
+  LogLimiter accept_log_, refused_log_, overlong_log_, unread_log_, timeout_log_;
 };
 
 }  // namespace quatd::daemon
