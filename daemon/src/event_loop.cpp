@@ -67,6 +67,7 @@ void EventLoop::defer(std::function<void()> task) {
 }
 
 int EventLoop::run_once(int timeout_ms) {
+  ++turn_;
   epoll_event events[64];
   // Tasks deferred during this turn wait for the next one, so a task that defers itself
   // again cannot starve the descriptors.

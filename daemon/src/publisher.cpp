@@ -282,11 +282,20 @@ bool Publisher::finished(const Client& c) noexcept {
 
 bool Publisher::read_from(Client& c) {
   refill(c, host_.now_ns());
-  // Whole tokens only; what this turn's lines use is taken off on every way out.
-  const auto allowed =
-      static_cast<std::size_t>(std::min(c.tokens, static_cast<double>(kLinesPerTurn)));
+  if (lines_turn_ != loop_.turn()) {
+    lines_turn_ = loop_.turn();
+    lines_this_turn_ = 0;
+  }
+  // Whole tokens only, within this client's and every client's share of the turn; what the
+  // lines use is taken off on every way out.
+  const std::size_t turn_left = kLinesPerTurnAll - lines_this_turn_;
+  const auto allowed = std::min(
+      static_cast<std::size_t>(std::min(c.tokens, static_cast<double>(kLinesPerTurn))), turn_left);
   std::size_t budget = allowed;
-  const auto spend = [&c, &budget, allowed] { c.tokens -= static_cast<double>(allowed - budget); };
+  const auto spend = [this, &c, &budget, allowed] {
+    c.tokens -= static_cast<double>(allowed - budget);
+    lines_this_turn_ += allowed - budget;
+  };
   for (;;) {
     const std::uint64_t id = c.id;
     if (!handle_lines(c, budget)) return false;

@@ -260,6 +260,25 @@ TEST_F(PublisherTurns, AStatusFloodDoesNotHoldBackAWatchersRecords) {
   EXPECT_EQ(got, kRecords);  // one record per turn, every turn, flood or not
 }
 
+TEST_F(PublisherTurns, ATurnHandlesABoundedNumberOfLinesForAllClientsTogether) {
+  std::vector<int> crowd;
+  for (int i = 0; i < 8; ++i)
+    crowd.push_back(connect_client());
+  for (const int fd : crowd)
+    send_all(fd, repeated("{\"cmd\":\"status\"}\n", Publisher::kLinesPerTurn));
+  loop_.run_once(1000);
+  std::size_t first = 0;
+  for (const int fd : crowd)
+    first += lines(fd);
+  // Each client's own budget would allow 8 x 16 = 128 in one turn; the rest comes next turns.
+  EXPECT_LE(first, Publisher::kLinesPerTurnAll);
+  settle();
+  std::size_t all = first;
+  for (const int fd : crowd)
+    all += lines(fd);
+  EXPECT_EQ(all, crowd.size() * Publisher::kLinesPerTurn);
+}
+
 TEST_F(PublisherTurns, ARefusedControlCommandIsLoggedOncePerClientPerInterval) {
   const int a = connect_client();
   const int b = connect_client();

@@ -31,6 +31,8 @@ class EventLoop {
   /// Runs `task` once, after the events of the next turn (a turn with tasks does not wait).
   void defer(std::function<void()> task);
   [[nodiscard]] bool has_deferred() const noexcept { return !deferred_.empty(); }
+  /// Counts run_once() calls: handlers tell one turn from the next by it.
+  [[nodiscard]] std::uint64_t turn() const noexcept { return turn_; }
 
   /// Waits at most `timeout_ms` (-1: forever; 0 when tasks are deferred), runs the handlers of
   /// ready descriptors, then the tasks deferred before this turn. Returns the number of events
@@ -44,6 +46,7 @@ class EventLoop {
   };
   int epfd_ = -1;
   std::uint64_t next_id_ = 1;
+  std::uint64_t turn_ = 0;
   std::unordered_map<std::uint64_t, Entry> entries_;
   std::unordered_map<int, std::uint64_t> by_fd_;
   std::vector<std::function<void()>> deferred_;

@@ -65,6 +65,9 @@ class Publisher {
   /// Command lines handled per client per loop turn: a client flooding commands waits its
   /// turn behind the source and the other clients instead of holding the loop.
   static constexpr std::size_t kLinesPerTurn = 16;
+  /// Command lines handled per loop turn for all clients together: however many clients
+  /// flood at once, a turn's commands delay the next sample by a bounded amount.
+  static constexpr std::size_t kLinesPerTurnAll = 64;
   /// Each client's command rate (a token bucket of kCommandBurst commands refilled at this
   /// rate): lines beyond it wait in the socket, unread, until tick() finds tokens again.
   static constexpr double kCommandsPerSecond = 100.0;
@@ -172,6 +175,8 @@ class Publisher {
   std::vector<SharedRecord> encoded_;  // publish()'s encodings, kept for its capacity
   // Repeated warnings that peers or the system can cause, one line per interval each.
   LogLimiter accept_log_, refused_log_, overlong_log_, unread_log_, timeout_log_;
+  std::uint64_t lines_turn_ = 0;  // the loop turn that lines_this_turn_ counts
+  std::size_t lines_this_turn_ = 0;
 };
 
 }  // namespace quatd::daemon
