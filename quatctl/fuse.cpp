@@ -6,6 +6,7 @@
 #include <memory>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <string>
 
 #include <fmt/format.h>
@@ -44,7 +45,8 @@ void run_fuse(const FuseOptions& o) {
   if (auto rate = reader.header().meta("rate_hz"))
     out_header.comments.push_back("rate_hz=" + *rate);
   out_header.columns = {"t", "qw", "qx", "qy", "qz"};
-  Writer writer(o.output, out_header);
+  // Refused before anything is written: `-o IN` (or a link to it) would destroy the log.
+  Writer writer(o.output, out_header, std::span(&o.input, 1));
 
   const std::size_t t_col = *reader.header().index("t");
   fusion::ErrorRms moving;

@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "quatd/drivers/source_uri.hpp"
 #include "quatd/recording/format_error.hpp"
+#include "quatd/recording/output_file.hpp"
 
 namespace {
 
@@ -33,6 +34,9 @@ int run(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   } catch (const quatd::quatctl::UsageError& e) {
+    fmt::print(stderr, "quatctl: {}\n", e.what());
+    return 2;
+  } catch (const quatd::recording::SameFileError& e) {
     fmt::print(stderr, "quatctl: {}\n", e.what());
     return 2;
   } catch (const quatd::recording::FormatError& e) {

@@ -3,14 +3,11 @@
 // of a raw log fused on the fly, with the truth dashed and the BROAD errors in a fourth panel
 // when truth is available (the log's own q columns, or --truth LOG for an output file).
 #include <array>
-#include <cerrno>
 #include <cmath>
-#include <cstdio>
 #include <memory>
 #include <numbers>
 #include <optional>
 #include <string>
-#include <system_error>
 #include <vector>
 
 #include <fmt/format.h>
@@ -19,6 +16,7 @@
 #include "quatd/fusion/error_metrics.hpp"
 #include "quatd/fusion/filter.hpp"
 #include "quatd/recording/imu_columns.hpp"
+#include "quatd/recording/output_file.hpp"
 #include "quatd/recording/reader.hpp"
 #include "svg_plot.hpp"
 
@@ -178,12 +176,11 @@ void run_plot(const PlotOptions& o) {
   }
   const std::string title = o.title.empty() ? o.input : o.title;
   const std::string svg = render_svg(title, panels);
-  std::FILE* f = std::fopen(o.output.c_str(), "wb");
-  if (!f) throw std::system_error(errno, std::generic_category(), "cannot create " + o.output);
-  const bool ok = std::fwrite(svg.data(), 1, svg.size(), f) == svg.size();
-  if (std::fclose(f) != 0 || !ok) {
-    throw std::system_error(errno, std::generic_category(), "cannot write " + o.output);
-  }
+  std::vector<std::string> inputs{o.input};
+  if (!o.truth.empty()) inputs.push_back(o.truth);
+  recording::OutputFile out(o.output, inputs);
+  out.write(svg);
+  out.commit();
 }
 
 }  // namespace

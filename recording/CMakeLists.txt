@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 # quatd::recording: the CSV log format of DESIGN.md §2 (reader, writer, typed rows).
 quatd_library(recording INSTALL
-  SOURCES src/reader.cpp src/writer.cpp src/imu_columns.cpp
+  SOURCES src/reader.cpp src/writer.cpp src/output_file.cpp src/imu_columns.cpp
   PUBLIC_DEPS quatd::fusion
   PRIVATE_DEPS fmt::fmt)

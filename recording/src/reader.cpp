@@ -5,6 +5,7 @@
 #include "quatd/recording/reader.hpp"
 
 #include <fcntl.h>
+#include <poll.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -82,12 +83,29 @@ Reader::Reader(const std::string& path, ReaderOptions options)
   if (path == "-") {
     fd_ = UniqueFd(STDIN_FILENO, false);
   } else {
-    fd_ = UniqueFd(::open(path.c_str(), O_RDONLY | O_CLOEXEC), true);
+    const int flags = O_RDONLY | O_CLOEXEC | (options_.nonblocking ? O_NONBLOCK | O_NOCTTY : 0);
+    fd_ = UniqueFd(::open(path.c_str(), flags), true);
     if (fd_.get() < 0) {
       throw std::system_error(errno, std::generic_category(), "cannot open " + path);
     }
   }
+  try {
+    read_header();
+  } catch (const WouldBlock&) {  // NOLINT(bugprone-empty-catch): the header comes later
+  }
+}
+
+bool Reader::readable() const {
+  // A FIFO that no writer has opened yet reads end-of-file even with O_NONBLOCK; poll() tells
+  // it from the end of the data (POLLHUP comes only once a writer has closed).
+  pollfd p{fd_.get(), POLLIN, 0};
+  return ::poll(&p, 1, 0) != 0;
+}
+
+void Reader::read_header() {
+  if (have_header_) return;
   parse_header();
+  have_header_ = true;
 }
 
 void Reader::fail(std::size_t column, const std::string& what) const {
@@ -102,6 +120,7 @@ bool Reader::read_line(std::string_view& line) {
       line = std::string_view(start, static_cast<std::size_t>(nl - start));
       begin_ += line.size() + 1;
       ++line_no_;
+      unterminated_ = false;
       return true;
     }
     if (eof_) {
@@ -109,6 +128,7 @@ bool Reader::read_line(std::string_view& line) {
       line = std::string_view(start, end_ - begin_);  // last line without a newline
       begin_ = end_;
       ++line_no_;
+      unterminated_ = true;
       return true;
     }
     // Move the partial line to the front, grow if it fills the buffer, then read more.
@@ -128,9 +148,12 @@ bool Reader::read_line(std::string_view& line) {
       buf_ = std::move(bigger);
       capacity_ *= 2;
     }
+    if (options_.nonblocking && !readable()) throw WouldBlock(path_ + ": no data yet");
     const ssize_t n = ::read(fd_.get(), buf_.get() + end_, capacity_ - end_);
     if (n < 0) {
       if (errno == EINTR) continue;
+      // Nothing is consumed yet: the partial line stays at the front for the next call.
+      if (errno == EAGAIN || errno == EWOULDBLOCK) throw WouldBlock(path_ + ": no data yet");
       throw std::system_error(errno, std::generic_category(), "cannot read " + path_);
     }
     if (n == 0) eof_ = true;
@@ -186,11 +209,17 @@ void Reader::parse_header() {
 }
 
 const Row* Reader::next() {
+  read_header();
   std::string_view line;
   for (;;) {
     if (!read_line(line)) return nullptr;
     const std::string_view t = trim(line);
     if (t.empty() || t.front() == '#') continue;
+    // Any prefix of a row can look valid ("…,9." of "…,9.81"), so a row is complete only
+    // with its newline.
+    if (unterminated_) {
+      fail(0, "the last line has no newline: the log is cut short (a row must end with '\\n')");
+    }
     parse_row(line);
     return &row_;
   }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "cli.hpp"
 #include "quatd/recording/reader.hpp"
@@ -55,6 +56,42 @@ TEST(QuatctlFuse, MalformedLogExitsTwoNamingTheLine) {
   const auto r = quatctl({"fuse", bad, "-o", dir.file("o.csv")});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("bad.csv:3: column 3"));
+}
+
+// `fuse IN -o IN` used to truncate the log it was reading and leave partial output in it.
+TEST(QuatctlFuse, AnOutputThatIsTheInputIsRefusedAndTheLogKept) {
+  TempDir dir;
+  const std::string log = dir.write("log.csv", read_file(kExcerpt));
+  const std::string link = dir.file("link.csv");
+  std::filesystem::create_symlink(log, link);
+  for (const auto& out : {log, link}) {
+    const auto r = quatctl({"fuse", log, "-o", out});
+    EXPECT_EQ(r.exit_code, 2) << out;
+    EXPECT_THAT(r.err, HasSubstr("would destroy the input")) << r.err;
+    EXPECT_EQ(read_file(log), read_file(kExcerpt));
+  }
+  const auto through_link = quatctl({"fuse", link, "-o", log});
+  EXPECT_EQ(through_link.exit_code, 2);
+  EXPECT_EQ(read_file(log), read_file(kExcerpt));
+}
+
+// A malformed row half-way used to leave the rows before it as the output.
+TEST(QuatctlFuse, AnErrorLeavesNoPartialOutputAndTheOldOneWhole) {
+  TempDir dir;
+  std::string text = read_file(kExcerpt);
+  text += "99,0,x,0,0,0,9.8\n";
+  const std::string bad = dir.write("bad.csv", text);
+  const std::string out = dir.write("out.csv", "previous result\n");
+  const auto r = quatctl({"fuse", bad, "-o", out});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(read_file(out), "previous result\n");
+  const auto fresh = quatctl({"fuse", bad, "-o", dir.file("new.csv")});
+  EXPECT_EQ(fresh.exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir.file("new.csv")));
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir.path()))
+    ++files;
+  EXPECT_EQ(files, 2u);  // bad.csv, out.csv: no temporary file left
 }
 
 TEST(QuatctlFuse, MissingInputExitsOne) {

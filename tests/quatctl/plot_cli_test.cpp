@@ -71,6 +71,19 @@ TEST(QuatctlPlot, MismatchedTruthRowsAreAnError) {
   EXPECT_THAT(r.err, HasSubstr("not the same samples"));
 }
 
+TEST(QuatctlPlot, AnOutputThatIsTheInputOrTheTruthIsRefused) {
+  TempDir dir;
+  const std::string out = dir.write("o.csv", "t,qw,qx,qy,qz\n0,1,0,0,0\n1,1,0,0,0\n");
+  const std::string truth = dir.write("truth.csv", read_file(out));
+  for (const auto& target : {out, truth}) {
+    const auto r = quatctl({"plot", out, "--truth", truth, "-o", target});
+    EXPECT_EQ(r.exit_code, 2) << target;
+    EXPECT_THAT(r.err, HasSubstr("would destroy the input"));
+  }
+  EXPECT_EQ(read_file(out), "t,qw,qx,qy,qz\n0,1,0,0,0\n1,1,0,0,0\n");
+  EXPECT_EQ(read_file(truth), read_file(out));
+}
+
 TEST(QuatctlPlot, FileWithoutOrientationOrImuColumnsIsAnError) {
   TempDir dir;
   const std::string in = dir.write("x.csv", "t,foo\n0,1\n");

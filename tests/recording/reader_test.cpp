@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include "quatd/recording/reader.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -59,9 +63,10 @@ TEST(LogReader, ReadsHeaderMetadataCommentsAndRows) {
   EXPECT_EQ(r.next(), nullptr);
 }
 
-TEST(LogReader, AcceptsCrlfBomAndMissingFinalNewline) {
+TEST(LogReader, AcceptsCrlfBomAndAFinalCommentWithoutNewline) {
   TempDir dir;
-  Reader r(dir.write("a.csv", "\xEF\xBB\xBFt,gx,gy,gz,ax,ay,az\r\n1,2,3,4,5,6,7\r\n2,2,3,4,5,6,8"));
+  Reader r(dir.write("a.csv",
+                     "\xEF\xBB\xBFt,gx,gy,gz,ax,ay,az\r\n1,2,3,4,5,6,7\r\n2,2,3,4,5,6,8\r\n# end"));
   const Row* row = r.next();
   ASSERT_NE(row, nullptr);
   EXPECT_DOUBLE_EQ(row->value(6), 7.0);
@@ -69,6 +74,56 @@ TEST(LogReader, AcceptsCrlfBomAndMissingFinalNewline) {
   ASSERT_NE(row, nullptr);
   EXPECT_DOUBLE_EQ(row->value(6), 8.0);
   EXPECT_EQ(r.next(), nullptr);
+}
+
+// A writer cut off mid-row leaves a prefix that may read as a valid row ("9." of "9.81"); a
+// row counts only with its newline.
+TEST(LogReader, ALastRowWithoutNewlineIsALogCutShort) {
+  TempDir dir;
+  for (const std::string cut : {"2,2,3,4,5,6,9.", "2,2,3,4,5,6,9", "2,2,3,4,5,6,9.81"}) {
+    Reader r(dir.write("cut.csv", "t,gx,gy,gz,ax,ay,az\n1,2,3,4,5,6,7\n" + cut));
+    ASSERT_NE(r.next(), nullptr);
+    try {
+      r.next();
+      ADD_FAILURE() << "accepted '" << cut << "'";
+    } catch (const FormatError& e) {
+      EXPECT_EQ(e.line(), 3u);
+      EXPECT_THAT(e.what(), HasSubstr("cut.csv:3: the last line has no newline")) << e.what();
+    }
+  }
+}
+
+TEST(LogReader, ANonblockingReaderWaitsForAFifoAndGoesOnWhereItWas) {
+  TempDir dir;
+  const std::string fifo = dir.file("log.fifo");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  ReaderOptions o;
+  o.nonblocking = true;
+  Reader r(fifo, o);  // a FIFO without a writer: neither the open nor the reads wait
+  EXPECT_FALSE(r.has_header());
+  EXPECT_THROW(r.next(), WouldBlock);
+  const int w = ::open(fifo.c_str(), O_WRONLY | O_CLOEXEC);
+  ASSERT_GE(w, 0);
+  const auto put = [w](std::string_view text) {
+    ASSERT_EQ(::write(w, text.data(), text.size()), static_cast<ssize_t>(text.size()));
+  };
+  EXPECT_THROW(r.next(), WouldBlock);  // a writer, but no data yet
+  put("# rate_hz=100\nt,gx,gy,");
+  EXPECT_THROW(r.next(), WouldBlock);
+  EXPECT_FALSE(r.has_header());
+  put("gz,ax,ay,az\n1,2,3,4,5,6,7\n2,2,3");
+  const Row* row = r.next();
+  ASSERT_NE(row, nullptr);
+  EXPECT_EQ(r.header().meta("rate_hz"), "100");
+  EXPECT_DOUBLE_EQ(row->value(6), 7.0);
+  EXPECT_THROW(r.next(), WouldBlock);  // half a row
+  put(",4,5,6,8\n");
+  row = r.next();
+  ASSERT_NE(row, nullptr);
+  EXPECT_EQ(row->line(), 4u);
+  EXPECT_DOUBLE_EQ(row->value(6), 8.0);
+  ::close(w);
+  EXPECT_EQ(r.next(), nullptr);  // the writer has closed: the end
 }
 
 struct Malformed {

@@ -53,6 +53,7 @@ TEST(LogWriter, DoublesRoundTripExactly) {
       }
       w.end_row();
     }
+    w.close();
   }
   Reader r(path);
   std::size_t k = 0;
@@ -76,6 +77,7 @@ TEST(LogWriter, CopyKeepsExtraColumnsVerbatim) {
         w.cell(row->text(c));
       w.end_row();
     }
+    w.close();
   }
   EXPECT_EQ(read_file(out), read_file(in));
 }

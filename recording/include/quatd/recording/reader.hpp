@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -58,6 +59,17 @@ struct ReaderOptions {
   bool require_imu_columns = true;
   /// Reject a row whose t is smaller than the previous row's.
   bool check_time_order = true;
+  /// Never wait in read() (for a FIFO or a device): the file is opened O_NONBLOCK, and when no
+  /// byte is there yet, read_header() and next() throw WouldBlock; call them again once the
+  /// descriptor (fd()) is readable and the reader goes on where it was. The constructor then
+  /// reads the header only as far as the data allows (has_header()).
+  bool nonblocking = false;
+};
+
+/// Thrown by a nonblocking Reader when it needs bytes that have not arrived yet.
+class WouldBlock : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 /// Reads a log from a file, or from standard input when the path is "-".
@@ -71,14 +83,23 @@ class Reader {
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
 
+  /// Complete once has_header() (always, after construction, for a blocking reader).
   [[nodiscard]] const Header& header() const noexcept { return header_; }
   [[nodiscard]] const std::string& path() const noexcept { return path_; }
+  [[nodiscard]] bool has_header() const noexcept { return have_header_; }
+  /// Reads the rest of the header (nonblocking readers; a no-op once it is there).
+  void read_header();
+  /// The descriptor being read, to wait on.
+  [[nodiscard]] int fd() const noexcept { return fd_.get(); }
 
-  /// The next data row, or nullptr at the end of the file.
+  /// The next data row, or nullptr at the end of the file. A data row must end with '\n': a
+  /// last line without one is a log cut short (a writer that stopped mid-row, `…,9.`) and is a
+  /// FormatError, whatever it holds.
   const Row* next();
 
  private:
   bool read_line(std::string_view& line);
+  [[nodiscard]] bool readable() const;
   void parse_header();
   void parse_row(std::string_view line);
   [[noreturn]] void fail(std::size_t column, const std::string& what) const;
@@ -87,6 +108,8 @@ class Reader {
   ReaderOptions options_;
   UniqueFd fd_;  // an RAII member, so that a constructor that throws still closes it
   bool eof_ = false;
+  bool unterminated_ = false;  // the line last read ended at the end of the file, not at '\n'
+  bool have_header_ = false;
   std::unique_ptr<char[]> buf_;
   std::size_t capacity_ = 0;
   std::size_t begin_ = 0;  // first unconsumed byte

@@ -2,23 +2,28 @@
 // Writer: writes a log (DESIGN.md §2) through a large buffer, one row at a time.
 #pragma once
 
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "quatd/recording/output_file.hpp"
 #include "quatd/recording/reader.hpp"
-#include "quatd/recording/unique_fd.hpp"
 
 namespace quatd::recording {
 
 /// Writes comments, metadata and the header line at construction, then rows cell by cell.
 /// Numbers are written in the shortest form that reads back to the same double. Write errors
 /// (a full disk, a closed pipe) throw std::system_error naming the file.
+///
+/// The file is an OutputFile: it appears at `path`, complete, at close(); a Writer destroyed
+/// without close() (an error on the way) leaves nothing behind and the old file untouched.
 class Writer {
  public:
-  /// `path` "-" writes to standard output. `header.comments` become `# …` lines.
-  Writer(const std::string& path, const Header& header);
-  ~Writer();  ///< flushes; an error there is lost, so call close() to see it
+  /// `path` "-" writes to standard output. `header.comments` become `# …` lines. Throws
+  /// SameFileError when `path` is the same file as one of `inputs`.
+  Writer(const std::string& path, const Header& header, std::span<const std::string> inputs = {});
+  ~Writer();
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
@@ -34,10 +39,9 @@ class Writer {
 
  private:
   void separator();
-  void write_all(const char* data, std::size_t size);
 
-  std::string path_;
-  UniqueFd fd_;
+  OutputFile out_;
+  bool closed_ = false;
   std::size_t columns_ = 0;
   std::size_t cells_in_row_ = 0;
   std::vector<char> buf_;
