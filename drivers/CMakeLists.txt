@@ -11,6 +11,7 @@ quatd_library(drivers
     src/protocols/witmotion.cpp
     # serial ports and the serial source
     src/serial/clock_mapper.cpp
+    src/serial/device_identity.cpp
     src/serial/libserialport_port.cpp
     src/serial/open_serial_port.cpp
     src/serial/serial_source.cpp

@@ -3,7 +3,8 @@ quatd_test(drivers_protocols_test
   SOURCES imu_csv_test.cpp imuf_test.cpp parser_robustness_test.cpp witmotion_test.cpp
   LIBS quatd::drivers)
 quatd_test(drivers_serial_test
-  SOURCES clock_mapper_test.cpp serial_source_test.cpp termios_port_test.cpp
+  SOURCES clock_mapper_test.cpp device_identity_test.cpp serial_source_test.cpp
+          termios_port_test.cpp
   LIBS quatd::drivers quatd::recording spdlog::spdlog util)
 quatd_test(drivers_serve_pty_test
   SOURCES serve_pty_test.cpp

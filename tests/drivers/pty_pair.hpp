@@ -33,6 +33,7 @@ class PtyPair {
   PtyPair& operator=(const PtyPair&) = delete;
 
   [[nodiscard]] int master() const { return master_; }
+  [[nodiscard]] int slave() const { return slave_; }
   [[nodiscard]] const std::string& slave_path() const { return slave_path_; }
   /// Gives the slave descriptor away (the caller closes it).
   int release_slave() {

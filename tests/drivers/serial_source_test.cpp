@@ -4,12 +4,18 @@
 // Every wait is a bounded poll; the source runs on a manual clock.
 #include "quatd/drivers/serial/serial_source.hpp"
 
+#include <fcntl.h>
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <poll.h>
+#include <signal.h>
 #include <spdlog/sinks/ostream_sink.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <numbers>
@@ -174,7 +180,9 @@ TEST(SerialSource, ReconnectsWhenTheDeviceComesBackAtTheSamePath) {
   const auto link = dir.file("imu");
   auto pty = std::make_unique<testing::PtyPair>();
   std::filesystem::create_symlink(pty->slave_path(), link);
-  Harness h("serial:" + link + "?protocol=imuf&reconnect_min_s=0.05&reconnect_max_s=0.2");
+  // reopen=any: the "new" device is another pty, which the default would refuse (below).
+  Harness h("serial:" + link +
+            "?protocol=imuf&reconnect_min_s=0.05&reconnect_max_s=0.2&reopen=any");
   open_source(h);
   pty->close_slave();
   const auto log = log_excerpt(100);
@@ -203,6 +211,93 @@ TEST(SerialSource, ReconnectsWhenTheDeviceComesBackAtTheSamePath) {
   EXPECT_NEAR(h.samples[99].accel.z, log[99].accel.z, 5e-6);
   EXPECT_GT(h.samples[50].t_ns, h.samples[49].t_ns);
   EXPECT_EQ(h.counter("reconnects"), 1u);
+}
+
+// A link left dangling by an unplug and then pointed at another terminal (here another pty;
+// it could be someone's session) used to be opened, set raw and read.
+TEST(SerialSource, ALinkRepointedToAnotherDeviceIsRefusedAndRetried) {
+  testing::TempDir dir;
+  const auto link = dir.file("imu");
+  auto pty = std::make_unique<testing::PtyPair>();
+  std::filesystem::create_symlink(pty->slave_path(), link);
+  Harness h("serial:" + link + "?protocol=imuf&reconnect_min_s=0.01&reconnect_max_s=0.02");
+  open_source(h);
+  pty->close_slave();
+  // Made while the first pty exists, so that it has another number (a pty freed first may
+  // be given its number again, which is the same major/minor: see docs/drivers.md).
+  testing::PtyPair other;
+  const int owner = other.release_slave();  // the terminal's owner, who must get its input
+  ::fcntl(owner, F_SETFL, O_NONBLOCK);
+  pty->close_master();  // unplug: the link dangles
+  ASSERT_TRUE(h.run_until([&] { return h.source->state() == SourceState::kReconnecting; }));
+  std::filesystem::remove(link);
+  std::filesystem::create_symlink(other.slave_path(), link);
+  const std::string typed = "typed text\n";
+  ASSERT_EQ(::write(other.master(), typed.data(), typed.size()),
+            static_cast<ssize_t>(typed.size()));
+  const auto bytes = h.counter("bytes");
+  EXPECT_TRUE(h.run_until([&] { return h.counter("refused") >= 3; })) << h.log_text.str();
+  EXPECT_EQ(h.source->state(), SourceState::kReconnecting);
+  EXPECT_EQ(h.source->poll_fd(), -1);
+  EXPECT_EQ(h.counter("bytes"), bytes);  // nothing of the other terminal was read
+  EXPECT_THAT(h.log_text.str(), HasSubstr("refusing device"));
+  EXPECT_THAT(h.log_text.str(), HasSubstr("not the device"));
+  // Its input is still there for its owner.
+  char buf[64] = {};
+  EXPECT_EQ(::read(owner, buf, sizeof(buf)), static_cast<ssize_t>(typed.size()));
+  ::close(owner);
+}
+
+// A child process that makes a pty its controlling terminal (a session, as a shell on a
+// terminal is), until it is killed.
+class SessionOnPty {
+ public:
+  SessionOnPty() {
+    int ready[2];
+    if (::pipe(ready) != 0) std::abort();
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      ::setsid();
+      // Without O_NOCTTY, a session leader's first terminal becomes its controlling terminal.
+      const int fd = ::open(pty_.slave_path().c_str(), O_RDWR);
+      const char ok = fd >= 0 ? '1' : '0';
+      [[maybe_unused]] const auto n = ::write(ready[1], &ok, 1);
+      for (;;)
+        ::pause();
+    }
+    ::close(ready[1]);
+    char ok = 0;
+    started_ = ::read(ready[0], &ok, 1) == 1 && ok == '1';
+    ::close(ready[0]);
+  }
+  ~SessionOnPty() {
+    ::kill(pid_, SIGKILL);
+    ::waitpid(pid_, nullptr, 0);
+  }
+  SessionOnPty(const SessionOnPty&) = delete;
+  SessionOnPty& operator=(const SessionOnPty&) = delete;
+  [[nodiscard]] bool started() const { return started_; }
+  [[nodiscard]] pid_t pid() const { return pid_; }
+  [[nodiscard]] const std::string& path() const { return pty_.slave_path(); }
+
+ private:
+  testing::PtyPair pty_;
+  pid_t pid_ = -1;
+  bool started_ = false;
+};
+
+TEST(SerialSource, NeverTakesATerminalThatIsSomeonesControllingTerminal) {
+  SessionOnPty session;
+  ASSERT_TRUE(session.started());
+  for (const std::string reopen : {"same", "any"}) {
+    Harness h("serial:" + session.path() +
+              "?protocol=csv&reconnect_min_s=0.01&reconnect_max_s=0.02&reopen=" + reopen);
+    EXPECT_TRUE(h.run_until([&] { return h.counter("refused") >= 2; })) << h.log_text.str();
+    EXPECT_EQ(h.source->state(), SourceState::kStarting);
+    EXPECT_EQ(h.source->poll_fd(), -1);
+    EXPECT_THAT(h.log_text.str(),
+                HasSubstr(fmt::format("controlling terminal of process {}", session.pid())));
+  }
 }
 
 TEST(SerialSource, CountsGarbageAndCorruptFramesWithoutStopping) {

@@ -10,8 +10,12 @@
 // mapper, which then smooths arrival jitter and absorbs a wrong period as skew.
 #include "quatd/drivers/serial/serial_source.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <stdexcept>
 #include <system_error>
@@ -48,7 +52,7 @@ auto uri_choice(const SourceUri& uri, const std::string& key, const std::string&
 SerialSourceConfig parse_serial_uri(const SourceUri& uri) {
   uri.check_known({"protocol", "baud", "data_bits", "parity", "stop_bits", "flow", "port", "time",
                    "rate_hz", "accel_range_g", "gyro_range_dps", "mag_ut_per_lsb", "temp_c_per_lsb",
-                   "reconnect_min_s", "reconnect_max_s", "stall_s"});
+                   "reconnect_min_s", "reconnect_max_s", "stall_s", "reopen"});
   SerialSourceConfig c;
   c.path = uri.path;
   if (c.path.empty()) {
@@ -95,6 +99,11 @@ SerialSourceConfig parse_serial_uri(const SourceUri& uri) {
                                uri.original));
   }
   c.stall_ns = seconds_to_ns(uri.number("stall_s", 1.0, 0.01, 3600.0));
+  c.reopen_any = uri_choice(uri, "reopen", "same", [](std::string_view s) {
+    if (s == "same") return false;
+    if (s == "any") return true;
+    throw std::invalid_argument(fmt::format("'{}' (same, any)", s));
+  });
   return c;
 }
 
@@ -129,19 +138,64 @@ int SerialSource::poll_fd() const noexcept {
   return port_ ? port_->fd() : -1;
 }
 
-std::optional<std::int64_t> SerialSource::try_open(std::int64_t now_ns) {
-  try {
-    port_ = opener_(cfg_.path, cfg_.port);
-  } catch (const std::system_error& e) {
-    ++open_failures_;
-    // The first failure is worth a warning; retries at the backoff ceiling are routine.
-    if (open_failures_ == 1 || backoff_ns_ < cfg_.reconnect_max_ns) {
-      log_->warn("{}; retrying in {:.1f} s", e.what(), static_cast<double>(backoff_ns_) * 1e-9);
-    }
-    next_attempt_ns_ = now_ns + backoff_ns_;
-    backoff_ns_ = std::min(backoff_ns_ * 2, cfg_.reconnect_max_ns);
-    return next_attempt_ns_;
+std::optional<DeviceIdentity> SerialSource::check_device(std::string& refusal) const {
+  // Looked at on a descriptor of its own, before the port is opened: opening configures the
+  // terminal (raw, no echo), which must not happen to a device that is not ours.
+  const int fd = ::open(cfg_.path.c_str(), O_RDONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    throw std::system_error(errno, std::generic_category(),
+                            fmt::format("serial port {}: cannot open", cfg_.path));
   }
+  const auto id = identify_device(fd);
+  ::close(fd);
+  if (!id) return std::nullopt;  // not a device at all: the port's open says why
+  if (const auto pid = controlling_process(id->rdev)) {
+    refusal = fmt::format(
+        "serial port {}: refusing device {}: it is the controlling terminal of process {} "
+        "(someone's session)",
+        cfg_.path, id->describe(), *pid);
+  } else if (identity_ && !cfg_.reopen_any && !same_device(*identity_, *id)) {
+    refusal = fmt::format(
+        "serial port {}: refusing device {}: not the device {} opened before (reopen=any "
+        "takes whatever the path names)",
+        cfg_.path, id->describe(), identity_->describe());
+  }
+  return id;
+}
+
+std::int64_t SerialSource::retry_later(std::int64_t now_ns, std::uint64_t& counter,
+                                       const std::string& why) {
+  ++counter;
+  // The first failure is worth a warning; retries at the backoff ceiling are routine.
+  if (counter == 1 || backoff_ns_ < cfg_.reconnect_max_ns) {
+    log_->warn("{}; retrying in {:.1f} s", why, static_cast<double>(backoff_ns_) * 1e-9);
+  }
+  next_attempt_ns_ = now_ns + backoff_ns_;
+  backoff_ns_ = std::min(backoff_ns_ * 2, cfg_.reconnect_max_ns);
+  return next_attempt_ns_;
+}
+
+std::optional<std::int64_t> SerialSource::try_open(std::int64_t now_ns) {
+  std::string refusal;
+  try {
+    const auto id = check_device(refusal);
+    if (refusal.empty()) {
+      port_ = opener_(cfg_.path, cfg_.port);
+      if (id) {
+        const auto opened = identify_device(port_->fd());
+        if (!opened || opened->rdev != id->rdev) {
+          port_.reset();
+          refusal = fmt::format("serial port {}: changed to another device while being opened",
+                                cfg_.path);
+        } else if (!identity_) {
+          identity_ = id;
+        }
+      }
+    }
+  } catch (const std::system_error& e) {
+    return retry_later(now_ns, open_failures_, e.what());
+  }
+  if (!refusal.empty()) return retry_later(now_ns, refused_, refusal);
   log_->info("{}: streaming", describe());
   parser_->reset();
   mapper_.reset();
@@ -248,6 +302,7 @@ std::vector<Counter> SerialSource::counters() const {
                          {"lost", parser_->lost_frames()},
                          {"reconnects", reconnects_},
                          {"open_failures", open_failures_},
+                         {"refused", refused_},
                          {"stalls", stalls_}};
   for (const auto& pc : parser_->counters())
     c.push_back(pc);

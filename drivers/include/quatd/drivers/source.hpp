@@ -47,6 +47,9 @@ class Source {
   virtual std::optional<std::int64_t> step(std::int64_t now_ns, std::vector<Sample>& out) = 0;
 
   [[nodiscard]] virtual SourceState state() const noexcept = 0;
+  /// Why a source that has ended stopped early (a malformed log row, a read error), naming
+  /// what failed; empty for a normal end. The daemon logs it and exits with status 1.
+  [[nodiscard]] virtual std::string failure() const { return {}; }
   [[nodiscard]] virtual std::vector<Counter> counters() const = 0;
 };
 

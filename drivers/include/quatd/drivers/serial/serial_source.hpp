@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <spdlog/logger.h>
@@ -14,6 +15,7 @@
 #include "quatd/drivers/clock.hpp"
 #include "quatd/drivers/protocols/protocol.hpp"
 #include "quatd/drivers/serial/clock_mapper.hpp"
+#include "quatd/drivers/serial/device_identity.hpp"
 #include "quatd/drivers/serial/serial_port_options.hpp"
 #include "quatd/drivers/source.hpp"
 #include "quatd/drivers/source_uri.hpp"
@@ -41,6 +43,9 @@ struct SerialSourceConfig {
   /// No byte for this long while streaming counts one "stall" and restarts the time mapping
   /// (default 1 s).
   std::int64_t stall_ns = 1'000'000'000;
+  /// After a hang-up, reopen whatever device the path names (an emulator that publishes a new
+  /// pty under the same link) rather than only the device first opened (default false).
+  bool reopen_any = false;
   ClockMapperParams clock;
 };
 
@@ -64,11 +69,16 @@ class SerialSource final : public Source {
   std::optional<std::int64_t> step(std::int64_t now_ns, std::vector<Sample>& out) override;
   [[nodiscard]] SourceState state() const noexcept override { return state_; }
   /// samples, bytes, bad_frames, lost, reconnects (times the device was lost), open_failures,
+  /// refused (a device that was not taken: not the one first opened, or someone's terminal),
   /// stalls, then the protocol's own counters (e.g. bad_checksum, crc_errors).
   [[nodiscard]] std::vector<Counter> counters() const override;
 
  private:
   std::optional<std::int64_t> try_open(std::int64_t now_ns);
+  /// The identity of what the path names now (nullopt: not a character device); sets
+  /// `refusal` when it must not be opened. Throws std::system_error when it cannot be opened.
+  std::optional<DeviceIdentity> check_device(std::string& refusal) const;
+  std::int64_t retry_later(std::int64_t now_ns, std::uint64_t& counter, const std::string& why);
   std::int64_t lose_device(std::int64_t now_ns, const std::string& why);
   void timestamp(const protocols::DeviceSample& d, std::int64_t host_ns, std::vector<Sample>& out);
 
@@ -92,7 +102,9 @@ class SerialSource final : public Source {
   std::int64_t learn_count_ = 0;
   std::int64_t last_out_ns_ = 0;
   std::vector<protocols::DeviceSample> parsed_;
+  std::optional<DeviceIdentity> identity_;  // the device first opened
   std::uint64_t samples_ = 0, bytes_ = 0, reconnects_ = 0, open_failures_ = 0, stalls_ = 0;
+  std::uint64_t refused_ = 0;
 };
 
 }  // namespace quatd::drivers::serial
