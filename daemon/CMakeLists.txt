@@ -21,7 +21,7 @@ quatd_library(daemon
     src/source_factory.cpp
   PUBLIC_DEPS quatd::drivers quatd::fusion quatd::client spdlog::spdlog nlohmann_json::nlohmann_json
               CLI11::CLI11 tl::expected
-  PRIVATE_DEPS fmt::fmt tomlplusplus::tomlplusplus PkgConfig::LIBSYSTEMD)
+  PRIVATE_DEPS quatd::recording fmt::fmt tomlplusplus::tomlplusplus PkgConfig::LIBSYSTEMD)
 
 add_executable(quatd main.cpp)
 quatd_target_defaults(quatd)

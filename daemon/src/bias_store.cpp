@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include "quatd/daemon/bias_store.hpp"
 
+#include <sys/stat.h>
+
 #include <cerrno>
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -12,9 +13,15 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "quatd/recording/output_file.hpp"
+
 namespace quatd::daemon {
 
 std::optional<fusion::Vec3> load_gyro_bias(const std::string& path) {
+  // A FIFO there would hold the start in open(); nothing but a regular file is read.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+    throw std::runtime_error(path + ": not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     if (errno == ENOENT) return std::nullopt;
@@ -40,15 +47,14 @@ std::optional<fusion::Vec3> load_gyro_bias(const std::string& path) {
 }
 
 void save_gyro_bias(const std::string& path, const fusion::Vec3& b) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << nlohmann::json{{"gyro_bias_rad_s", {b.x, b.y, b.z}}}.dump() << "\n";
-    out.flush();
-    if (!out) throw std::system_error(errno, std::generic_category(), "writing " + tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw std::system_error(errno, std::generic_category(), "renaming " + tmp + " to " + path);
+  // Only a regular file (or nothing yet) is replaced; a FIFO or a device there would be
+  // written directly and could hold the daemon at its stop.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+    throw std::system_error(EINVAL, std::generic_category(), path + ": not a regular file");
+  recording::OutputFile out(path);
+  out.write(nlohmann::json{{"gyro_bias_rad_s", {b.x, b.y, b.z}}}.dump() + "\n");
+  out.commit();
 }
 
 }  // namespace quatd::daemon

@@ -4,15 +4,20 @@
 #include "quatd/daemon/config.hpp"
 
 #include <arpa/inet.h>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
-#include <fstream>
+#include <cstring>
 #include <limits>
 #include <set>
-#include <sstream>
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
+
+#include "quatd/daemon/event_loop.hpp"
 
 namespace quatd::daemon {
 namespace {
@@ -271,11 +276,29 @@ Config parse_config(std::string_view text, std::string_view origin) {
 }
 
 Config load_config_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(fmt::format("config file '{}': cannot be read", path));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_config(ss.str(), path);
+  const auto fail_read = [&path](const std::string& why) {
+    return ConfigError(fmt::format("config file '{}': cannot be read: {}", path, why));
+  };
+  // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer, and a reload
+  // runs in the daemon's loop. A directory opens fine and reads as nothing (an empty, i.e. all
+  // default, configuration), so only a regular file is taken.
+  const Fd fd(::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC));
+  if (!fd.valid()) throw fail_read(std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd.get(), &st) != 0) throw fail_read(std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) {
+    throw fail_read(S_ISDIR(st.st_mode) ? "a directory, not a regular file" : "not a regular file");
+  }
+  std::string text;
+  char buf[8192];
+  for (;;) {
+    const ssize_t n = ::read(fd.get(), buf, sizeof(buf));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw fail_read(std::strerror(errno));
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+  }
+  return parse_config(text, path);
 }
 
 void validate(const Config& c) {

@@ -177,7 +177,7 @@ int Daemon::run() {
   if (!own_socket_path_.empty()) ::unlink(own_socket_path_.c_str());
   own_socket_path_.clear();
   log_->info("stopped after {} samples", pipeline_.samples());
-  return 0;
+  return exit_status_;
 }
 
 void Daemon::start_source() {
@@ -235,7 +235,14 @@ void Daemon::step_source() {
   if (!next) {
     source_ended_ = true;
     update_source_fd();
-    begin_drain("source ended");
+    if (const std::string why = parts_.source->failure(); !why.empty()) {
+      // Exit 1 so that a service manager's Restart=on-failure sees the failure.
+      log_->error("source {} failed: {}", parts_.source->describe(), why);
+      exit_status_ = 1;
+      begin_drain("source failed");
+    } else {
+      begin_drain("source ended");
+    }
     return;
   }
   update_source_fd();
@@ -348,6 +355,7 @@ void Daemon::save_bias() {
     log_->info("gyro bias saved to {}", config_.state_file);
   } catch (const std::exception& e) {
     log_->error("saving the gyro bias: {}", e.what());
+    exit_status_ = 1;  // the learnt bias is lost: not a clean stop
   }
 }
 

@@ -194,12 +194,13 @@ bool Publisher::handle_lines(Client& c, std::size_t& budget) {
     const auto nl = c.inbuf.find('\n', start);
     if (nl == std::string::npos) break;
     std::string_view line(c.inbuf.data() + start, nl - start);
+    // The trailing '\r' is not part of the line, so it does not count towards the limit.
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (line.size() > kMaxLineBytes) {
       log_->warn("client {}: line of {} bytes (limit {}), closing", c.id, line.size(),
                  kMaxLineBytes);
       return false;
     }
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     --budget;
     handle_line(c, line);
     if (clients_.find(id) == clients_.end()) return true;
@@ -207,8 +208,9 @@ bool Publisher::handle_lines(Client& c, std::size_t& budget) {
     start = nl + 1;
   }
   c.inbuf.erase(0, start);
-  // Only an unfinished line can be over-long here (whole lines were checked above).
-  if (budget > 0 && c.inbuf.size() > kMaxLineBytes) {
+  // Only an unfinished line can be over-long here (whole lines were checked above); one more
+  // byte may be the '\r' of a line of exactly the limit.
+  if (budget > 0 && c.inbuf.size() > kMaxLineBytes + 1) {
     log_->warn("client {}: line longer than {} bytes, closing", c.id, kMaxLineBytes);
     return false;
   }

@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "quatd/recording/format_error.hpp"
+#include "quatd/recording/reader.hpp"
 
 namespace quatd::sim {
 namespace {
@@ -21,6 +22,9 @@ namespace {
 // The loop spacing for a one-sample stream without a nominal rate: any positive value keeps
 // times increasing; 10 ms is a typical IMU period.
 constexpr std::int64_t kFallbackPeriodNs = 10'000'000;
+// While the stream waits for data, the caller wakes on poll_fd(); this deadline is only a
+// backstop for a descriptor that never signals (it costs one read every second).
+constexpr std::int64_t kWaitRecheckNs = 1'000'000'000;
 
 }  // namespace
 
@@ -77,6 +81,7 @@ void PacedSource::fail(std::uint64_t& counter, const std::string& message) {
 
 void PacedSource::fetch() {
   pending_.reset();
+  waiting_ = false;
   try {
     std::optional<drivers::Sample> s = stream_->next();
     if (!s && options_.loop && pass_samples_ > 0) {
@@ -98,6 +103,8 @@ void PacedSource::fetch() {
     pending_due_ns_ = due_ns(t);
     s->t_ns = options_.time == TimeBase::kHost ? t + (start_ns_ - *first_t_ns_) : t;
     pending_ = s;
+  } catch (const recording::WouldBlock&) {
+    waiting_ = true;  // fetched again when the stream's descriptor is readable
   } catch (const recording::FormatError& e) {
     fail(bad_rows_, e.what());
   } catch (const std::exception& e) {
@@ -108,6 +115,11 @@ void PacedSource::fetch() {
 std::optional<std::int64_t> PacedSource::step(std::int64_t now_ns,
                                               std::vector<drivers::Sample>& out) {
   if (state_ == drivers::SourceState::kEnded) return std::nullopt;
+  if (waiting_) {
+    // Pacing starts with the first sample, however long it took to come.
+    if (!first_t_ns_) start_ns_ = now_ns;
+    fetch();
+  }
   std::size_t appended = 0;
   const bool max_speed = options_.speed == 0.0;
   while (pending_ && (max_speed ? appended < options_.max_batch : pending_due_ns_ <= now_ns)) {
@@ -115,6 +127,10 @@ std::optional<std::int64_t> PacedSource::step(std::int64_t now_ns,
     ++appended;
     ++samples_;
     fetch();
+  }
+  if (!pending_ && waiting_) {
+    if (appended > 0) state_ = drivers::SourceState::kStreaming;
+    return now_ns + kWaitRecheckNs;
   }
   if (!pending_) {
     if (appended == 0) {
@@ -126,6 +142,10 @@ std::optional<std::int64_t> PacedSource::step(std::int64_t now_ns,
   }
   state_ = drivers::SourceState::kStreaming;
   return max_speed ? now_ns : pending_due_ns_;
+}
+
+int PacedSource::poll_fd() const noexcept {
+  return waiting_ ? stream_->poll_fd() : -1;
 }
 
 std::vector<drivers::Counter> PacedSource::counters() const {

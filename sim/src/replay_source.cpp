@@ -18,17 +18,10 @@ namespace {
 
 class LogStream final : public SampleStream {
  public:
-  explicit LogStream(std::string path) : path_(std::move(path)) {
-    open();
-    if (const auto rate = reader_->header().meta("rate_hz")) {
-      double hz = 0.0;
-      const auto [p, ec] = std::from_chars(rate->data(), rate->data() + rate->size(), hz);
-      if (ec == std::errc() && p == rate->data() + rate->size() && std::isfinite(hz) && hz > 0.0)
-        period_ns_ = recording::seconds_to_ns(1.0 / hz);
-    }
-  }
+  explicit LogStream(std::string path) : path_(std::move(path)) { open(); }
 
   std::optional<drivers::Sample> next() override {
+    if (!columns_) take_header();
     const recording::Row* row = reader_->next();
     if (!row) return std::nullopt;
     const recording::ImuRecord r = columns_->record(*row);
@@ -44,12 +37,30 @@ class LogStream final : public SampleStream {
   void rewind() override { open(); }
   [[nodiscard]] std::optional<std::int64_t> period_ns() const override { return period_ns_; }
   [[nodiscard]] std::string describe() const override { return path_; }
+  [[nodiscard]] int poll_fd() const noexcept override { return reader_ ? reader_->fd() : -1; }
 
  private:
+  // Nonblocking, so that a log on a FIFO (or a device) that has no data yet never holds the
+  // daemon's loop, neither when opening (a FIFO without a writer) nor when reading; a regular
+  // file reads as before, its header here at once.
   void open() {
     columns_.reset();
-    reader_.emplace(path_);
+    recording::ReaderOptions options;
+    options.nonblocking = path_ != "-";
+    reader_.emplace(path_, options);
+    if (reader_->has_header()) take_header();
+  }
+
+  // Throws WouldBlock while the header is still incomplete.
+  void take_header() {
+    reader_->read_header();
     columns_.emplace(reader_->header(), reader_->path());
+    if (const auto rate = reader_->header().meta("rate_hz")) {
+      double hz = 0.0;
+      const auto [p, ec] = std::from_chars(rate->data(), rate->data() + rate->size(), hz);
+      if (ec == std::errc() && p == rate->data() + rate->size() && std::isfinite(hz) && hz > 0.0)
+        period_ns_ = recording::seconds_to_ns(1.0 / hz);
+    }
   }
 
   std::string path_;

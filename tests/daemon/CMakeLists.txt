@@ -8,7 +8,7 @@ quatd_test(daemon_loop_test
   SOURCES daemon_loop_test.cpp
   LIBS quatd::daemon quatd::client nlohmann_json::nlohmann_json Threads::Threads)
 quatd_test(daemon_e2e_test
-  SOURCES daemon_e2e_test.cpp
+  SOURCES daemon_e2e_test.cpp daemon_files_test.cpp
   LIBS quatd::daemon quatd::client quatd::recording quatd_test_support
        nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(daemon_e2e_test PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>"

@@ -369,8 +369,10 @@ TEST(DaemonFaults, SerialDeviceThatVanishesMidFrameStallsAndSendsGarbageIsSurviv
   FakeSerialDevice dev(link);
   const std::string sock = dir.file("q.sock");
   ChildProcess d(
-      quatd_args(sock, "serial:" + link + "?protocol=imuf&reconnect_min_s=0.05&reconnect_max_s=0.2",
-                 {"--queue-records", "0", "--queue-bytes", "100000000"}),
+      quatd_args(
+          sock,
+          "serial:" + link + "?protocol=imuf&reconnect_min_s=0.05&reconnect_max_s=0.2&reopen=any",
+          {"--queue-records", "0", "--queue-bytes", "100000000"}),
       child_env(), dir.file("quatd.log"));
   Connection c = watch(sock, R"({"cmd":"watch"})");
   long rss_first = 0;

@@ -304,6 +304,26 @@ TEST(DaemonLoop, OverlongLineClosesOnlyThatConnection) {
   EXPECT_EQ(d.stop(), 0);
 }
 
+TEST(DaemonLoop, ALineOfExactlyTheLimitIsServedWithACrlfEnd) {
+  TempDir dir;
+  RunningDaemon d(testing::test_config(dir), scripted(testing::turning_samples(10), false));
+  Connection c = d.connect();
+  EXPECT_EQ(read_json(c)["class"], "VERSION");
+  // {"cmd":"status"   …   } padded with blanks to exactly kMaxLineBytes, then "\r\n": the
+  // '\r' is not part of the line, so the line is within the limit.
+  const std::string head = R"({"cmd":"status")";
+  const std::string line = head + std::string(kMaxLineBytes - head.size() - 1, ' ') + "}";
+  ASSERT_EQ(line.size(), kMaxLineBytes);
+  c.send_raw(line.substr(0, 4000));  // the end arrives later: an unfinished line of the limit
+  c.send_raw(line.substr(4000) + "\r");
+  c.send_raw("\n");
+  EXPECT_EQ(read_json(c)["class"], "STATUS");
+  // One byte more is over the limit, '\r' or not.
+  c.send_raw(" " + line + "\r\n");
+  EXPECT_EQ(c.read(kTimeoutMs).kind, Message::Kind::kClosed);
+  EXPECT_EQ(d.stop(), 0);
+}
+
 TEST(DaemonLoop, ControlCommandsAreRefusedUnlessEnabledAndAllowed) {
   TempDir dir;
   auto cfg = testing::test_config(dir);

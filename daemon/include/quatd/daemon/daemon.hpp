@@ -50,7 +50,8 @@ class Daemon final : public PublisherHost {
   ~Daemon() override;
 
   /// Runs until the source has ended and clients are drained, or a stop is requested.
-  /// Returns the exit status (0); throws RuntimeError for a failure that stops the daemon.
+  /// Returns the exit status: 0, or 1 when the source failed (Source::failure()) or the gyro
+  /// bias could not be saved; throws RuntimeError for a failure that stops the daemon.
   int run();
   /// Asks run() to drain and return, as SIGTERM does; safe from any thread.
   void request_stop() noexcept;
@@ -94,6 +95,7 @@ class Daemon final : public PublisherHost {
   bool source_ended_ = false;
   bool draining_ = false;
   bool done_ = false;
+  int exit_status_ = 0;  // 1 after a source failure or a lost gyro bias
   bool ready_sent_ = false;
   bool was_stale_ = false;
   std::int64_t drain_deadline_ns_ = 0;

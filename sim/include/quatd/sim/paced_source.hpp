@@ -47,6 +47,10 @@ PacingOptions pacing_options_from_uri(const drivers::SourceUri& uri);
 /// never returns nullopt: the end (nullopt, state kEnded) is reported by the next call, so a
 /// caller never has to look at `out` after nullopt. Never sleeps.
 ///
+/// A stream that has no data yet (recording::WouldBlock, a log on a FIFO) is waited for on
+/// poll_fd(): the source stays `starting` (or `streaming`) and pacing starts with the first
+/// sample that comes.
+///
 /// A malformed stream (FormatError) or an I/O error ends the source: it is counted
 /// (`bad_rows` / `read_errors`), described by last_error(), and nothing after it is delivered.
 ///
@@ -61,11 +65,14 @@ class PacedSource : public drivers::Source {
 
   [[nodiscard]] std::string describe() const override;
   std::optional<std::int64_t> step(std::int64_t now_ns, std::vector<drivers::Sample>& out) override;
+  /// The stream's descriptor while it waits for data (a log on a FIFO), else -1.
+  [[nodiscard]] int poll_fd() const noexcept override;
   [[nodiscard]] drivers::SourceState state() const noexcept override { return state_; }
   [[nodiscard]] std::vector<drivers::Counter> counters() const override;
 
   /// Why the source ended early ("log.csv:12: column 3 (gy): not a number: 'abc'"), or empty.
   [[nodiscard]] const std::string& last_error() const noexcept { return last_error_; }
+  [[nodiscard]] std::string failure() const override { return last_error_; }
   [[nodiscard]] const PacingOptions& options() const noexcept { return options_; }
   /// The host time (ns) the source started at.
   [[nodiscard]] std::int64_t start_ns() const noexcept { return start_ns_; }
@@ -90,6 +97,7 @@ class PacedSource : public drivers::Source {
   std::int64_t pass_first_ns_ = 0;
   std::int64_t pass_last_ns_ = 0;
   std::uint64_t pass_samples_ = 0;
+  bool waiting_ = false;  // the stream had no data yet (WouldBlock): no pending_, not ended
   std::optional<drivers::Sample> pending_;  // the next sample, its t_ns already shifted by loop
   std::int64_t pending_due_ns_ = 0;
   std::uint64_t samples_ = 0;

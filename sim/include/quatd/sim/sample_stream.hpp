@@ -18,8 +18,12 @@ class SampleStream {
   virtual ~SampleStream() = default;
 
   /// The next sample, its t_ns on the stream's own time line (non-decreasing), or nullopt at
-  /// the end. Throws recording::FormatError for malformed data, std::system_error for I/O.
+  /// the end. Throws recording::FormatError for malformed data, std::system_error for I/O,
+  /// recording::WouldBlock when the next sample has not arrived yet (a log on a FIFO): call
+  /// again once poll_fd() is readable.
   virtual std::optional<drivers::Sample> next() = 0;
+  /// The descriptor to wait on after a WouldBlock, or -1.
+  [[nodiscard]] virtual int poll_fd() const noexcept { return -1; }
   /// Starts again at the first sample (for loop=1); the same samples come again.
   virtual void rewind() = 0;
   /// The nominal sample period, ns, when the stream knows it (a log's `rate_hz` metadata).
