@@ -341,13 +341,14 @@ bool Publisher::handle_lines(Client& c, std::size_t& budget) {
     const auto nl = c.inbuf.find('\n', start);
     if (nl == std::string::npos) break;
     std::string_view line(c.inbuf.data() + start, nl - start);
+    // The trailing '\r' is not part of the line, so it does not count towards the limit.
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (line.size() > kMaxLineBytes) {
       warn_limited(*log_, overlong_log_, host_.now_ns(),
                    "client {}: line of {} bytes (limit {}), closing", c.id, line.size(),
                    kMaxLineBytes);
       return false;
     }
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     --budget;
     if (line.find_first_not_of(" \t") != std::string_view::npos) c.sent_command = true;
     handle_line(c, line);
@@ -357,8 +358,9 @@ bool Publisher::handle_lines(Client& c, std::size_t& budget) {
   }
   c.inbuf.erase(0, start);
   note_partial(c);
-  // Only an unfinished line can be over-long here (whole lines were checked above).
-  if (budget > 0 && c.inbuf.size() > kMaxLineBytes) {
+  // Only an unfinished line can be over-long here (whole lines were checked above); one more
+  // byte may be the '\r' of a line of exactly the limit.
+  if (budget > 0 && c.inbuf.size() > kMaxLineBytes + 1) {
     warn_limited(*log_, overlong_log_, host_.now_ns(),
                  "client {}: line longer than {} bytes, closing", c.id, kMaxLineBytes);
     return false;
