@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <fstream>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -21,6 +20,7 @@
 #include "commands.hpp"
 #include "quatd/fusion/vec3.hpp"
 #include "quatd/recording/imu_columns.hpp"
+#include "quatd/recording/output_file.hpp"
 #include "quatd/recording/reader.hpp"
 
 namespace quatd::quatctl {
@@ -148,11 +148,12 @@ NoiseFit worst_of(const Recording& r, std::size_t first) {
   return f;
 }
 
-void write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error(fmt::format("cannot write {}", path));
+// Complete or not at all, and never over the log it was computed from.
+void write_text_file(const std::string& path, const std::string& text, const std::string& log) {
+  const std::string inputs[] = {log};
+  recording::OutputFile out(path, inputs);
+  out.write(text);
+  out.commit();
 }
 
 std::string kalibr_yaml(const Recording& r, const std::string& log) {
@@ -347,8 +348,8 @@ void run_allan(const AllanOptions& o) {
     c.fit = fit_noise(c.curve);
     c.x = {};
   }
-  if (!o.kalibr.empty()) write_text_file(o.kalibr, kalibr_yaml(r, o.log));
-  if (!o.plot.empty()) write_text_file(o.plot, plot_svg(r, o.log));
+  if (!o.kalibr.empty()) write_text_file(o.kalibr, kalibr_yaml(r, o.log), o.log);
+  if (!o.plot.empty()) write_text_file(o.plot, plot_svg(r, o.log), o.log);
   if (o.json)
     fmt::print("{}\n", to_json(r, o.log).dump());
   else
