@@ -27,16 +27,20 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 // Weight of the period tracker: ~100 samples, so one odd Δt barely moves it.
 constexpr double kPeriodAlpha = 0.01;
 
-bool sample_finite(const ImuSample& s) {
-  return is_finite(s.gyro) && is_finite(s.accel) && (!s.mag || is_finite(*s.mag));
+// Written so that NaN fails too: every comparison with NaN is false.
+bool within(const Vec3& v, double m) {
+  return std::fabs(v.x) <= m && std::fabs(v.y) <= m && std::fabs(v.z) <= m;
+}
+
+// Finite and physically possible; what fails cannot come from a working sensor, and one such
+// value would otherwise dominate the low-passes (or overflow their squared norms) for minutes.
+bool sample_plausible(const ImuSample& s, const Coefficients& c) {
+  return within(s.gyro, c.max_gyro) && within(s.accel, c.max_accel) &&
+         (!s.mag || within(*s.mag, c.max_mag));
 }
 
 // Above this tilt (tan² of ~5.7°) the tilt correction takes the exact path.
 constexpr double kFirstOrderTiltSq = 0.01;
-
-double clamp_abs(double v, double m) {
-  return std::clamp(v, -m, m);
-}
 
 // One Newton step toward |q| = 1, q · (3 − |q|²)/2, for a q already within ~1e-6 of unit
 // (products of first-order corrections); a full normalisation otherwise. No root, no division
@@ -60,7 +64,9 @@ Coefficients make_coefficients(const Params& p, double period_s) noexcept {
   c.rest.gyro_dev_sq = std::pow(p.rest_gyro_deg_s * kDeg, 2);
   c.rest.accel_dev_sq = p.rest_accel_m_s2 * p.rest_accel_m_s2;
   // |bias| ≤ √3 · per-component bound, plus the allowed deviation.
-  c.rest.gyro_lp_max_sq = 3.0 * std::pow((p.bias_max_deg_s + p.rest_gyro_deg_s) * kDeg, 2);
+  // Rest means the sensor is not turning: a low-passed rate beyond the largest bias we may
+  // learn is a turn, however steady (the deviation test alone takes a constant rate for rest).
+  c.rest.gyro_lp_max_sq = std::pow(p.bias_max_deg_s * kDeg, 2);
   c.rest.min_duration_s = p.rest_min_s;
   c.mag.norm_tolerance = p.mag_norm_tolerance;
   c.mag.cos_dip_tolerance = std::cos(p.mag_dip_tolerance_deg * kDeg);
@@ -71,6 +77,12 @@ Coefficients make_coefficients(const Params& p, double period_s) noexcept {
   c.bias_rest_alpha = exponential_gain(p.tau_bias_rest_s, period_s);
   c.bias_motion_gain = p.tau_bias_motion_s > 0.0 ? 1.0 / p.tau_bias_motion_s : 0.0;
   c.bias_max_rad_s = p.bias_max_deg_s * kDeg;
+  // A bias within the bound tilts the estimate by at most this much per correction step, so a
+  // larger correction (start-up, a jolt, a saturated gyro) is not evidence of that size.
+  c.bias_step_max_rad = c.bias_max_rad_s * period_s * c.window;
+  c.max_accel = p.max_accel_m_s2;
+  c.max_gyro = p.max_gyro_deg_s * kDeg;
+  c.max_mag = p.max_mag_uT;
   c.gravity_sq = p.gravity_m_s2 * p.gravity_m_s2;
   c.half_inv_gravity = p.gravity_m_s2 > 0.0 ? 0.5 / p.gravity_m_s2 : 0.0;
   c.accel_rate_weight_inv_sq =
@@ -208,7 +220,10 @@ void Filter::correct_tilt() noexcept {
     // A bias error β makes the corrections average −R β dt (horizontal part); mapped back to
     // the sensor frame (with the latest output) they are −β dt, so the bias moves toward the
     // truth with time constant τ_bias_motion.
-    const Vec3 c_earth{2.0 * corr.x, 2.0 * corr.y, 0.0};
+    Vec3 c_earth{2.0 * corr.x, 2.0 * corr.y, 0.0};
+    const double c_sq = squared_norm(c_earth);
+    const double c_max = coeffs_.bias_step_max_rad;
+    if (c_sq > c_max * c_max) c_earth = (c_max / std::sqrt(c_sq)) * c_earth;
     state_.gyro_bias -= coeffs_.bias_motion_gain * rotate(conjugate(state_.q), c_earth);
   }
   state_.q_corr = renormalized(corr * state_.q_corr);
@@ -277,9 +292,11 @@ void Filter::correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept {
 
 void Filter::correct(std::int64_t t_ns, const Vec3& gyro) noexcept {
   correct_tilt();
+  // A bound on the norm (not per axis), the same bound rest detection uses: a rate the
+  // rest detector would call a turn can never be held as bias.
   const double bmax = coeffs_.bias_max_rad_s;
-  state_.gyro_bias = {clamp_abs(state_.gyro_bias.x, bmax), clamp_abs(state_.gyro_bias.y, bmax),
-                      clamp_abs(state_.gyro_bias.z, bmax)};
+  const double b_sq = squared_norm(state_.gyro_bias);
+  if (b_sq > bmax * bmax) state_.gyro_bias = (bmax / std::sqrt(b_sq)) * state_.gyro_bias;
   if (state_.mag_pending) {
     correct_heading(t_ns, gyro);
   } else {
@@ -298,10 +315,14 @@ void Filter::correct(std::int64_t t_ns, const Vec3& gyro) noexcept {
 }
 
 void Filter::update(const ImuSample& s) noexcept {
-  if (!sample_finite(s) || (state_.last_t_ns && s.t_ns <= *state_.last_t_ns)) {
+  diag_.rejected =
+      !sample_plausible(s, coeffs_) || (state_.last_t_ns && s.t_ns <= *state_.last_t_ns);
+  if (diag_.rejected) {
     ++diag_.rejected_samples;
     return;
   }
+  diag_.saturated = s.saturated;
+  if (s.saturated) ++diag_.saturated_samples;
   double dt = 0.0;
   if (state_.last_t_ns) {
     dt = static_cast<double>(s.t_ns - *state_.last_t_ns) * 1e-9;
@@ -318,7 +339,7 @@ void Filter::update(const ImuSample& s) noexcept {
   if (!params_.use_mag) diag_.mag_used = false;
 
   if (!state_.tilt_initialised) {
-    diag_.accel_rejected = !(squared_norm(s.accel) > 0.0);
+    diag_.accel_rejected = s.saturated || !(squared_norm(s.accel) > 0.0);
     if (diag_.accel_rejected) return;
     initialise(s);
     if (have_mag) {
@@ -340,11 +361,18 @@ void Filter::update(const ImuSample& s) noexcept {
     state_.gyro_bias += coeffs_.bias_rest_alpha * (state_.rest.gyro_lp - state_.gyro_bias);
   }
 
-  state_.accel_sum += rotate(state_.q_gyro, s.accel);
-  // (|a|² − g²) / 2g is the norm deviation |a| − g to first order, without a square root.
-  const double dev = (squared_norm(s.accel) - coeffs_.gravity_sq) * coeffs_.half_inv_gravity;
-  state_.accel_dev_sum += dev * dev * coeffs_.accel_weight_inv_sq +
-                          state_.rest.accel_dev_sq * coeffs_.accel_rate_weight_inv_sq;
+  if (s.saturated) {
+    // The true specific force is unknown (beyond the rail): count the sample as the current
+    // gravity estimate, which adds no linear acceleration, rather than a velocity change that
+    // never happened and that the low-pass would hold for seconds.
+    state_.accel_sum += rotate(conjugate(state_.q_corr), Vec3{0.0, 0.0, params_.gravity_m_s2});
+  } else {
+    state_.accel_sum += rotate(state_.q_gyro, s.accel);
+    // (|a|² − g²) / 2g is the norm deviation |a| − g to first order, without a square root.
+    const double dev = (squared_norm(s.accel) - coeffs_.gravity_sq) * coeffs_.half_inv_gravity;
+    state_.accel_dev_sum += dev * dev * coeffs_.accel_weight_inv_sq +
+                            state_.rest.accel_dev_sq * coeffs_.accel_rate_weight_inv_sq;
+  }
   if (have_mag) {
     state_.mag_latest = *s.mag;
     state_.mag_latest_q_gyro = state_.q_gyro;

@@ -59,8 +59,22 @@ struct Params {
   /// Gyro bias during motion follows the inclination corrections with this time constant, s;
   /// 0 disables motion bias estimation. Default 100.
   double tau_bias_motion_s = 100.0;
-  /// Bound on each bias component (estimation and rest detection), deg/s. Default 2.
+  /// Largest gyro bias the estimator may learn: a bound on the bias vector's norm, and rest
+  /// (when the bias follows the gyro) needs the low-passed rate within it, so a steady turn
+  /// faster than this is never taken for bias, deg/s. Default 2 (a MEMS gyro after its
+  /// factory trim; an untrimmed one may need more). A steady turn slower than this with a
+  /// still accelerometer (about the vertical) that lasts rest_min_s looks exactly like bias
+  /// and is learned as bias (docs/accuracy.md).
   double bias_max_deg_s = 2.0;
+
+  /// Physical bounds: a sample with a component beyond any of these (or a NaN or an infinity)
+  /// cannot come from a working sensor and is rejected whole (Diagnostics::rejected). Each is
+  /// above the widest full scale of common MEMS parts, so no real reading is lost: ±32 g
+  /// accelerometers (LSM6DSO32), ±4000 deg/s gyros (ISM330DHCX, LSM6DSV), ±4912 µT
+  /// magnetometers (AK8963, AK09916). m/s², deg/s, µT. Defaults 400, 5000, 10000.
+  double max_accel_m_s2 = 400.0;
+  double max_gyro_deg_s = 5000.0;
+  double max_mag_uT = 10000.0;
 
   /// Magnetometer rejection: norm deviation from the reference, fraction. Default 0.05 (a
   /// calibrated magnetometer; an uncalibrated one needs more).
@@ -102,6 +116,10 @@ struct Coefficients {
   double bias_rest_alpha = 0.0;   ///< per-sample gain toward the low-passed gyro at rest
   double bias_motion_gain = 0.0;  ///< bias change per rad of inclination correction, rad/s
   double bias_max_rad_s = 0.0;
+  double bias_step_max_rad = 0.0;         ///< largest correction one step may feed the motion bias
+  double max_accel = 0.0;                 ///< m/s², per component
+  double max_gyro = 0.0;                  ///< rad/s, per component
+  double max_mag = 0.0;                   ///< µT, per component
   double accel_weight_inv_sq = 0.0;       ///< 1 / accel_weight_scale², s⁴/m²
   double accel_rate_weight_inv_sq = 0.0;  ///< 1 / accel_rate_weight_scale², s⁴/m²
   double gravity_sq = 0.0;                ///< g², m²/s⁴
@@ -119,6 +137,8 @@ struct Diagnostics {
   Vec3 gyro_bias;               ///< current estimate, rad/s, sensor frame
   bool initialising = true;     ///< no tilt yet, or still in the fast-convergence phase
   bool rest = false;            ///< the sensor is judged still
+  bool rejected = false;        ///< the latest sample was rejected (rejected_samples)
+  bool saturated = false;       ///< the latest sample had a saturated channel (saturated_samples)
   bool accel_rejected = false;  ///< the latest window got less than half weight
   double accel_weight = 0.0;    ///< adaptive accelerometer weight of the latest window, [0, 1]
   bool mag_rejected = false;    ///< the latest mag sample was judged disturbed, not used
@@ -126,7 +146,9 @@ struct Diagnostics {
   bool mag_recovering = false;  ///< fast heading gain after a disturbance
   double period_s = 0.0;        ///< tracked sample period, s
   std::uint64_t samples = 0;    ///< accepted samples
-  std::uint64_t rejected_samples = 0;   ///< NaN/inf, or time not increasing
+  /// NaN/inf, a value beyond the physical bounds (Params::max_*), or time not increasing.
+  std::uint64_t rejected_samples = 0;
+  std::uint64_t saturated_samples = 0;  ///< accepted samples flagged ImuSample::saturated
   std::uint64_t reinitialisations = 0;  ///< gaps longer than max_gap_s, or reset()
 };
 
@@ -167,7 +189,9 @@ class Filter {
   explicit Filter(const Params& params = {});
 
   /// Feeds one sample. Never throws, never allocates, never does I/O. Samples with non-finite
-  /// values or a time not after the previous one are rejected (counted) and change nothing.
+  /// or physically impossible values (Params::max_*) or a time not after the previous one are
+  /// rejected (counted, flagged) and change nothing. A saturated sample's accelerometer is
+  /// left out of the tilt estimate.
   void update(const ImuSample& sample) noexcept;
 
   /// Sensor → earth (ENU; z up). In 6D (no magnetometer) heading starts near 0 and drifts.

@@ -14,6 +14,9 @@ struct ImuSample {
   Vec3 gyro;                ///< angular velocity in the sensor frame, rad/s
   Vec3 accel;               ///< specific force in the sensor frame, m/s² (+9.81 up at rest)
   std::optional<Vec3> mag;  ///< magnetic field in the sensor frame, µT, when measured
+  /// A channel reached the end of its range (the driver's kSampleSaturated): the true value
+  /// is unknown, beyond the one read.
+  bool saturated = false;
 };
 
 }  // namespace quatd::fusion
