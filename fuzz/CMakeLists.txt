@@ -17,6 +17,7 @@ quatd_fuzzer(imu_csv_fuzz SOURCES imu_csv_fuzz.cpp LIBS quatd::drivers)
 quatd_fuzzer(command_fuzz SOURCES command_fuzz.cpp LIBS quatd::daemon)
 quatd_fuzzer(config_fuzz SOURCES config_fuzz.cpp LIBS quatd::daemon)
 quatd_fuzzer(source_uri_fuzz SOURCES source_uri_fuzz.cpp LIBS quatd::drivers)
+quatd_fuzzer(filter_fuzz SOURCES filter_fuzz.cpp LIBS quatd::drivers)
 
 # Regenerates the protocol seed corpora with the project's encoders (the output is committed):
 #   build-fuzz/fuzz/make_fuzz_seeds fuzz/corpus
