@@ -197,8 +197,8 @@ TEST(FilterInput, ASteadyTurnFasterThanTheBiasBoundIsNotTakenForBias) {
 }
 
 TEST(FilterInput, ASteadyTurnOnATiltedSensorIsNotTakenForBias) {
-  // Tilted, the vertical rate has a part on every sensor axis: each below the bias bound at
-  // these rates, the norm above it.
+  // Tilted, the vertical rate has a part on every sensor axis: at the slower rates each part
+  // is below the bias bound while the norm is above it (a per-axis bound absorbed most of it).
   const Quaternion tilted = from_euler({0.4, 0.6, -0.7});
   for (const double rate : {2.5, 3.0, 4.5, 10.0})
     EXPECT_LT(turn_lost_deg(rate, tilted), 0.5) << rate << " deg/s, tilted";
