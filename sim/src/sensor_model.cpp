@@ -48,7 +48,8 @@ ChannelSimulator::ChannelSimulator(const ChannelModel& model) noexcept
     : model_(model), bias_(model.bias) {
   const fusion::Vec3& m = model.misalignment_rad;
   const fusion::Mat3 misalign = fusion::Mat3::from_rows({1, 0, 0}, {m.x, 1, 0}, {m.y, m.z, 1});
-  transfer_ = misalign * fusion::Mat3::diagonal(fusion::Vec3{1, 1, 1} + model.scale_error);
+  transfer_ =
+      misalign * fusion::Mat3::diagonal(fusion::Vec3{1, 1, 1} + model.scale_error) * model.matrix;
 }
 
 fusion::Vec3 ChannelSimulator::read(const fusion::Vec3& truth, double dt_s, double rate_hz,

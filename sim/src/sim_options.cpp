@@ -65,18 +65,18 @@ void add_channel_keys(std::vector<std::pair<std::string_view, Setter>>& t) {
   using Channel = ChannelModel SensorModel::*;
   struct Named {
     Channel channel;
-    std::string_view keys[7];
+    std::string_view keys[8];
   };
   static const Named channels[] = {
       {&SensorModel::gyro,
        {"gyro_noise_density", "gyro_bias", "gyro_bias_walk", "gyro_scale_error",
-        "gyro_misalignment_rad", "gyro_lsb", "gyro_range"}},
+        "gyro_misalignment_rad", "gyro_lsb", "gyro_range", "gyro_matrix"}},
       {&SensorModel::accel,
        {"accel_noise_density", "accel_bias", "accel_bias_walk", "accel_scale_error",
-        "accel_misalignment_rad", "accel_lsb", "accel_range"}},
+        "accel_misalignment_rad", "accel_lsb", "accel_range", "accel_matrix"}},
       {&SensorModel::mag,
        {"mag_noise_density", "mag_bias", "mag_bias_walk", "mag_scale_error", "mag_misalignment_rad",
-        "mag_lsb", "mag_range"}},
+        "mag_lsb", "mag_range", "mag_matrix"}},
   };
   for (const auto& [ch, keys] : channels) {
     const auto scalar_field = [ch = ch](double ChannelModel::*f, bool positive) -> Setter {
@@ -98,6 +98,15 @@ void add_channel_keys(std::vector<std::pair<std::string_view, Setter>>& t) {
     t.emplace_back(keys[4], vec_field(&ChannelModel::misalignment_rad));
     t.emplace_back(keys[5], scalar_field(&ChannelModel::lsb, true));
     t.emplace_back(keys[6], scalar_field(&ChannelModel::range, true));
+    // Row-major, nine comma-separated numbers; a singular matrix would lose a direction.
+    t.emplace_back(keys[7], [ch = ch](SimConfig& c, std::string_view k, std::string_view v) {
+      const auto e = numbers(k, v, 9);
+      fusion::Mat3 m;
+      for (std::size_t i = 0; i < 9; ++i)
+        m.m[i / 3][i % 3] = e[i];
+      if (std::abs(fusion::determinant(m)) < 1e-6) bad(k, v, "matrix is singular");
+      (c.sensors.*ch).matrix = m;
+    });
   }
 }
 

@@ -339,6 +339,27 @@ TEST(Generator, ASlowerMagnetometerLeavesEmptyCellsBetweenReadings) {
   EXPECT_EQ(with_mag, 25u);
 }
 
+TEST(SensorModel, AnUncalibratedMagnetometerIsSoftIronTimesTheFieldPlusHardIron) {
+  // The model a calibration inverts: reading = T · truth + b, exactly.
+  SimConfig c = ideal(Motion::kRandom, 2.0);
+  apply_sim_options(c, {{"mag_bias", "24,-17,31"},
+                        {"mag_matrix", "1.1,0.05,-0.03,0.05,0.9,0.06,-0.03,0.06,1.04"},
+                        {"accel_bias", "0.3,-0.2,0.1"},
+                        {"accel_matrix", "1.02,0,0,0,0.99,0.01,0,0.01,1"}});
+  const fusion::Mat3 t =
+      fusion::Mat3::from_rows({1.1, 0.05, -0.03}, {0.05, 0.9, 0.06}, {-0.03, 0.06, 1.04});
+  const fusion::Mat3 ta = fusion::Mat3::from_rows({1.02, 0, 0}, {0, 0.99, 0.01}, {0, 0.01, 1});
+  const Vec3 m_e = c.field.earth_field();
+  for (const auto& s : run(c)) {
+    expect_near(*s.sample.mag, t * to_sensor(s.truth, m_e) + Vec3{24, -17, 31}, 1e-9, "mag", 0);
+    const Vec3 g = to_sensor(s.truth, Vec3{0, 0, 9.80665} + s.accel_earth);
+    expect_near(s.sample.accel, ta * g + Vec3{0.3, -0.2, 0.1}, 1e-9, "accel", 0);
+  }
+  SimConfig d;
+  EXPECT_THROW(apply_sim_options(d, {{"mag_matrix", "1,0,0,0,1,0,0,0,0"}}), std::invalid_argument);
+  EXPECT_THROW(apply_sim_options(d, {{"accel_matrix", "1,0,0"}}), std::invalid_argument);
+}
+
 TEST(SimOptions, SetEveryFieldOfASensorChannelByName) {
   SimConfig c;
   apply_sim_options(c, {{"noise", "none"},

@@ -12,7 +12,7 @@
 namespace quatd::sim {
 
 /// One triaxial channel. "unit" is the channel's: rad/s (gyro), m/s² (accel), µT (mag).
-/// Reading = quantise(saturate(M · diag(1 + scale_error) · true + bias(t) + noise)).
+/// Reading = quantise(saturate(M · diag(1 + scale_error) · T · true + bias(t) + noise)).
 struct ChannelModel {
   double noise_density = 0.0;  ///< white noise, unit/√Hz: per-sample σ = density · √rate_hz
   fusion::Vec3 bias;           ///< constant bias at t = 0, unit
@@ -21,6 +21,10 @@ struct ChannelModel {
   /// Axis non-orthogonality, rad: y leans toward x by .x, z toward x by .y and toward y by .z
   /// (M is lower triangular with these below the diagonal).
   fusion::Vec3 misalignment_rad;
+  /// T: any further linear distortion, e.g. a magnetometer's soft iron (symmetric, 0.85–1.15
+  /// on the diagonal for a part on a PCB) or an accelerometer's cross-axis coupling. With
+  /// `bias` as the hard iron or offset, a calibration inverts exactly this model.
+  fusion::Mat3 matrix = fusion::Mat3::identity();
   double lsb = 0.0;    ///< quantisation step, unit; 0 = none
   double range = 0.0;  ///< full scale ±range, unit (readings clip, flagged); 0 = unlimited
 };
