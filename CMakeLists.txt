@@ -43,6 +43,7 @@ pkg_check_modules(LIBGPIOD REQUIRED IMPORTED_TARGET libgpiodcxx)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
 add_subdirectory(fusion)
+add_subdirectory(calibration)
 add_subdirectory(recording)
 add_subdirectory(drivers)
 add_subdirectory(sim)

@@ -7,6 +7,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git
   libfmt-dev libspdlog-dev libexpected-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
+  libeigen3-dev
   libserialport-dev libgpiod-dev libi2c-dev libsystemd-dev systemd
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 clang-format librsvg2-bin groff-base man-db strace

@@ -15,6 +15,7 @@ endfunction()
 
 add_subdirectory(support)
 add_subdirectory(fusion)
+add_subdirectory(calibration)
 add_subdirectory(recording)
 add_subdirectory(drivers)
 add_subdirectory(quatctl)
