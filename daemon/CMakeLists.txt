@@ -1,16 +1,19 @@
 # SPDX-License-Identifier: MIT
-# quatd::daemon (loop, pipeline, publisher, protocol, configuration) and the quatd executable.
+# quatd::daemon (loop, pipeline, publisher, protocol) and the quatd executable, over
+# quatd::daemon_config (the configuration and calibration files and their checks, which
+# quatctl reads too without the rest of the daemon).
+quatd_library(daemon_config
+  SOURCES src/calibration.cpp src/config.cpp src/frames.cpp
+  PUBLIC_DEPS quatd::drivers quatd::fusion
+  PRIVATE_DEPS fmt::fmt tomlplusplus::tomlplusplus)
 quatd_library(daemon
   SOURCES
     src/bias_store.cpp
-    src/calibration.cpp
     src/command_line.cpp
-    src/config.cpp
     src/control_policy.cpp
     src/daemon.cpp
     src/decimator.cpp
     src/event_loop.cpp
-    src/frames.cpp
     src/listeners.cpp
     src/logging.cpp
     src/notifier.cpp
@@ -19,7 +22,7 @@ quatd_library(daemon
     src/protocol.cpp
     src/publisher.cpp
     src/source_factory.cpp
-  PUBLIC_DEPS quatd::drivers quatd::fusion quatd::client spdlog::spdlog nlohmann_json::nlohmann_json
+  PUBLIC_DEPS quatd::daemon_config quatd::drivers quatd::fusion quatd::client spdlog::spdlog nlohmann_json::nlohmann_json
               CLI11::CLI11 tl::expected
   PRIVATE_DEPS fmt::fmt tomlplusplus::tomlplusplus PkgConfig::LIBSYSTEMD)
 

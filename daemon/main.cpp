@@ -113,7 +113,8 @@ int run_daemon(int argc, char** argv) {
   parts.log = log;
   parts.publisher_log = publisher_log;
   parts.release = QUATD_VERSION;
-  if (!cli.config_path.empty()) parts.reload = [&cli] { return cli.build(); };
+  // SIGHUP re-reads the configuration file and the calibration file.
+  if (!cli.config_path.empty() || cli.calibration) parts.reload = [&cli] { return cli.build(); };
   try {
     daemon::Daemon d(std::move(parts));
     return d.run();

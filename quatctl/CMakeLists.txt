@@ -2,6 +2,8 @@
 # quatctl: one file per subcommand.
 add_executable(quatctl
   main.cpp
+  calibrate.cpp
+  calibrate_live.cpp
   eval.cpp
   fuse.cpp
   plot.cpp
@@ -15,7 +17,7 @@ add_executable(quatctl
   watch.cpp)
 quatd_target_defaults(quatctl)
 target_compile_definitions(quatctl PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
-target_link_libraries(quatctl PRIVATE quatd::fusion quatd::recording quatd::drivers quatd::sim
+target_link_libraries(quatctl PRIVATE quatd::fusion quatd::calibration quatd::daemon_config quatd::recording quatd::drivers quatd::sim
                                       quatd::client nlohmann_json::nlohmann_json CLI11::CLI11
                                       fmt::fmt)
 install(TARGETS quatctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -25,5 +25,6 @@ void add_record_command(CLI::App& app);
 /// `get` and `status`.
 void add_query_commands(CLI::App& app);
 void add_watch_command(CLI::App& app);
+void add_calibrate_command(CLI::App& app);
 
 }  // namespace quatd::quatctl

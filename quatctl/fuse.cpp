@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
-// quatctl fuse IN.csv -o OUT.csv [--no-mag]: the daemon's filter over a log, one output row
+// quatctl fuse IN.csv -o OUT.csv [--no-mag] [--calibration CAL.toml]: the daemon's filter (and
+// calibration) over a log, one output row
 // per input row (docs/log-format.md). Prints a one-screen summary on stderr, with the BROAD errors
 // when the log carries truth.
 #include <chrono>
@@ -11,6 +12,8 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "quatd/daemon/calibration.hpp"
+#include "quatd/daemon/config.hpp"
 #include "quatd/fusion/error_metrics.hpp"
 #include "quatd/fusion/filter.hpp"
 #include "quatd/recording/imu_columns.hpp"
@@ -25,9 +28,23 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 struct FuseOptions {
   std::string input;
   std::string output;
+  std::string calibration;
   bool no_mag = false;
   bool quiet = false;
 };
+
+/// The calibration file read and checked exactly as quatd reads it (--calibration).
+daemon::Calibration load_calibration(const std::string& path) {
+  if (path.empty()) return {};
+  daemon::Config c;
+  c.calibration_file = path;
+  try {
+    daemon::resolve_calibration_file(c);
+  } catch (const daemon::ConfigError& e) {
+    throw UsageError(fmt::format("--calibration: {}", e.what()));
+  }
+  return c.calibration;
+}
 
 void run_fuse(const FuseOptions& o) {
   using namespace quatd::recording;
@@ -37,10 +54,12 @@ void run_fuse(const FuseOptions& o) {
   fusion::Params params;
   params.use_mag = !o.no_mag;
   fusion::Filter filter(params);
+  const daemon::Calibration calibration = load_calibration(o.calibration);
 
   Header out_header;
   out_header.comments.push_back(
-      fmt::format("source=quatctl fuse {}{}", o.input, o.no_mag ? " --no-mag" : ""));
+      fmt::format("source=quatctl fuse {}{}{}", o.input, o.no_mag ? " --no-mag" : "",
+                  o.calibration.empty() ? "" : " --calibration " + o.calibration));
   if (auto rate = reader.header().meta("rate_hz"))
     out_header.comments.push_back("rate_hz=" + *rate);
   out_header.columns = {"t", "qw", "qx", "qy", "qz"};
@@ -52,7 +71,7 @@ void run_fuse(const FuseOptions& o) {
   double first_t = 0.0, last_t = 0.0;
   while (const Row* row = reader.next()) {
     const ImuRecord r = cols.record(*row);
-    filter.update({seconds_to_ns(r.t_s), r.gyro, r.accel, r.mag});
+    filter.update(calibration.apply({seconds_to_ns(r.t_s), r.gyro, r.accel, r.mag, {}, 0}).imu());
     const fusion::Quaternion q = filter.orientation();
     writer.cell(row->text(t_col));
     writer.cell(q.w);
@@ -99,6 +118,8 @@ void add_fuse_command(CLI::App& app) {
   cmd->add_option("-o,--output", opts->output, "output CSV t,qw,qx,qy,qz ('-' for stdout)")
       ->required();
   cmd->add_flag("--no-mag", opts->no_mag, "ignore magnetometer columns (6D fusion)");
+  cmd->add_option("--calibration", opts->calibration,
+                  "apply a calibration file (quatctl calibrate) before fusion, as quatd does");
   cmd->add_flag("-q,--quiet", opts->quiet, "print no summary");
   cmd->callback([opts] { run_fuse(*opts); });
 }

@@ -27,6 +27,7 @@ int run(int argc, char** argv) {
   quatd::quatctl::add_record_command(app);
   quatd::quatctl::add_query_commands(app);
   quatd::quatctl::add_watch_command(app);
+  quatd::quatctl::add_calibrate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -70,6 +70,31 @@ std::string flags_text(const json& j) {
   return out.empty() ? "-" : fmt::format("{}", fmt::join(out, ", "));
 }
 
+void print_calibration(const json& c) {
+  if (!c.is_object() || c.empty()) return;
+  const json file = c.value("file", json());
+  const bool identity = c.value("identity", true);
+  if (!file.is_string()) {
+    fmt::print("calib     {}\n",
+               identity ? "none (raw sensor values)" : "inline [calibration] keys");
+    return;
+  }
+  fmt::print("calib     {}\n", file.get<std::string>());
+  const json q = c.value("quality", json());
+  if (!q.is_object()) return;
+  std::vector<std::string> parts;
+  if (q.contains("sensors")) parts.push_back(q.value("sensors", std::string()));
+  if (q.contains("date")) parts.push_back(q.value("date", std::string()));
+  if (q.contains("accel_coverage_pct"))
+    parts.push_back(fmt::format("accel coverage {} residual {}", num(q, "accel_coverage_pct", " %"),
+                                num(q, "accel_residual_pct", " %")));
+  if (q.contains("mag_coverage_pct"))
+    parts.push_back(fmt::format("mag coverage {} residual {}, field {}",
+                                num(q, "mag_coverage_pct", " %"), num(q, "mag_residual_pct", " %"),
+                                num(q, "field_ut", " µT")));
+  fmt::print("          {}\n", fmt::format("{}", fmt::join(parts, "; ")));
+}
+
 void print_status(const json& s) {
   const json source = s.value("source", json::object());
   const json filter = s.value("filter", json::object());
@@ -103,6 +128,7 @@ void print_status(const json& s) {
                bias[0].get<double>() * kDeg, bias[1].get<double>() * kDeg,
                bias[2].get<double>() * kDeg);
   }
+  print_calibration(s.value("calibration", json::object()));
   fmt::print("clients   {} connected, {} watching; dropped {} for this client, {} for all\n",
              num(s, "clients"), num(s, "watching"), num(s, "dropped"),
              num(s, "dropped_all_clients"));

@@ -14,6 +14,8 @@ void CommandLine::add_to(CLI::App& app) {
   app.add_option("--frame", frame, "default output earth frame: ENU, NED or NWU");
   app.add_option("--queue-bytes", queue_bytes, "per-client output queue limit in bytes");
   app.add_option("--queue-records", queue_records, "per-client output queue limit in records");
+  app.add_option("--calibration", calibration,
+                 "calibration file from quatctl calibrate (calibration.file)");
   app.add_option("--state-file", state_file, "file that keeps the gyro bias across restarts");
   app.add_option("--bias-policy", bias_policy, "saved gyro bias: trust or relearn");
   app.add_option("--wait-clients", wait_clients,
@@ -39,6 +41,10 @@ void CommandLine::apply(Config& c) const {
   if (queue_bytes) c.queue.max_bytes = *queue_bytes;
   if (queue_records) c.queue.max_records = *queue_records;
   if (state_file) c.state_file = *state_file;
+  if (calibration) {
+    if (calibration->empty()) throw ConfigError("--calibration: must not be empty");
+    c.calibration_file = *calibration;
+  }
   if (bias_policy) c.bias_policy = parse_bias_policy(*bias_policy, "--bias-policy");
   if (wait_clients) c.wait_clients = *wait_clients;
   if (drain_timeout_s) {
@@ -54,6 +60,7 @@ void CommandLine::apply(Config& c) const {
 Config CommandLine::build() const {
   Config c = config_path.empty() ? Config{} : load_config_file(config_path);
   apply(c);
+  resolve_calibration_file(c);
   validate(c);
   return c;
 }

@@ -128,7 +128,93 @@ mode_t parse_mode(const toml::node& n, const std::string& key) {
   return parse_octal_mode(*n.value<std::string>(), key);
 }
 
+constexpr const char* kSensorKeys[] = {"gyro_bias", "accel_offset", "accel_matrix", "mag_hard_iron",
+                                       "mag_soft_iron"};
+
+/// The keys of a [calibration] table; returns whether any sensor key was given. The soft
+/// iron must be symmetric positive definite: it is the inverse square root of the ellipsoid's
+/// shape, which a non-symmetric matrix would also rotate.
+bool read_calibration(Section& s, Calibration& c, std::string& quality_json) {
+  if (auto v = s.numbers("mounting", 4)) {
+    const fusion::Quaternion q{(*v)[0], (*v)[1], (*v)[2], (*v)[3]};
+    const double n = fusion::norm(q);
+    if (std::abs(n - 1.0) > 1e-6)
+      fail(s.key("mounting"), fmt::format("not a unit quaternion (norm {})", n));
+    c.mounting = fusion::normalized(q);
+  }
+  s.get("gyro_bias", c.gyro_bias);
+  s.get("accel_offset", c.accel_offset);
+  s.get("accel_matrix", c.accel_matrix);
+  s.get("mag_hard_iron", c.mag_hard_iron);
+  s.get("mag_soft_iron", c.mag_soft_iron);
+  if (s.node("mag_soft_iron")) {
+    const fusion::Mat3& m = c.mag_soft_iron;
+    for (int i = 0; i < 3; ++i)
+      for (int j = i + 1; j < 3; ++j)
+        if (std::abs(m(i, j) - m(j, i)) > 1e-9 * (std::abs(m(i, j)) + std::abs(m(j, i)) + 1.0))
+          fail(s.key("mag_soft_iron"),
+               fmt::format("matrix is not symmetric (row {} column {} is {}, row {} column {} is "
+                           "{}); a soft-iron matrix is symmetric (recompute it with quatctl "
+                           "calibrate)",
+                           i + 1, j + 1, m(i, j), j + 1, i + 1, m(j, i)));
+    // Sylvester: the leading minors of a symmetric positive-definite matrix are positive.
+    const double m1 = m(0, 0), m2 = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
+    if (!(m1 > 0.0 && m2 > 0.0 && fusion::determinant(m) > 0.0))
+      fail(s.key("mag_soft_iron"), "matrix is not positive definite");
+  }
+  if (const auto* q = s.node("quality")) {
+    if (!q->is_table()) fail(s.key("quality"), "expected a table ([calibration.quality])");
+    std::ostringstream json;
+    json << toml::json_formatter(*q->as_table());
+    quality_json = json.str();
+  }
+  bool any = false;
+  for (const char* k : kSensorKeys)
+    any = any || s.node(k) != nullptr;
+  return any;
+}
+
 }  // namespace
+
+void resolve_calibration_file(Config& c) {
+  if (c.calibration_file.empty()) return;
+  std::ifstream in(c.calibration_file, std::ios::binary);
+  if (!in)
+    throw ConfigError(fmt::format("calibration file '{}': cannot be read", c.calibration_file));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  toml::table root;
+  try {
+    root = toml::parse(ss.str(), c.calibration_file);
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    throw ConfigError(
+        fmt::format("{}:{}:{}: {}", c.calibration_file, where.line, where.column, e.description()));
+  }
+  for (const auto& [k, v] : root)
+    if (k.str() != "calibration")
+      throw ConfigError(
+          fmt::format("{}: {}: unknown table (a calibration file holds "
+                      "[calibration] only)",
+                      c.calibration_file, k.str()));
+  const auto* table = root["calibration"].as_table();
+  if (!table) throw ConfigError(fmt::format("{}: no [calibration] table", c.calibration_file));
+  try {
+    Section s(table, "calibration");
+    Calibration from_file = c.calibration;
+    std::string quality;
+    const bool sensors = read_calibration(s, from_file, quality);
+    s.check_unknown();
+    if (sensors && c.calibration_inline)
+      throw ConfigError(
+          "calibration: sensor keys are given both in [calibration] and in the calibration "
+          "file; keep them in one place");
+    c.calibration = from_file;
+    c.calibration_quality = quality;
+  } catch (const ConfigError& e) {
+    throw ConfigError(fmt::format("{}: {}", c.calibration_file, e.what()));
+  }
+}
 
 std::string_view to_string(BiasPolicy p) noexcept {
   return p == BiasPolicy::kRelearn ? "relearn" : "trust";
@@ -229,18 +315,9 @@ Config parse_config(std::string_view text, std::string_view origin) {
   }
   {
     Section s = section("calibration");
-    if (auto v = s.numbers("mounting", 4)) {
-      const fusion::Quaternion q{(*v)[0], (*v)[1], (*v)[2], (*v)[3]};
-      const double n = fusion::norm(q);
-      if (std::abs(n - 1.0) > 1e-6)
-        fail("calibration.mounting", fmt::format("not a unit quaternion (norm {})", n));
-      c.calibration.mounting = fusion::normalized(q);
-    }
-    s.get("gyro_bias", c.calibration.gyro_bias);
-    s.get("accel_offset", c.calibration.accel_offset);
-    s.get("accel_matrix", c.calibration.accel_matrix);
-    s.get("mag_hard_iron", c.calibration.mag_hard_iron);
-    s.get("mag_soft_iron", c.calibration.mag_soft_iron);
+    c.calibration_inline = read_calibration(s, c.calibration, c.calibration_quality);
+    s.get("file", c.calibration_file);
+    if (s.node("file") && c.calibration_file.empty()) fail("calibration.file", "must not be empty");
     s.check_unknown();
   }
   {

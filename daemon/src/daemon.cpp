@@ -372,6 +372,19 @@ std::optional<std::string> Daemon::control(const Command& command) {
   return std::nullopt;
 }
 
+nlohmann::json Daemon::calibration_status() const {
+  nlohmann::json j = {
+      {"identity", config_.calibration.is_identity()},
+      {"file", config_.calibration_file.empty() ? nlohmann::json(nullptr)
+                                                : nlohmann::json(config_.calibration_file)}};
+  // The quality table was parsed when the file was read; a parse failure here cannot happen
+  // but must not take STATUS down with it.
+  j["quality"] = config_.calibration_quality.empty()
+                     ? nlohmann::json(nullptr)
+                     : nlohmann::json::parse(config_.calibration_quality, nullptr, false);
+  return j;
+}
+
 nlohmann::json Daemon::status() const {
   using nlohmann::json;
   const auto& src = *parts_.source;
@@ -408,6 +421,7 @@ nlohmann::json Daemon::status() const {
       {"bad_frames", bad_frames},
       {"stale", quiet},
       {"gyro_bias", {b.x, b.y, b.z}},
+      {"calibration", calibration_status()},
       {"filter",
        {{"initializing", d.initialising},
         {"rest", d.rest},

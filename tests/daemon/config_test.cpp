@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <cctype>
+#include <cstdio>
+#include <fstream>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -159,6 +161,12 @@ TEST(Config, EveryBadValueNamesItsKey) {
       {"[calibration]\naccel_matrix = [0,0,0, 0,0,0, 0,0,0]", "calibration.accel_matrix"},
       {"[calibration]\nmag_hard_iron = [1, 2]", "calibration.mag_hard_iron"},
       {"[calibration]\nmag_soft_iron = [1, 2, 3]", "calibration.mag_soft_iron"},
+      {"[calibration]\nmag_soft_iron = [1,0.1,0, 0.2,1,0, 0,0,1]", "calibration.mag_soft_iron"},
+      {"[calibration]\nmag_soft_iron = [-1,0,0, 0,1,0, 0,0,-1]", "calibration.mag_soft_iron"},
+      {"[calibration]\nmag_hard_iron = [1, nan, 3]", "calibration.mag_hard_iron"},
+      {"[calibration]\nfile = \"\"", "calibration.file"},
+      {"[calibration]\nfile = 3", "calibration.file"},
+      {"[calibration]\nquality = 3", "calibration.quality"},
       {"[control]\nenabled = \"yes\"", "control.enabled"},
       {"[control]\nallow_uids = [-1]", "control.allow_uids"},
       {"[control]\nallow_gids = \"wheel\"", "control.allow_gids"},
@@ -175,6 +183,77 @@ TEST(Config, EveryBadValueNamesItsKey) {
     ASSERT_FALSE(msg.empty()) << c.toml;
     EXPECT_EQ(msg.rfind(c.key, 0), 0u) << c.toml << " -> " << msg;
   }
+}
+
+TEST(Config, SoftIronMessagesSayWhatIsWrong) {
+  EXPECT_NE(
+      error_of("[calibration]\nmag_soft_iron = [1,0.1,0, 0.2,1,0, 0,0,1]").find("not symmetric"),
+      std::string::npos);
+  EXPECT_NE(error_of("[calibration]\nmag_soft_iron = [-1,0,0, 0,1,0, 0,0,-1]")
+                .find("not positive definite"),
+            std::string::npos);
+}
+
+class CalibrationFile : public ::testing::Test {
+ protected:
+  std::string write(const std::string& text) {
+    std::ofstream(path_) << text;
+    return path_;
+  }
+  std::string error_of_file(const std::string& text, const std::string& config = "") {
+    try {
+      Config c = parse_config(config, "quatd.toml");
+      c.calibration_file = write(text);
+      resolve_calibration_file(c);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  }
+  void TearDown() override { std::remove(path_.c_str()); }
+  std::string path_ = ::testing::TempDir() + "quatd_cal_" +
+                      ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".toml";
+};
+
+TEST_F(CalibrationFile, ItsKeysAndQualityAreRead) {
+  Config c = parse_config("[calibration]\nmounting = [0.0, 1.0, 0.0, 0.0]\n", "t");
+  c.calibration_file = write(R"([calibration]
+gyro_bias = [0.01, 0.02, 0.03]
+mag_hard_iron = [20, -10, 5]
+mag_soft_iron = [1.1, 0.05, 0, 0.05, 0.9, 0, 0, 0, 1.01]
+[calibration.quality]
+source = "cal.csv"
+mag_coverage_pct = 93.0
+)");
+  resolve_calibration_file(c);
+  EXPECT_EQ(c.calibration.gyro_bias, (fusion::Vec3{0.01, 0.02, 0.03}));
+  EXPECT_EQ(c.calibration.mag_hard_iron, (fusion::Vec3{20, -10, 5}));
+  EXPECT_EQ(c.calibration.mag_soft_iron(0, 1), 0.05);
+  EXPECT_EQ(c.calibration.mounting, (fusion::Quaternion{0, 1, 0, 0}));  // kept from the config
+  EXPECT_NE(c.calibration_quality.find("\"mag_coverage_pct\""), std::string::npos);
+  EXPECT_NE(c.calibration_quality.find("cal.csv"), std::string::npos);
+}
+
+TEST_F(CalibrationFile, BadFilesNameTheFileAndTheProblem) {
+  const auto has = [](const std::string& msg, const std::string& what) {
+    return msg.find(what) != std::string::npos;
+  };
+  std::string m = error_of_file("[calibration]\nmag_soft_iron = [1,0.3,0, 0.1,1,0, 0,0,1]\n");
+  EXPECT_TRUE(has(m, path_) && has(m, "calibration.mag_soft_iron") && has(m, "not symmetric")) << m;
+  m = error_of_file("[calibration]\naccel_matrix = [1,2,3, 2,4,6, 0,0,1]\n");
+  EXPECT_TRUE(has(m, "calibration.accel_matrix") && has(m, "singular")) << m;
+  m = error_of_file("[calibration]\ngyro_bias = [0, inf, 0]\n");
+  EXPECT_TRUE(has(m, "calibration.gyro_bias") && has(m, "finite")) << m;
+  m = error_of_file("[filter]\ntau_acc_s = 1\n");
+  EXPECT_TRUE(has(m, "filter") && has(m, "unknown table")) << m;
+  m = error_of_file("[calibration]\ngyro_bias = [0, 0, 0]\n",
+                    "[calibration]\ngyro_bias = [1, 0, 0]\n");
+  EXPECT_TRUE(has(m, "both")) << m;
+  m = error_of_file("[calibration\n");
+  EXPECT_TRUE(has(m, path_ + ":1")) << m;
+  Config c;
+  c.calibration_file = "/nonexistent/cal.toml";
+  EXPECT_THROW(resolve_calibration_file(c), ConfigError);
 }
 
 TEST(Config, TomlSyntaxErrorNamesFileAndLine) {
@@ -269,6 +348,20 @@ TEST(Config, ExampleFileWithEveryKeyUncommentedIsValid) {
   const Config c = parse_config(text, "quatd.toml");
   EXPECT_NO_THROW(validate(c));
   EXPECT_EQ(c.state_file, "/var/lib/quatd/gyro_bias.json");
+}
+
+TEST(CommandLine, CalibrationFlagReadsTheFileAfterTheConfig) {
+  testing::TempDir dir;
+  const auto cal = dir.write("cal.toml", "[calibration]\nmag_hard_iron = [1, 2, 3]\n");
+  const auto conf = dir.write("q.toml", "[calibration]\nfile = \"/nonexistent.toml\"\n");
+  CommandLine cli;
+  parse_cli(cli, {"--config", conf, "--source", "replay:x", "--calibration", cal});
+  const Config c = cli.build();
+  EXPECT_EQ(c.calibration_file, cal);
+  EXPECT_EQ(c.calibration.mag_hard_iron, (fusion::Vec3{1, 2, 3}));
+  CommandLine bad;
+  parse_cli(bad, {"--source", "replay:x", "--calibration", dir.file("missing.toml")});
+  EXPECT_THROW((void)bad.build(), ConfigError);
 }
 
 TEST(CommandLine, MissingConfigFileIsAConfigError) {

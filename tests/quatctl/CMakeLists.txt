@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 quatd_test(quatctl_cli_test
   SOURCES
+    calibrate_cli_test.cpp
     eval_cli_test.cpp
     fuse_cli_test.cpp
     plot_cli_test.cpp
@@ -14,7 +15,7 @@ quatd_test(svg_plot_test SOURCES svg_plot_test.cpp ${CMAKE_SOURCE_DIR}/quatctl/s
 target_include_directories(svg_plot_test PRIVATE ${CMAKE_SOURCE_DIR}/quatctl)
 
 quatd_test(quatctl_client_cli_test
-  SOURCES client_cli_test.cpp
+  SOURCES client_cli_test.cpp calibrate_live_cli_test.cpp
   LIBS quatd::recording quatd_test_support nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(quatctl_client_cli_test PRIVATE QUATCTL_PATH="$<TARGET_FILE:quatctl>"
                                                            QUATD_PATH="$<TARGET_FILE:quatd>")

@@ -16,7 +16,7 @@ namespace quatd::daemon {
 struct CommandLine {
   std::string config_path;  ///< --config FILE; "" = defaults only
   std::optional<std::string> source, socket, socket_mode, socket_group, listen, frame, state_file,
-      bias_policy, log_level, log_target;
+      calibration, bias_policy, log_level, log_target;
   std::optional<std::size_t> max_clients, queue_bytes, queue_records;
   std::optional<unsigned> wait_clients;
   std::optional<double> drain_timeout_s;
@@ -26,7 +26,8 @@ struct CommandLine {
   void add_to(CLI::App& app);
   /// Writes the given flags into `config`; throws ConfigError naming the flag.
   void apply(Config& config) const;
-  /// The config file (if any), then the flags, then validate(): the daemon's configuration.
+  /// The config file (if any), then the flags, then the calibration file, then validate():
+  /// the daemon's configuration.
   [[nodiscard]] Config build() const;
 };
 

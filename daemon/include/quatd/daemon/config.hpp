@@ -54,6 +54,14 @@ struct Config {
 
   // [calibration]
   Calibration calibration;
+  /// calibration.file / --calibration: a file written by `quatctl calibrate` whose
+  /// [calibration] keys are applied (resolve_calibration_file()); "" = none.
+  std::string calibration_file;
+  /// The [calibration.quality] table in force, as JSON text ("" = none); STATUS shows it.
+  std::string calibration_quality;
+  /// The [calibration] table itself gives sensor keys (gyro_bias, accel_*, mag_*): then a
+  /// calibration file may not give them too.
+  bool calibration_inline = false;
 
   // [control]
   ControlPolicy control;
@@ -75,6 +83,11 @@ struct Config {
 Config parse_config(std::string_view toml_text, std::string_view origin);
 /// Reads and parses a file; a missing or unreadable file is a ConfigError too.
 Config load_config_file(const std::string& path);
+/// Reads calibration_file (if any) into calibration and calibration_quality. Its [calibration]
+/// keys are checked like the configuration's (a singular accelerometer matrix, a soft-iron
+/// matrix that is not symmetric positive definite and non-finite values are errors naming the
+/// file and key); a sensor key given in both places is an error. Throws ConfigError.
+void resolve_calibration_file(Config& config);
 /// Checks cross-key rules (source.uri present, queue limits not both 0, …).
 void validate(const Config& config);
 

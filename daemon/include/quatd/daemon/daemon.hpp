@@ -59,6 +59,9 @@ class Daemon final : public PublisherHost {
 
   // PublisherHost
   [[nodiscard]] nlohmann::json status() const override;
+  /// STATUS "calibration": the file in force (null for none or inline keys), whether any
+  /// correction is applied, and the file's [calibration.quality] table.
+  [[nodiscard]] nlohmann::json calibration_status() const;
   [[nodiscard]] const std::optional<Snapshot>& current() const override { return pipeline_.last(); }
   [[nodiscard]] bool stale() const override;
   std::optional<std::string> control(const Command& command) override;
