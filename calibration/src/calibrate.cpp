@@ -42,7 +42,7 @@ fusion::Vec3 corrected(const EllipsoidFit& f, const fusion::Vec3& x) {
 
 /// Fits and judges one sensor's points; on failure returns the problem text.
 SphereFit fit_sphere(const Points& p, const Limits& lim, const char* what,
-                     const char* motion_advice, std::string& problem) {
+                     const char* motion_advice, bool balance, std::string& problem) {
   if (p.x.size() < lim.min_cells) {
     problem = fmt::format("{}: only {} usable slices of data; {}", what, p.x.size(), motion_advice);
     return {};
@@ -58,19 +58,23 @@ SphereFit fit_sphere(const Points& p, const Limits& lim, const char* what,
   SphereCoverage cov;
   for (const auto& x : p.x)
     cov.add(corrected(*fit, x));
-  // Each visited direction cell gets the same total weight: a log that rests for minutes in
-  // one orientation must not make that direction outweigh all the others, since a real sensor's
-  // readings are never exactly an ellipsoid and the fit would bend towards the crowded part.
+  // With `balance`, each visited direction cell gets the same total weight: a log that rests
+  // for minutes in one orientation must not make that direction outweigh all the others, since
+  // a real magnetometer's readings are never exactly an ellipsoid and the fit would bend
+  // towards the crowded part. The accelerometer keeps its inverse-variance weights: there the
+  // error is linear acceleration in the moving slices, and the rests are the precise points.
   std::vector<double> cell_weight(cov.cells(), 0.0);
   std::vector<std::size_t> cell_of(p.x.size());
   for (std::size_t k = 0; k < p.x.size(); ++k) {
     cell_of[k] = cov.cell(corrected(*fit, p.x[k]));
     cell_weight[cell_of[k]] += p.w[k];
   }
-  std::vector<double> w(p.x.size());
-  for (std::size_t k = 0; k < p.x.size(); ++k)
-    w[k] = p.w[k] / cell_weight[cell_of[k]];
-  if (auto balanced = fit_ellipsoid(p.x, w, EllipsoidShape::kDiagonal, true)) fit = balanced;
+  std::vector<double> w = p.w;
+  if (balance) {
+    for (std::size_t k = 0; k < p.x.size(); ++k)
+      w[k] = p.w[k] / cell_weight[cell_of[k]];
+    if (auto balanced = fit_ellipsoid(p.x, w, EllipsoidShape::kDiagonal, true)) fit = balanced;
+  }
   std::string model = "diagonal";
   if (cov.occupied() >= lim.symmetric_cells) {
     if (auto full = fit_ellipsoid(p.x, w, EllipsoidShape::kSymmetric, true)) {
@@ -170,7 +174,7 @@ CalibrationResult calibrate(std::span<const CalSample> samples, const SensorSet&
                                            "once), or turn the sensor slowly through all of them"
                                          : "turn the sensor slowly so that each face points up "
                                            "in turn, or hold still in at least 6 orientations",
-                       problem);
+                       false, problem);
     if (accel.ok) {
       r.quality.accel_coverage_pct = accel.coverage;
       r.quality.accel_residual_pct = 100.0 * accel.fit.rms_residual;
@@ -216,7 +220,7 @@ CalibrationResult calibrate(std::span<const CalSample> samples, const SensorSet&
       mag = fit_sphere(p, lim, "magnetometer",
                        "turn the sensor slowly through every orientation (about the vertical "
                        "axis as well as about horizontal axes)",
-                       problem);
+                       true, problem);
     } else {
       problem = "magnetometer: the log has no magnetometer readings";
     }
