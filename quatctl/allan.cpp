@@ -148,14 +148,6 @@ NoiseFit worst_of(const Recording& r, std::size_t first) {
   return f;
 }
 
-// Complete or not at all, and never over the log it was computed from.
-void write_text_file(const std::string& path, const std::string& text, const std::string& log) {
-  const std::string inputs[] = {log};
-  recording::OutputFile out(path, inputs);
-  out.write(text);
-  out.commit();
-}
-
 std::string kalibr_yaml(const Recording& r, const std::string& log) {
   const NoiseFit g = worst_of(r, 0);
   const NoiseFit a = worst_of(r, 3);
@@ -348,8 +340,10 @@ void run_allan(const AllanOptions& o) {
     c.fit = fit_noise(c.curve);
     c.x = {};
   }
-  if (!o.kalibr.empty()) write_text_file(o.kalibr, kalibr_yaml(r, o.log), o.log);
-  if (!o.plot.empty()) write_text_file(o.plot, plot_svg(r, o.log), o.log);
+  // Never over the log they were computed from.
+  const std::string inputs[] = {o.log};
+  if (!o.kalibr.empty()) recording::write_output_file(o.kalibr, kalibr_yaml(r, o.log), inputs);
+  if (!o.plot.empty()) recording::write_output_file(o.plot, plot_svg(r, o.log), inputs);
   if (o.json)
     fmt::print("{}\n", to_json(r, o.log).dump());
   else

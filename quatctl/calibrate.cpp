@@ -2,18 +2,13 @@
 // quatctl calibrate LOG -o CAL.toml [--sensors gyro,accel,mag] [--json]: fits a sensor
 // calibration from a recorded log and writes it as a TOML file quatd reads
 // (docs/calibration.md). Exit 1 with advice when the data cannot support the fit.
-#include <unistd.h>
 
-#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
-#include <system_error>
 #include <vector>
 
 #include <fmt/format.h>
@@ -24,6 +19,7 @@
 #include "quatd/calibration/calibrate.hpp"
 #include "quatd/calibration/calibration_toml.hpp"
 #include "quatd/recording/imu_columns.hpp"
+#include "quatd/recording/output_file.hpp"
 #include "quatd/recording/reader.hpp"
 
 namespace quatd::quatctl {
@@ -118,30 +114,6 @@ nlohmann::json calibration_json(const calibration::CalibrationResult& r) {
   return j;
 }
 
-void write_file_atomically(const std::string& path, const std::string& text) {
-  // A temporary beside the target, then rename(2): a reader (or a SIGHUP) never sees half a
-  // file, and an old calibration survives a failed write.
-  const std::filesystem::path target(path);
-  const std::string tmp = (target.parent_path() /
-                           ("." + target.filename().string() + ".tmp" + std::to_string(::getpid())))
-                              .string();
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::system_error(errno, std::generic_category(), "cannot write " + tmp);
-    out << text;
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw std::system_error(errno, std::generic_category(), "cannot write " + tmp);
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    std::remove(tmp.c_str());
-    throw std::system_error(e, std::generic_category(), "cannot rename to " + path);
-  }
-}
-
 void print_quality(const calibration::CalibrationResult& r) {
   const auto& q = r.quality;
   fmt::print(stderr, "samples {}, rests {} ({:.1f} s)\n", q.samples, q.rests, q.rest_s);
@@ -175,7 +147,10 @@ void finish_calibration(const calibration::CalibrationResult& r, const std::stri
       msg += "\n  - " + p;
     throw std::runtime_error(msg);
   }
-  write_file_atomically(output, calibration::calibration_toml(r, source, utc_now()));
+  // Complete or not at all: a SIGHUP never reads half a file, an old calibration survives a
+  // failed write, and the log it came from is never overwritten.
+  const std::string inputs[] = {source};
+  recording::write_output_file(output, calibration::calibration_toml(r, source, utc_now()), inputs);
   if (!quiet) fmt::print(stderr, "calibration written to {}\n", output);
 }
 

@@ -142,4 +142,11 @@ void OutputFile::commit() {
   }
 }
 
+void write_output_file(const std::string& path, std::string_view text,
+                       std::span<const std::string> inputs) {
+  OutputFile out(path, inputs);
+  out.write(text);
+  out.commit();
+}
+
 }  // namespace quatd::recording

@@ -55,4 +55,9 @@ class OutputFile {
   UniqueFd fd_;
 };
 
+/// Writes `text` to `path` whole through an OutputFile (complete or not at all), refusing an
+/// output that is one of `inputs`.
+void write_output_file(const std::string& path, std::string_view text,
+                       std::span<const std::string> inputs = {});
+
 }  // namespace quatd::recording
