@@ -20,11 +20,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 
-# A system install (prefix /usr, as for the Debian package) puts the configuration in /etc,
-# not /usr/etc.
-if(CMAKE_INSTALL_PREFIX STREQUAL "/usr" AND NOT DEFINED CACHE{CMAKE_INSTALL_SYSCONFDIR})
-  set(CMAKE_INSTALL_SYSCONFDIR /etc CACHE PATH "read-only single-machine data")
-endif()
+# The configuration's directory (/etc for the prefix /usr) is chosen at install time:
+# cmake/QuatdInstallSystemFiles.cmake.
 include(GNUInstallDirs)
 include(cmake/QuatdTarget.cmake)
 
@@ -94,13 +91,16 @@ execute_process(COMMAND dpkg --print-architecture OUTPUT_VARIABLE _quatd_arch
 if(_quatd_arch)
   set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE ${_quatd_arch})
 endif()
-# The run-time libraries of Debian 12 that quatd and quatctl link.
-set(CPACK_DEBIAN_PACKAGE_DEPENDS
-    "libc6 (>= 2.36), libstdc++6 (>= 12), libfmt9, libspdlog1.10, libserialport0, libgpiod2, libsystemd0, systemd | systemd-standalone-sysusers")
+# The run-time libraries come from dpkg-shlibdeps (dpkg-dev), which reads what quatd and
+# quatctl really link, so that the list cannot miss one (tests/install/package_test.sh checks
+# it against ldd); beside them the tools postinst runs.
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd | systemd-standalone-sysusers")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3")
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_STRIP_FILES ON)
-set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/dist/debian/conffiles
-                                       ${PROJECT_SOURCE_DIR}/dist/debian/postinst)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
+    ${PROJECT_SOURCE_DIR}/dist/debian/conffiles ${PROJECT_SOURCE_DIR}/dist/debian/postinst
+    ${PROJECT_SOURCE_DIR}/dist/debian/prerm ${PROJECT_SOURCE_DIR}/dist/debian/postrm)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
 include(CPack)

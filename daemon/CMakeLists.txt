@@ -29,15 +29,27 @@ target_compile_definitions(quatd PRIVATE QUATD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(quatd PRIVATE quatd::daemon quatd::sim quatd::sim_i2c quatd::recording fmt::fmt)
 
 install(TARGETS quatd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
-# The unit names the installed paths of this build (/usr/sbin/quatd and /etc/quatd for the
-# Debian package, /usr/local/... for a default `cmake --install`).
-file(READ systemd/quatd.service _quatd_unit)
-string(REPLACE "/usr/sbin/quatd" "${CMAKE_INSTALL_FULL_SBINDIR}/quatd" _quatd_unit "${_quatd_unit}")
-string(REPLACE "/etc/quatd/" "${CMAKE_INSTALL_FULL_SYSCONFDIR}/quatd/" _quatd_unit "${_quatd_unit}")
-file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/quatd.service CONTENT "${_quatd_unit}")
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS systemd/quatd.service)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/quatd.service systemd/quatd.socket
-        DESTINATION lib/systemd/system)
+# The service unit, the configuration and the Python client go where the install-time prefix
+# says (cmake/QuatdInstallSystemFiles.cmake): `cmake --install build --prefix /usr` gives a unit
+# starting /usr/sbin/quatd with /etc/quatd/quatd.toml whatever the prefix of configure time.
+# The Debian python3's X.Y, for the module's place under a prefix other than /usr.
+find_program(QUATD_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+set(_quatd_python_version "")
+if(QUATD_SYSTEM_PYTHON3)
+  execute_process(COMMAND ${QUATD_SYSTEM_PYTHON3} -c
+                          "import sys; print('%d.%d' % sys.version_info[:2])"
+                  OUTPUT_VARIABLE _quatd_python_version OUTPUT_STRIP_TRAILING_WHITESPACE
+                  ERROR_QUIET)
+endif()
+install(CODE "
+  set(QUATD_UNIT_TEMPLATE \"${CMAKE_CURRENT_SOURCE_DIR}/systemd/quatd.service\")
+  set(QUATD_CONFIG_FILE \"${CMAKE_CURRENT_SOURCE_DIR}/quatd.toml\")
+  set(QUATD_PYTHON_MODULE \"${PROJECT_SOURCE_DIR}/client/python/quatd_client.py\")
+  set(QUATD_PYTHON_VERSION \"${_quatd_python_version}\")
+  set(QUATD_SBINDIR \"${CMAKE_INSTALL_SBINDIR}\")
+  set(QUATD_SYSCONFDIR \"${CMAKE_INSTALL_SYSCONFDIR}\")
+  set(QUATD_STAGING_DIR \"${CMAKE_CURRENT_BINARY_DIR}/install-time\")")
+install(SCRIPT ${PROJECT_SOURCE_DIR}/cmake/QuatdInstallSystemFiles.cmake)
+install(FILES systemd/quatd.socket DESTINATION lib/systemd/system)
 install(FILES systemd/quatd.sysusers DESTINATION lib/sysusers.d
         RENAME quatd.conf)
-install(FILES quatd.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/quatd)

@@ -5,9 +5,7 @@ install(FILES man/quatd.8 DESTINATION ${CMAKE_INSTALL_MANDIR}/man8)
 install(FILES man/quatctl.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 install(FILES tmpfiles/quatd.conf DESTINATION lib/tmpfiles.d)
 install(FILES udev/60-quatd.rules DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
-# Debian's path for modules of every python3 version.
-install(FILES ${PROJECT_SOURCE_DIR}/client/python/quatd_client.py
-        DESTINATION lib/python3/dist-packages)
+# The Python module: daemon/CMakeLists.txt (its place depends on the install-time prefix).
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/client/python/example_watch.py
         DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples/python)
 install(FILES ${PROJECT_SOURCE_DIR}/examples/CMakeLists.txt DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)

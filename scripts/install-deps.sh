@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # Installs quatd's build and test dependencies from Debian 12's packages. Safe to run again:
-# apt-get installs only what is missing.
+# apt-get installs only what is missing. dpkg-dev: dpkg-shlibdeps for the package's Depends;
+# mmdebstrap and systemd-container: the booted-systemd test (tests/systemd/booted_test.sh).
 set -euo pipefail
 
 packages=(
@@ -11,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 clang-format librsvg2-bin groff-base man-db strace
   clang libclang-rt-14-dev
+  dpkg-dev mmdebstrap systemd-container
 )
 
 as_root=()

@@ -27,14 +27,37 @@ for f in bin/quatctl sbin/quatd \
          share/doc/quatd/README.md share/doc/quatd/protocol.md share/doc/quatd/configuration.md \
          share/doc/quatd/examples/60-quatd.rules share/doc/quatd/examples/python/example_watch.py \
          share/doc/quatd/examples/watch/watch.cpp \
-         lib/python3/dist-packages/quatd_client.py \
          lib/cmake/quatd/quatdConfig.cmake lib/libquatd_client.a \
          include/quatd/fusion/quaternion.hpp include/quatd/client/connection.hpp \
          include/quatd/client/record.hpp include/quatd/client/binary_frame.hpp; do
   [ -e "$prefix/$f" ] || fail "missing from the install: $f"
 done
-grep -qE "^ExecStart=/.*/sbin/quatd --config /.*etc/quatd/quatd.toml$" "$prefix/lib/systemd/system/quatd.service" ||
-  fail "quatd.service does not start the installed quatd with the installed configuration"
+grep -qxF "ExecStart=$prefix/sbin/quatd --config $prefix/etc/quatd/quatd.toml" \
+  "$prefix/lib/systemd/system/quatd.service" ||
+  fail "quatd.service does not start the installed quatd with the installed configuration: $(grep ExecStart "$prefix/lib/systemd/system/quatd.service")"
+
+# The prefix given at install time decides the unit's paths and where the configuration and
+# the Python module go, whatever the prefix of configure time (README "Installing").
+DESTDIR=$work/usr-root cmake --install "$build_dir" --prefix /usr >/dev/null
+grep -qx 'ExecStart=/usr/sbin/quatd --config /etc/quatd/quatd.toml' \
+  "$work/usr-root/usr/lib/systemd/system/quatd.service" ||
+  fail "--prefix /usr: the unit says $(grep ExecStart "$work/usr-root/usr/lib/systemd/system/quatd.service")"
+[ -x "$work/usr-root/usr/sbin/quatd" ] || fail "--prefix /usr: no /usr/sbin/quatd"
+[ -f "$work/usr-root/etc/quatd/quatd.toml" ] || fail "--prefix /usr: the configuration is not in /etc/quatd"
+[ ! -e "$work/usr-root/usr/etc" ] || fail "--prefix /usr: a /usr/etc was installed"
+python_dirs=(usr/lib/python3/dist-packages)
+if [ -x /usr/bin/python3 ]; then
+  DESTDIR=$work/local-root cmake --install "$build_dir" --prefix /usr/local >/dev/null
+  python_dirs+=("usr/local/lib/python$(/usr/bin/python3 -c 'import sys; print("%d.%d" % sys.version_info[:2])')/dist-packages")
+fi
+for d in "${python_dirs[@]}"; do
+  r=$work/usr-root
+  [[ $d == usr/local/* ]] && r=$work/local-root
+  [ -f "$r/$d/quatd_client.py" ] || fail "the Python module is not in /$d"
+  /usr/bin/python3 -c 'import sys; sys.exit(0 if sys.argv[1] in sys.path else 1)' "/$d" ||
+    fail "/$d is not on the sys.path of Debian's python3"
+done
+rm -rf "$work/usr-root" "$work/local-root"
 grep -q '^d /run/quatd ' "$prefix/lib/tmpfiles.d/quatd.conf" || fail "tmpfiles.d entry for /run/quatd"
 
 # Every installed public header compiles on its own with only the installed include tree.
@@ -82,6 +105,12 @@ done
 # The examples, built against the installed package only.
 cmake -S "$source_dir/examples" -B "$work/examples" -G Ninja -DCMAKE_PREFIX_PATH="$prefix" >/dev/null
 cmake --build "$work/examples" >/dev/null
+# Each example also builds on its own.
+for ex in watch fuse_log; do
+  cmake -S "$prefix/share/doc/quatd/examples/$ex" -B "$work/alone-$ex" -G Ninja \
+    -DCMAKE_PREFIX_PATH="$prefix" >/dev/null || fail "examples/$ex is not a CMake project of its own"
+  cmake --build "$work/alone-$ex" >/dev/null || fail "examples/$ex alone does not build"
+done
 out=$("$work/examples/fuse_log/fuse_log" "$log")
 echo "$out" | tail -2
 echo "$out" | grep -q '^8571 samples$' || fail "fuse_log did not fuse the whole log"
@@ -113,7 +142,8 @@ echo "$out" | sed -n '1,3p'
 # The installed Python module and example.
 if command -v python3 >/dev/null; then
   start_daemon "$work/p.sock"
-  out=$(PYTHONPATH="$prefix/lib/python3/dist-packages" timeout 60 python3 \
+  module_dir=$(dirname "$(find "$prefix/lib" -name quatd_client.py | head -1)")
+  out=$(PYTHONPATH="$module_dir" timeout 60 python3 \
         "$prefix/share/doc/quatd/examples/python/example_watch.py" --socket "$work/p.sock" \
         --count 5 --binary) || fail "the installed Python example failed"
   stop_daemon
