@@ -253,21 +253,31 @@ TEST(CommandLine, BadFlagValuesNameTheFlag) {
 }
 
 TEST(Config, ExampleFileWithEveryKeyUncommentedIsValid) {
-  // daemon/quatd.toml shows every key commented out: uncomment them all and parse.
+  // daemon/quatd.toml shows every key (commented out but for the two it sets): uncomment them
+  // all and parse.
   std::istringstream in(testing::read_file(QUATD_SOURCE_DIR "/daemon/quatd.toml"));
   std::string text, line;
   int keys = 0;
   while (std::getline(in, line)) {
     if (line.size() > 1 && line[0] == '#' && std::isalpha(static_cast<unsigned char>(line[1])) &&
-        line.find(" = ") != std::string::npos) {
+        line.find(" = ") != std::string::npos)
       line = line.substr(1);
+    if (!line.empty() && std::isalpha(static_cast<unsigned char>(line[0])) &&
+        line.find(" = ") != std::string::npos)
       ++keys;
-    }
     text += line + "\n";
   }
   EXPECT_GE(keys, 30);
   const Config c = parse_config(text, "quatd.toml");
   EXPECT_NO_THROW(validate(c));
+  EXPECT_EQ(c.state_file, "/var/lib/quatd/gyro_bias.json");
+}
+
+TEST(Config, ShippedExampleKeepsTheGyroBiasWhichIsOffByDefault) {
+  // docs/configuration.md: state.file defaults to "" (off); the installed quatd.toml turns it
+  // on, in the service's StateDirectory.
+  EXPECT_EQ(Config{}.state_file, "");
+  const Config c = load_config_file(QUATD_SOURCE_DIR "/daemon/quatd.toml");
   EXPECT_EQ(c.state_file, "/var/lib/quatd/gyro_bias.json");
 }
 
