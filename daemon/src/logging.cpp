@@ -10,7 +10,14 @@ namespace quatd::daemon {
 
 std::shared_ptr<spdlog::sinks::sink> make_log_sink(const std::string& target) {
   const bool journal = target == "journal" || (target == "auto" && std::getenv("JOURNAL_STREAM"));
-  if (journal) return std::make_shared<spdlog::sinks::systemd_sink_st>();
+  if (journal) {
+    // One SYSLOG_IDENTIFIER for the whole daemon, so that `journalctl -t quatd` finds every
+    // line (by default the sink uses each logger's name, e.g. "daemon.publisher"); the logger
+    // name stays at the start of the message.
+    auto sink = std::make_shared<spdlog::sinks::systemd_sink_st>(kJournalIdentifier, true);
+    sink->set_pattern("%n: %v");
+    return sink;
+  }
   return std::make_shared<spdlog::sinks::stderr_sink_st>();
 }
 

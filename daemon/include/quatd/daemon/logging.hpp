@@ -10,6 +10,9 @@
 
 namespace quatd::daemon {
 
+/// The journal's SYSLOG_IDENTIFIER of every line the daemon logs there (journalctl -t quatd).
+inline constexpr const char* kJournalIdentifier = "quatd";
+
 /// `target` "auto", "stderr" or "journal"; `level` as in daemon.log_level.
 std::shared_ptr<spdlog::sinks::sink> make_log_sink(const std::string& target);
 std::shared_ptr<spdlog::logger> make_logger(const std::string& name,
