@@ -15,6 +15,14 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// quatctl watch lost its connection before quatd ended the stream: exit status
+/// kExitConnectionLost, so that a script can tell a daemon that died from the end of a replay.
+class WatchConnectionLost : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+inline constexpr int kExitConnectionLost = 3;
+
 void add_fuse_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_plot_command(CLI::App& app);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // quatctl: offline tools (fuse, eval, simulate, …) and the client of a running quatd.
-// Exit status: 0 success, 2 bad usage or bad input, 1 runtime failure (DESIGN.md §3).
+// Exit status: 0 success, 2 bad usage or bad input, 1 runtime failure; watch also 3 when the
+// connection to quatd is lost before the daemon ended the stream (dist/man/quatctl.1).
 #include <cstdio>
 #include <exception>
 #include <system_error>
@@ -41,6 +42,9 @@ int run(int argc, char** argv) {
   } catch (const quatd::drivers::UriError& e) {
     fmt::print(stderr, "quatctl: {}\n", e.what());
     return 2;
+  } catch (const quatd::quatctl::WatchConnectionLost& e) {
+    fmt::print(stderr, "quatctl: {}\n", e.what());
+    return quatd::quatctl::kExitConnectionLost;
   } catch (const std::system_error& e) {
     fmt::print(stderr, "quatctl: {}\n", e.what());
     return 1;

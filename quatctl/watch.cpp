@@ -48,12 +48,15 @@ void run_watch(const WatchCliOptions& o) {
     std::optional<client::Record> r;
     try {
       r = conn.next_record(kPollSliceMs, line);
-    } catch (const std::runtime_error& e) {
-      // The daemon ends the stream when its source ends (a replay); that is the normal end
-      // of a watch without --count.
-      if (!o.count && std::string_view(e.what()) == "quatd closed the connection") return;
-      throw std::runtime_error(
-          o.count ? fmt::format("{} after {} of {} records", e.what(), n, *o.count) : e.what());
+    } catch (const client::StreamEnded& e) {
+      // The daemon ended the stream in order (its replay ended, or it was stopped): the
+      // normal end of a watch without --count.
+      if (!o.count) return;
+      throw std::runtime_error(fmt::format("{} after {} of {} records", e.what(), n, *o.count));
+    } catch (const client::ConnectionLost& e) {
+      throw WatchConnectionLost(
+          o.count ? fmt::format("{} after {} of {} records", e.what(), n, *o.count)
+                  : fmt::format("{} after {} records", e.what(), n));
     }
     if (!r) {
       quiet_s += kPollSliceMs / 1000.0;
@@ -82,7 +85,10 @@ void add_watch_command(CLI::App& app) {
       "Columns: seq (sample counter), t_s (source time, s), the values of the format, flags\n"
       "(initializing, rest, accel_rejected, mag_rejected, no_mag, stale, rejected; '-' when\n"
       "none). Without --count, watch runs until interrupted or until quatd ends the stream.\n"
-      "Exit status: 0 ok, 2 bad usage, 1 cannot connect / daemon error / timeout.");
+      "Exit status: 0 the records of --count printed, or quatd ended the stream in order (its\n"
+      "replay ended, it was stopped); 3 the connection was lost without that end (quatd died,\n"
+      "was killed or dropped this client); 2 bad usage; 1 cannot connect, daemon error,\n"
+      "--timeout, or the stream ended before --count records.");
   add_address_options(*c, o->address);
   c->add_option("--format", o->format,
                 "quaternion (w x y z), matrix (R row-major), euler "

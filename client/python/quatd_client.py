@@ -110,6 +110,7 @@ class Client:
             self._sock.connect(path)
         self._buf = b""
         self._pending = []  # records read while waiting for a command's answer
+        self.end_reason = None  # the reason of the daemon's END record, once the stream ended
         self.version = self._read_record()
         if self.version.get("class") != "VERSION":
             raise QuatdError(f"expected a VERSION greeting, got {self.version!r}")
@@ -217,9 +218,15 @@ class Client:
         return self._records(count)
 
     def _records(self, count):
+        """Ends at the daemon's END record (its replay ended, it was stopped); a connection
+        that closes without one raises QuatdError."""
         n = 0
         while count is None or n < count:
-            yield self.read()
+            record = self.read()
+            if isinstance(record, dict) and record.get("class") == "END":
+                self.end_reason = record.get("reason", "")
+                return
+            yield record
             n += 1
 
     def stop_watching(self):

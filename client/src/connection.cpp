@@ -197,6 +197,9 @@ Message Connection::read_line(int timeout_ms) {
 
 namespace quatd::client {
 
+StreamEnded::StreamEnded(std::string reason)
+    : std::runtime_error("quatd ended the stream (" + reason + ")"), reason_(std::move(reason)) {}
+
 std::string Connection::expect_greeting(int timeout_ms) {
   const Message m = read_line(timeout_ms);
   if (m.kind == Message::Kind::kTimeout) throw std::runtime_error("no greeting from quatd");
@@ -255,7 +258,7 @@ std::optional<Record> Connection::next_record(int timeout_ms, std::string& line)
       case Message::Kind::kTimeout:
         return std::nullopt;
       case Message::Kind::kClosed:
-        throw std::runtime_error("quatd closed the connection");
+        throw ConnectionLost("quatd closed the connection without ending the stream");
       case Message::Kind::kFrame: {
         const auto f =
             decode_frame({reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size()});
@@ -268,6 +271,10 @@ std::optional<Record> Connection::next_record(int timeout_ms, std::string& line)
           line = std::move(m.data);
           return r;
         }
+        // Not a record (parsed again: such lines are rare). END is the last line of a stream.
+        if (const auto j = nlohmann::json::parse(m.data, nullptr, false);
+            j.is_object() && j.value("class", "") == "END")
+          throw StreamEnded(j.value("reason", std::string()));
         break;
     }
   }

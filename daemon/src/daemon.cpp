@@ -300,6 +300,7 @@ void Daemon::begin_drain(std::string_view why) {
   itimerspec off{};
   ::timerfd_settime(source_timer_.get(), 0, &off, nullptr);
   publisher_->stop_listening();
+  publisher_->end_streams(why);
   drain_deadline_ns_ =
       parts_.clock->now_ns() + static_cast<std::int64_t>(config_.drain_timeout_s * 1e9);
   if (publisher_->flushed()) done_ = true;

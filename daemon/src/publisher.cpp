@@ -57,6 +57,19 @@ void Publisher::stop_listening() noexcept {
   listeners_.clear();
 }
 
+void Publisher::end_streams(std::string_view reason) {
+  const std::string line =
+      nlohmann::json{{"class", "END"}, {"reason", std::string(reason)}}.dump() + "\n";
+  std::vector<std::uint64_t> gone;
+  for (auto& [id, c] : clients_) {
+    if (!c->watching) continue;
+    send(*c, line, false);
+    if (c->dead) gone.push_back(id);
+  }
+  for (const auto id : gone)
+    close_client(id, "peer gone");
+}
+
 void Publisher::close_all() noexcept {
   stop_listening();
   while (!clients_.empty())

@@ -38,9 +38,13 @@ int main(int argc, char** argv) {
                   flags.empty() ? "-" : flags.c_str());
       std::fflush(stdout);
     }
+  } catch (const quatd::client::StreamEnded& e) {
+    // quatd ended the stream in order (its replay ended, it was stopped): the normal end
+    // without COUNT.
+    if (count < 0) return 0;
+    std::fprintf(stderr, "watch: %s\n", e.what());
+    return 1;
   } catch (const std::exception& e) {
-    // The stream ends when quatd's source ends (a replay): the normal end without COUNT.
-    if (count < 0 && std::string(e.what()) == "quatd closed the connection") return 0;
     std::fprintf(stderr, "watch: %s\n", e.what());
     return 1;
   }

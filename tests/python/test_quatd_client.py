@@ -5,6 +5,7 @@ Every wait is bounded."""
 
 import math
 import os
+import socket
 import subprocess
 import sys
 import tempfile
@@ -32,12 +33,23 @@ class Daemon:
             args.append("--allow-root")
         self.log = open(os.path.join(self.dir.name, "quatd.log"), "w")
         self.proc = subprocess.Popen(args, stdout=self.log, stderr=subprocess.STDOUT)
+        # Until it accepts: the socket file exists from bind(), a moment before listen().
         until = time.monotonic() + 10
-        while not os.path.exists(self.socket):
+        while not self._accepts():
             if time.monotonic() > until or self.proc.poll() is not None:
                 self.stop()
-                raise RuntimeError("quatd did not create its socket")
+                raise RuntimeError("quatd did not listen on its socket")
             time.sleep(0.01)
+
+    def _accepts(self):
+        probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            probe.connect(self.socket)
+            return True
+        except OSError:
+            return False
+        finally:
+            probe.close()
 
     def stop(self):
         if self.proc.poll() is None:
@@ -110,6 +122,15 @@ class LiveDaemon(unittest.TestCase):
                 if n == 500:
                     break
             self.assertEqual(n, 500)
+
+    def test_a_watch_ends_at_the_end_record_of_a_finished_replay(self):
+        # The whole excerpt (8571 samples), then the daemon's END: the iteration stops
+        # without an error and says why.
+        with batch_daemon(1) as d, Client(d.socket, timeout=10) as c:
+            records = list(c.watch(format="quaternion", encoding="binary"))
+            self.assertEqual(len(records), 8571)
+            self.assertTrue(all(isinstance(r, Frame) for r in records))
+            self.assertEqual(c.end_reason, "source ended")
 
     def test_raw_binary_frames_have_no_magnetometer_when_the_log_has_none(self):
         with batch_daemon(1) as d, Client(d.socket, timeout=10) as c:

@@ -166,8 +166,38 @@ TEST(QuatctlWatch, CountNotReachedBeforeTheStreamEndsIsAnError) {
   const auto r =
       quatctl({"watch", "--socket", d.socket(), "--json", "--rate", "1", "--count", "1000"}, 60);
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_THAT(r.err, HasSubstr("quatd closed the connection after"));
+  EXPECT_THAT(r.err, HasSubstr("quatd ended the stream (source ended) after"));
   EXPECT_THAT(r.err, HasSubstr("of 1000 records"));
+}
+
+/// The argv of quatctl watch --json on `d`, run in the background by the caller.
+std::vector<std::string> watch_args(const LiveDaemon& d) {
+  return {QUATCTL_PATH, "watch", "--socket", d.socket(), "--json"};
+}
+
+/// Waits (bounded) until the background watch has printed its first record.
+void wait_for_first_record(const ChildProcess& watch) {
+  for (int i = 0; i < 1000 && watch.log().find("ORIENTATION") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_THAT(watch.log(), HasSubstr("ORIENTATION"));
+}
+
+TEST(QuatctlWatch, ADaemonThatDiesEndsTheWatchWithStatusThree) {
+  LiveDaemon d("1");
+  ChildProcess watch(watch_args(d), {}, d.dir().file("watch.out"));
+  wait_for_first_record(watch);
+  d.process().signal(SIGKILL);
+  EXPECT_EQ(watch.wait(20), 3) << watch.log();
+  EXPECT_THAT(watch.log(), HasSubstr("closed the connection without ending the stream"));
+}
+
+TEST(QuatctlWatch, ADaemonStoppedBySigtermEndsTheWatchWithStatusZero) {
+  LiveDaemon d("1");
+  ChildProcess watch(watch_args(d), {}, d.dir().file("watch.out"));
+  wait_for_first_record(watch);
+  d.process().signal(SIGTERM);
+  EXPECT_EQ(watch.wait(20), 0) << watch.log();
+  EXPECT_EQ(d.process().wait(20), 0);
 }
 
 TEST(QuatctlClient, MissingSocketNamesThePathAndTheLikelyCause) {

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -34,6 +35,24 @@ struct Message {
   std::string data;
 };
 
+/// The server ended the stream in order: it sent {"class":"END","reason":...} (its source
+/// ended, e.g. a replay, or it was asked to stop) and closes the connection after it.
+class StreamEnded : public std::runtime_error {
+ public:
+  explicit StreamEnded(std::string reason);
+  [[nodiscard]] const std::string& reason() const noexcept { return reason_; }
+
+ private:
+  std::string reason_;
+};
+
+/// The connection closed without an END record: the daemon died, was killed, or dropped this
+/// client (e.g. too many clients).
+class ConnectionLost : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class Connection {
  public:
   /// Connects to a Unix stream socket; throws std::system_error naming the path.
@@ -59,8 +78,9 @@ class Connection {
   /// std::runtime_error with the daemon's message when it refuses the settings.
   std::string watch(const WatchOptions& options, int timeout_ms);
   /// The next ORIENTATION or SAMPLE record in either encoding, skipping other lines; nullopt
-  /// when none arrived within `timeout_ms`. Throws std::runtime_error when the server closed
-  /// the connection or sent an ERROR record.
+  /// when none arrived within `timeout_ms`. Throws StreamEnded at the server's END record,
+  /// ConnectionLost when the connection closed without one, std::runtime_error for an ERROR
+  /// record.
   std::optional<Record> next_record(int timeout_ms);
   /// Like next_record(), and also hands back the JSON line the record came in (empty for a
   /// binary frame), for callers that pass records on as they were received.

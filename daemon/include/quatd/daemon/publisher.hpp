@@ -81,6 +81,10 @@ class Publisher {
   void close_all() noexcept;
   /// Stops accepting new connections (draining at exit).
   void stop_listening() noexcept;
+  /// Queues {"class":"END","reason":...} after the stream of every watching client, so that
+  /// a client can tell the daemon's orderly end (a replay that ended, a stop request) from a
+  /// connection lost when the daemon dies.
+  void end_streams(std::string_view reason);
 
  private:
   struct Client {
