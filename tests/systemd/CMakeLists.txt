@@ -21,3 +21,13 @@ elseif(NOT QUATD_SANITIZE)
   message(WARNING "strace, systemd-analyze or python3 missing: the unit sandbox test is not built "
                   "(scripts/install-deps.sh installs them)")
 endif()
+# quatd and its package under a booted systemd 252 in a systemd-nspawn container
+# (booted_test.sh). Exit 77 (skipped, with a loud message) where this machine cannot boot a
+# container; with CI=true that is a failure. Not in a sanitizer build, like the tests above.
+if(NOT QUATD_SANITIZE AND QUATD_DPKG_SHLIBDEPS)
+  add_test(NAME Systemd.BootedServiceAndPackage
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/booted_test.sh ${CMAKE_BINARY_DIR}
+                   ${CMAKE_BINARY_DIR}/test-package)
+  set_tests_properties(Systemd.BootedServiceAndPackage PROPERTIES
+    TIMEOUT 600 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED QuatdPackage LABELS booted)
+endif()
