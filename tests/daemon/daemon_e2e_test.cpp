@@ -31,8 +31,10 @@ using client::Message;
 using nlohmann::json;
 using testing::ChildProcess;
 using testing::connect_when_ready;
+using testing::expect_stream_end;
 using testing::quatd_args;
 using testing::read_json;
+using testing::records_until_end;
 using testing::TempDir;
 using testing::watch;
 
@@ -131,8 +133,9 @@ TEST(DaemonEndToEnd, ReplayRecordsEqualQuatctlFuseInEveryFormatAndEncoding) {
     ASSERT_EQ(s["g"], json::array({rec.gyro.x, rec.gyro.y, rec.gyro.z})) << i;
     ASSERT_EQ(s["a"], json::array({rec.accel.x, rec.accel.y, rec.accel.z})) << i;
   }
-  // End of a replay that does not loop: clients drained, connection closed, exit 0.
-  EXPECT_EQ(qj.read(kTimeoutMs).kind, Message::Kind::kClosed);
+  // End of a replay that does not loop: clients drained, the stream ended in order (END),
+  // connection closed, exit 0.
+  expect_stream_end(qj, "source ended");
   EXPECT_EQ(d.wait(20), 0) << d.log();
   EXPECT_FALSE(std::filesystem::exists(sock));
 }
@@ -148,6 +151,7 @@ TEST(DaemonEndToEnd, RateDecimationOnTheReplay) {
     const Message m = c.read_line(kTimeoutMs);
     if (m.kind != Message::Kind::kLine) break;
     const json j = json::parse(m.data);
+    if (j["class"] == "END") break;
     const double t = j["t"].get<double>();
     if (last_t >= 0) {
       EXPECT_GT(t - last_t, 0.09);  // sample time, not wall time
@@ -238,10 +242,7 @@ TEST(DaemonEndToEnd, RecordToAFullDiskFailsClearlyAndTheDaemonGoesOn) {
   const auto r = testing::run_process({QUATCTL_PATH, "record", "/dev/full", "--socket", sock}, 60);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
-  std::size_t n = 0;
-  while (other.read_line(kTimeoutMs).kind == Message::Kind::kLine)
-    ++n;
-  EXPECT_EQ(n, 8571u);
+  EXPECT_EQ(records_until_end(other), 8571);
   EXPECT_EQ(d.wait(20), 0) << d.log();
 }
 
@@ -278,6 +279,7 @@ TEST(DaemonEndToEnd, ClientThatNeverReadsDoesNotHoldUpTheOthers) {
       st = j;
       break;
     }
+    if (j["class"] == "END") continue;  // the replay ended while this client was not reading
     seqs.push_back(j["seq"].get<std::uint64_t>());
   }
   ASSERT_FALSE(seqs.empty());
@@ -299,12 +301,15 @@ TEST(DaemonEndToEnd, SigtermUnderLoadDrainsAndExitsZero) {
   for (int i = 0; i < 20000; ++i)
     ASSERT_EQ(a.read(kTimeoutMs).kind, Message::Kind::kFrame);
   d.signal(SIGTERM);
-  // `a` keeps reading: the daemon closes the connection once it has drained.
+  // `a` keeps reading: the daemon ends the stream and closes the connection once it has
+  // drained.
   Message m;
   do {
     m = a.read(kTimeoutMs);
   } while (m.kind == Message::Kind::kFrame);
-  EXPECT_EQ(m.kind, Message::Kind::kClosed);
+  ASSERT_EQ(m.kind, Message::Kind::kLine);
+  EXPECT_EQ(json::parse(m.data), (json{{"class", "END"}, {"reason", "SIGTERM"}}));
+  EXPECT_EQ(a.read(kTimeoutMs).kind, Message::Kind::kClosed);
   EXPECT_EQ(d.wait(20), 0) << d.log();
   EXPECT_FALSE(std::filesystem::exists(sock));
   EXPECT_NE(d.log().find("SIGTERM"), std::string::npos);
@@ -354,10 +359,7 @@ TEST(DaemonEndToEnd, TcpListenerServesTheStream) {
   EXPECT_EQ(read_json(c)["class"], "VERSION");
   c.send_line(R"({"cmd":"watch","format":"euler"})");
   EXPECT_EQ(read_json(c)["class"], "WATCH");
-  std::size_t n = 0;
-  while (c.read_line(kTimeoutMs).kind == Message::Kind::kLine)
-    ++n;
-  EXPECT_EQ(n, 8571u);
+  EXPECT_EQ(records_until_end(c), 8571);
   EXPECT_EQ(d.wait(20), 0) << d.log();
 }
 

@@ -46,6 +46,7 @@ using testing::all_finite_numbers;
 using testing::child_env;
 using testing::ChildProcess;
 using testing::connect_when_ready;
+using testing::expect_stream_end;
 using testing::quatd_args;
 using testing::read_json;
 using testing::read_records;
@@ -145,9 +146,10 @@ TEST(DaemonFaults, NonFiniteAbsurdSamplesAndBadTimesNeverReachAPublishedOrientat
     for (std::size_t i = 0; i < f->count; ++i)
       ASSERT_TRUE(std::isfinite(f->values[i])) << "frame " << n;
   }
-  // Nothing more, and every connection is closed once all are drained.
+  // Nothing more but the END of the stream, and every connection is closed once all are
+  // drained.
   for (auto* c : {&json_clients[0], &json_clients[1], &json_clients[2], &json_clients[3], &binary})
-    EXPECT_EQ(c->read(kTimeoutMs).kind, Message::Kind::kClosed);
+    expect_stream_end(*c, "source ended");
   EXPECT_EQ(d.wait(20), 0) << d.log();
 }
 

@@ -82,6 +82,8 @@ TEST(DaemonLoop, StreamsEverySampleInOrderThenDrainsAndExits) {
     const auto& q = expected[i];
     EXPECT_EQ(r["q"], json::array({q.w, q.x, q.y, q.z}));
   }
+  // The stream ends in order: END after the last record, then the connection closes.
+  EXPECT_EQ(read_json(c), (json{{"class", "END"}, {"reason", "source ended"}}));
   EXPECT_EQ(c.read(kTimeoutMs).kind, Message::Kind::kClosed);
   EXPECT_EQ(d.wait(10), 0);
   EXPECT_NE(d.notifier().count_starting("READY=1"), 0u);
@@ -152,7 +154,9 @@ TEST(DaemonLoop, RateDecimatesToAtMostTheRequestedRate) {
   for (;;) {
     const Message m = slow.read_line(kTimeoutMs);
     if (m.kind != Message::Kind::kLine) break;
-    seqs.push_back(json::parse(m.data)["seq"].get<std::uint64_t>());
+    const json j = json::parse(m.data);
+    if (j["class"] == "END") break;
+    seqs.push_back(j["seq"].get<std::uint64_t>());
   }
   EXPECT_GE(seqs.size(), 149u);
   EXPECT_LE(seqs.size(), 151u);
@@ -200,6 +204,7 @@ TEST(DaemonLoop, ClientThatNeverReadsLosesItsOldestRecordsOnly) {
       status = j;
       break;
     }
+    if (j["class"] == "END") continue;  // the source ended while this client was not reading
     seqs.push_back(j["seq"].get<std::uint64_t>());
   }
   ASSERT_FALSE(seqs.empty());
@@ -256,9 +261,11 @@ TEST(DaemonLoop, HalfClosedClientStillGetsItsStream) {
   EXPECT_EQ(read_json(c)["class"], "VERSION");
   EXPECT_EQ(read_json(c)["class"], "WATCH");
   std::size_t n = 0;
-  while (c.read_line(kTimeoutMs).kind == Message::Kind::kLine)
-    ++n;
-  EXPECT_EQ(n, 1000u);
+  json last;
+  for (Message m; (m = c.read_line(kTimeoutMs)).kind == Message::Kind::kLine; ++n)
+    last = json::parse(m.data);
+  EXPECT_EQ(n, 1001u);  // every record, then the END of the stream
+  EXPECT_EQ(last["class"], "END");
   EXPECT_EQ(d.wait(10), 0);
 }
 

@@ -51,6 +51,30 @@ inline nlohmann::json read_json(client::Connection& c) {
   return nlohmann::json::parse(m.data);
 }
 
+/// The orderly end of a stream (docs/protocol.md): the END record with `reason` as the last
+/// line, then the connection closes.
+inline void expect_stream_end(client::Connection& c, const std::string& reason) {
+  const client::Message end = c.read(kE2eTimeoutMs);
+  ASSERT_EQ(end.kind, client::Message::Kind::kLine);
+  EXPECT_EQ(nlohmann::json::parse(end.data),
+            (nlohmann::json{{"class", "END"}, {"reason", reason}}));
+  EXPECT_EQ(c.read(kE2eTimeoutMs).kind, client::Message::Kind::kClosed);
+}
+
+/// Reads a JSON stream to its END (docs/protocol.md), checks that the connection closes after
+/// it and returns how many records came before it (-1 if the stream stopped without END).
+inline long records_until_end(client::Connection& c) {
+  long n = 0;
+  for (;;) {
+    const client::Message m = c.read_line(kE2eTimeoutMs);
+    if (m.kind != client::Message::Kind::kLine) return -1;
+    if (nlohmann::json::parse(m.data).value("class", "") == "END") break;
+    ++n;
+  }
+  EXPECT_EQ(c.read(kE2eTimeoutMs).kind, client::Message::Kind::kClosed);
+  return n;
+}
+
 /// Connects, checks the greeting, sends `command` and checks the WATCH answer.
 inline client::Connection watch(const std::string& socket, const std::string& command) {
   client::Connection c = connect_when_ready(socket);
