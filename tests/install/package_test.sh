@@ -29,6 +29,7 @@ declared=$(names_in <<<"$depends")
 # here): a library that a library of quatd needs comes with that library's package.
 closure=$declared
 todo=$declared
+provides=$(dpkg-query -W -f='${Package} ${Provides}\n' | sed -e 's/([^)]*)//g' -e 's/,/ /g')
 while [ -n "$todo" ]; do
   next=
   for p in $todo; do
@@ -36,8 +37,7 @@ while [ -n "$todo" ]; do
       grep -qx "$d" <<<"$closure" || { closure+=$'\n'$d; next+=" $d"; }
     done
     # A virtual package (libspdlog1.10-fmt9): what provides it.
-    for d in $(dpkg-query -W -f='${Package} ${Provides}\n' 2>/dev/null | awk -v v="$p" \
-               '{ for (i = 2; i <= NF; ++i) { sub(/,$/, "", $i); if ($i == v) print $1 } }'); do
+    for d in $(awk -v v="$p" '{ for (i = 2; i <= NF; ++i) if ($i == v) print $1 }' <<<"$provides"); do
       grep -qx "$d" <<<"$closure" || { closure+=$'\n'$d; next+=" $d"; }
     done
   done

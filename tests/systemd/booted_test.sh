@@ -129,11 +129,14 @@ SYSTEMD_NSPAWN_UNIFIED_HIERARCHY=1 systemd-nspawn --quiet -D "$root" -b \
   </dev/null >"$work/console.log" 2>&1 &
 nspawn_pid=$!
 # The container's PID 1, a child or grandchild of systemd-nspawn: the process whose innermost
-# PID (the last NSpid) is 1.
+# PID (the last NSpid) is 1, once it runs systemd (before that exec it is nspawn's own child,
+# still setting up the container's mounts).
 find_leader() {
   local p
   for p in $(pgrep -P "$nspawn_pid") $(pgrep -P "$(pgrep -d, -P "$nspawn_pid")" 2>/dev/null); do
-    awk '/^NSpid:/ { exit !(NF > 2 && $NF == 1) }' "/proc/$p/status" 2>/dev/null && echo "$p" && return 0
+    [ "$(cat "/proc/$p/comm" 2>/dev/null)" = systemd ] &&
+      awk '/^NSpid:/ { exit !(NF > 2 && $NF == 1) }' "/proc/$p/status" 2>/dev/null &&
+      echo "$p" && return 0
   done
   return 1
 }
@@ -146,7 +149,15 @@ done
 [ -n "$leader" ] || cannot_boot "no systemd came up in the container: $(tail -5 "$work/console.log")"
 # Every command below runs inside the container's namespaces.
 in_ct() { nsenter -t "$leader" -a "$@"; }
-state=$(timeout 120 nsenter -t "$leader" -a systemctl is-system-running --wait 2>&1 || true)
+# Polled: `is-system-running --wait` gives up at once while systemd's bus is not up yet.
+state=
+for _ in $(seq 1 600); do
+  state=$(in_ct systemctl is-system-running 2>&1 || true)
+  case $state in
+    running | degraded | maintenance | stopping) break ;;
+  esac
+  sleep 0.2
+done
 [ "$state" = running ] ||
   cannot_boot "the container's systemd did not reach 'running' ($state): $(in_ct systemctl --failed --no-legend 2>&1 | head -5)"
 boot_s=$((SECONDS - boot_start))
