@@ -84,8 +84,14 @@ cleanup() {
 trap cleanup EXIT
 # A signal (ctest's timeout, ^C) still powers the container off and removes the copy; so does
 # this script's own deadline, which comes before ctest's (TIMEOUT 600).
-trap 'exit 1' TERM INT HUP
-(sleep 540 && echo "booted test: giving up after 540 s" >&2 && kill -TERM $$) 2>/dev/null &
+trap 'echo "booted test: stopped by a signal or its 540 s deadline" >&2; exit 1' TERM INT HUP
+# Detached from this script's output, which ctest reads until every writer has closed it.
+(
+  trap 'kill "$sleeper" 2>/dev/null' TERM
+  sleep 540 &
+  sleeper=$!
+  wait "$sleeper" && kill -TERM $$
+) </dev/null >/dev/null 2>&1 &
 deadline_pid=$!
 mkdir -p "$root" "$work/upper" "$work/overlay-work"
 if ! mount -t overlay overlay -o "lowerdir=$rootfs,upperdir=$work/upper,workdir=$work/overlay-work" \
