@@ -5,7 +5,7 @@
 quatd_library(daemon_config
   SOURCES src/calibration.cpp src/config.cpp src/frames.cpp
   PUBLIC_DEPS quatd::drivers quatd::fusion
-  PRIVATE_DEPS fmt::fmt tomlplusplus::tomlplusplus)
+  PRIVATE_DEPS quatd::recording fmt::fmt tomlplusplus::tomlplusplus)
 quatd_library(daemon
   SOURCES
     src/bias_store.cpp

@@ -13,11 +13,12 @@
 #include <cstring>
 #include <limits>
 #include <set>
+#include <sstream>
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
-#include "quatd/daemon/event_loop.hpp"
+#include "quatd/recording/unique_fd.hpp"
 
 namespace quatd::daemon {
 namespace {
@@ -136,6 +137,34 @@ mode_t parse_mode(const toml::node& n, const std::string& key) {
 constexpr const char* kSensorKeys[] = {"gyro_bias", "accel_offset", "accel_matrix", "mag_hard_iron",
                                        "mag_soft_iron"};
 
+// The whole of a configuration or calibration file. O_NONBLOCK: opening a FIFO for reading
+// would otherwise wait for a writer, and a reload runs in the daemon's loop. A directory opens
+// fine and reads as nothing (an empty, i.e. all default, configuration), so only a regular
+// file is taken.
+std::string read_regular_file(const std::string& path, const char* what) {
+  const auto fail_read = [&](const std::string& why) {
+    return ConfigError(fmt::format("{} '{}': cannot be read: {}", what, path, why));
+  };
+  const recording::UniqueFd fd(::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC),
+                               true);
+  if (fd.get() < 0) throw fail_read(std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd.get(), &st) != 0) throw fail_read(std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) {
+    throw fail_read(S_ISDIR(st.st_mode) ? "a directory, not a regular file" : "not a regular file");
+  }
+  std::string text;
+  char buf[8192];
+  for (;;) {
+    const ssize_t n = ::read(fd.get(), buf, sizeof(buf));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw fail_read(std::strerror(errno));
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+  }
+  return text;
+}
+
 /// The keys of a [calibration] table; returns whether any sensor key was given. The soft
 /// iron must be symmetric positive definite: it is the inverse square root of the ellipsoid's
 /// shape, which a non-symmetric matrix would also rotate.
@@ -183,14 +212,10 @@ bool read_calibration(Section& s, Calibration& c, std::string& quality_json) {
 
 void resolve_calibration_file(Config& c) {
   if (c.calibration_file.empty()) return;
-  std::ifstream in(c.calibration_file, std::ios::binary);
-  if (!in)
-    throw ConfigError(fmt::format("calibration file '{}': cannot be read", c.calibration_file));
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  const std::string text = read_regular_file(c.calibration_file, "calibration file");
   toml::table root;
   try {
-    root = toml::parse(ss.str(), c.calibration_file);
+    root = toml::parse(text, c.calibration_file);
   } catch (const toml::parse_error& e) {
     const auto& where = e.source().begin;
     throw ConfigError(
@@ -357,29 +382,7 @@ Config parse_config(std::string_view text, std::string_view origin) {
 }
 
 Config load_config_file(const std::string& path) {
-  const auto fail_read = [&path](const std::string& why) {
-    return ConfigError(fmt::format("config file '{}': cannot be read: {}", path, why));
-  };
-  // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer, and a reload
-  // runs in the daemon's loop. A directory opens fine and reads as nothing (an empty, i.e. all
-  // default, configuration), so only a regular file is taken.
-  const Fd fd(::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC));
-  if (!fd.valid()) throw fail_read(std::strerror(errno));
-  struct stat st {};
-  if (::fstat(fd.get(), &st) != 0) throw fail_read(std::strerror(errno));
-  if (!S_ISREG(st.st_mode)) {
-    throw fail_read(S_ISDIR(st.st_mode) ? "a directory, not a regular file" : "not a regular file");
-  }
-  std::string text;
-  char buf[8192];
-  for (;;) {
-    const ssize_t n = ::read(fd.get(), buf, sizeof(buf));
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) throw fail_read(std::strerror(errno));
-    if (n == 0) break;
-    text.append(buf, static_cast<std::size_t>(n));
-  }
-  return parse_config(text, path);
+  return parse_config(read_regular_file(path, "config file"), path);
 }
 
 void validate(const Config& c) {
