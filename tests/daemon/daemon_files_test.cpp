@@ -131,17 +131,21 @@ TEST(DaemonFiles, AReloadOfADirectoryOrAFifoKeepsTheRunningConfiguration) {
   std::filesystem::remove(cfg);
   std::filesystem::create_directory(cfg);
   d.signal(SIGHUP);
+  // The signal is handled on a loop turn of its own: wait for its outcome before changing the
+  // path again.
+  ASSERT_TRUE(d.wait_for_log("a directory")) << d.log();
   EXPECT_EQ(status_of(c)["class"], "STATUS");  // the loop turns
   EXPECT_EQ(frame_of_new_watch(), "NED");
   std::filesystem::remove(cfg);
   ASSERT_EQ(::mkfifo(cfg.c_str(), 0600), 0);
   d.signal(SIGHUP);
+  ASSERT_TRUE(d.wait_for_log("cannot be read: not a regular file")) << d.log();
   EXPECT_EQ(status_of(c)["class"], "STATUS");
   EXPECT_EQ(frame_of_new_watch(), "NED");
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait(kExitTimeoutS), 0) << d.log();
   EXPECT_THAT(d.log(), HasSubstr("a directory")) << d.log();
-  EXPECT_THAT(d.log(), HasSubstr("not a regular file")) << d.log();
+  EXPECT_THAT(d.log(), HasSubstr("cannot be read: not a regular file")) << d.log();
 }
 
 // A full file system: a 16 KiB tmpfs filled up (this needs root, as CI runs the suite).

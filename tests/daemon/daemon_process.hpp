@@ -84,6 +84,22 @@ class ChildProcess {
     return wait(0) == -1;
   }
   [[nodiscard]] std::string log() const { return read_file(log_path_); }
+  /// Waits (at most timeout_s) until `text` occurs at least `times` times in the log, e.g. the
+  /// outcome of a signal, which the daemon handles on a later loop turn than the one that
+  /// answers a command sent after it. False on the timeout.
+  [[nodiscard]] bool wait_for_log(const std::string& text, std::size_t times = 1,
+                                  double timeout_s = 30.0) const {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    for (;;) {
+      const std::string l = log();
+      std::size_t n = 0;
+      for (auto p = l.find(text); p != std::string::npos; p = l.find(text, p + text.size()))
+        ++n;
+      if (n >= times) return true;
+      if (std::chrono::steady_clock::now() > end) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
 
  private:
   std::string log_path_;
