@@ -133,9 +133,12 @@ TEST(Mpu6xxx, UnsupportedOptionsAreNamed) {
   }
 }
 
-std::string variant_name(const ::testing::TestParamInfo<sim::MpuVariant>& p) {
+std::string part_name(sim::MpuVariant v) {
   static constexpr const char* kPartNames[] = {"Mpu6050", "Mpu6500", "Mpu9250"};
-  return kPartNames[static_cast<int>(p.param)];
+  return kPartNames[static_cast<int>(v)];
+}
+std::string variant_name(const ::testing::TestParamInfo<sim::MpuVariant>& p) {
+  return part_name(p.param);
 }
 
 class Mpu6xxxVariants : public ::testing::TestWithParam<sim::MpuVariant> {};
@@ -306,3 +309,10 @@ TEST(Mpu6xxx, StuckDataReadyFallsBackToPollingAndComesBack) {
 
 }  // namespace
 }  // namespace quatd::test
+
+namespace quatd::sim {
+// gtest and ctest print a case by its part's name, not as the enum's bytes.
+void PrintTo(MpuVariant v, std::ostream* os) {
+  *os << test::part_name(v);
+}
+}  // namespace quatd::sim
