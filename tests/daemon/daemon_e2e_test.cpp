@@ -43,12 +43,15 @@ const std::string kLog = QUATD_SOURCE_DIR "/data/broad_21_fast_combined_30-60s.c
 
 /// A replay at speed 0 that starts once `clients` watch. At speed 0 the daemon runs ahead of
 /// any reader: queues big enough for the whole log make runs deterministic (with the default
-/// limits a slow reader would lose its oldest records, as any slow client does).
+/// limits a slow reader would lose its oldest records, as any slow client does), and so does a
+/// drain at the end that waits for the slowest reader (the default 5 s is shorter than a
+/// sanitizer build's test takes to read five streams of the whole log on a busy machine).
 std::vector<std::string> batch_replay(const std::string& socket, int clients,
                                       std::vector<std::string> extra = {}) {
   std::vector<std::string> a = {"--wait-clients",  std::to_string(clients),
                                 "--queue-records", "0",
-                                "--queue-bytes",   "100000000"};
+                                "--queue-bytes",   "100000000",
+                                "--drain-timeout", "600"};
   a.insert(a.end(), extra.begin(), extra.end());
   return quatd_args(socket, "replay:" + kLog + "?speed=0", a);
 }
