@@ -10,6 +10,7 @@
 #   QUATD_FUZZ_BUILD_DIR=dir  use that tree, already configured with clang and
 #                             -DQUATD_BUILD_FUZZERS=ON -DQUATD_SANITIZE=ON (scripts/test.sh
 #                             passes its sanitizer tree), instead of configuring build-fuzz/
+#   QUATD_FUZZ_BUILD_ONLY=1   build the targets, run none
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${QUATD_FUZZ_SECONDS:-20}
@@ -28,6 +29,8 @@ targets=$(sed -n 's/^quatd_fuzzer(\([a-z0-9_]*\).*/\1/p' fuzz/CMakeLists.txt)
 # shellcheck disable=SC2086
 cmake --build "$build" -j"$(nproc)" --target $targets
 mkdir -p "$build/crashes"
+# bench/fuzz-long.sh builds here and runs the targets its own way.
+[[ ${QUATD_FUZZ_BUILD_ONLY:-0} == 1 ]] && exit 0
 
 # One line per target from its log: seed files, coverage (libFuzzer's "cov", edges) once the
 # seeds are in and at the end, and the number of inputs run.

@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # Quick start, part two (and what CI runs): install what is needed, build, and run the whole
-# test suite (g++, build/); then build the same suite and the libFuzzer targets once more with
-# clang under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/), run the suite there
-# and every fuzz target briefly from that same tree (scripts/fuzz.sh). Any sanitizer report
-# fails the run. The daemon is single-threaded (one poll loop), so there is no ThreadSanitizer
-# stage (docs/reliability.md).
-#   QUATD_SANITIZER_TESTS=0  skip the sanitizer tests    QUATD_FUZZ_SECONDS=N  (default 10)
-#   QUATD_FUZZ=0             skip the fuzzers            (both 0: no sanitizer build at all)
+# test suite (g++, build/), which also replays every fuzz corpus once.
+# With QUATD_SANITIZERS=1 (before a merge; docs/contributing.md), it then builds the same
+# suite and the libFuzzer targets once more with clang under AddressSanitizer +
+# UndefinedBehaviorSanitizer (build-asan/), runs the suite there and every fuzz target briefly
+# from that same tree (scripts/fuzz.sh). Any sanitizer report fails the run. A second full
+# build more than doubles the run (two 2-core builds do not fit CI's time), hence opt-in. The
+# daemon is single-threaded (one poll loop), so there is no ThreadSanitizer stage
+# (docs/reliability.md).
+#   QUATD_SANITIZERS=1: QUATD_SANITIZER_TESTS=0  skip the sanitizer tests
+#                       QUATD_FUZZ=0             skip the fuzzers
+#                       QUATD_FUZZ_SECONDS=N     seconds per fuzz target (default 10)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$SECONDS
@@ -41,7 +45,10 @@ scripts/build.sh -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDE
   -DQUATD_TEST_COMPILE_OPTIONS=-O0
 (cd "${QUATD_BUILD_DIR:-build}" && ctest --output-on-failure -j"$(nproc)" --timeout 300)
 
-if [[ ${QUATD_SANITIZER_TESTS:-1} != 0 || ${QUATD_FUZZ:-1} != 0 ]]; then
+sanitizers=${QUATD_SANITIZERS:-0}
+sanitizer_tests=$((sanitizers && ${QUATD_SANITIZER_TESTS:-1}))
+fuzz=$((sanitizers && ${QUATD_FUZZ:-1}))
+if ((sanitizer_tests || fuzz)); then
   stage "build under ASan + UBSan with the fuzz targets (build-asan, clang)"
   # One clang tree serves both the suite and the fuzzers (QUATD_BUILD_FUZZERS puts libFuzzer's
   # coverage hooks in the libraries only). The code under test is built at -O1, which keeps
@@ -62,14 +69,14 @@ if [[ ${QUATD_SANITIZER_TESTS:-1} != 0 || ${QUATD_FUZZ:-1} != 0 ]]; then
   export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 fi
 
-if [[ ${QUATD_SANITIZER_TESTS:-1} != 0 ]]; then
+if ((sanitizer_tests)); then
   stage "test under ASan + UBSan (build-asan)"
   # The install test builds an outside project against the installed package; that project
   # is not instrumented, so it is covered by the plain build only.
   (cd build-asan && ctest --output-on-failure -j"$(nproc)" --timeout 600 -E '^Install\.')
 fi
 
-if [[ ${QUATD_FUZZ:-1} != 0 ]]; then
+if ((fuzz)); then
   stage "fuzz targets, ${QUATD_FUZZ_SECONDS:-10} s each (build-asan)"
   QUATD_FUZZ_BUILD_DIR=build-asan QUATD_FUZZ_SECONDS=${QUATD_FUZZ_SECONDS:-10} scripts/fuzz.sh
 fi
