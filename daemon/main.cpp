@@ -45,6 +45,16 @@ quatd::daemon::SourceFactory make_source_factory(const std::shared_ptr<spdlog::s
   return f;
 }
 
+// A failure that stops the daemon after logging started: logged, and also on stderr unless
+// the log already goes there (a terminal user would otherwise see it twice).
+int report_fatal(spdlog::logger& log, const quatd::daemon::Config& config, const std::exception& e,
+                 int status) {
+  log.critical("{}", e.what());
+  if (config.log_target == "auto" && !std::getenv("JOURNAL_STREAM")) return status;
+  fmt::print(stderr, "quatd: {}\n", e.what());
+  return status;
+}
+
 int run_daemon(int argc, char** argv) {
   using namespace quatd;
   CLI::App app{"quatd: IMU samples in, orientation out (socket protocol v1)"};
@@ -118,11 +128,10 @@ int run_daemon(int argc, char** argv) {
   try {
     daemon::Daemon d(std::move(parts));
     return d.run();
+  } catch (const daemon::ConfigError& e) {
+    return report_fatal(*log, config, e, 2);
   } catch (const std::exception& e) {
-    log->critical("{}", e.what());
-    if (config.log_target == "auto" && !std::getenv("JOURNAL_STREAM")) return 1;
-    fmt::print(stderr, "quatd: {}\n", e.what());
-    return 1;
+    return report_fatal(*log, config, e, 1);
   }
 }
 

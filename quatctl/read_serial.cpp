@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -85,11 +86,19 @@ void run_read_serial(const ReadOptions& o) {
     pollfd p{source->poll_fd(), POLLIN, 0};
     ::poll(&p, p.fd >= 0 ? 1 : 0, static_cast<int>(std::min<std::int64_t>(wait_ms, 1000)));
   }
-  writer.close();
   std::string counters;
   for (const auto& c : source->counters()) {
     if (c.value) counters += fmt::format(" {}={}", c.name, c.value);
   }
+  // Nothing decoded is a failure, not an empty log: usually the wrong protocol= or baud=, or
+  // a device that sends nothing. The writer is not closed, so no output file is left.
+  if (written == 0) {
+    throw std::runtime_error(fmt::format(
+        "no sample decoded from {} ({}; counters:{}); check the protocol= and baud= options",
+        source->describe(), drivers::to_string(source->state()),
+        counters.empty() ? " none" : counters));
+  }
+  writer.close();
   fmt::print(stderr, "read-serial: {} samples from {} ({});{}\n", written, source->describe(),
              drivers::to_string(source->state()), counters);
 }

@@ -7,6 +7,8 @@
 // disconnects never ends the stream.
 #include <fcntl.h>
 #include <poll.h>
+#include <pthread.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <termios.h>
 #include <time.h>
@@ -19,6 +21,7 @@
 #include <optional>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -66,11 +69,64 @@ std::int64_t monotonic_ns() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-void sleep_until(std::int64_t t_ns) {
-  timespec ts{static_cast<time_t>(t_ns / 1'000'000'000), static_cast<long>(t_ns % 1'000'000'000)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+// SIGINT, SIGTERM and SIGHUP end the stream the way its end does (the --link symlink removed,
+// the counts printed, exit 0) instead of killing the process with the link left dangling.
+// They are blocked and taken with sigtimedwait(), which also serves as the pacing sleep, so a
+// signal is seen at once even during a long wait between rows.
+class StopSignals {
+ public:
+  StopSignals() {
+    sigemptyset(&set_);
+    for (const int sig : {SIGINT, SIGTERM, SIGHUP})
+      sigaddset(&set_, sig);
+    pthread_sigmask(SIG_BLOCK, &set_, &old_);
   }
-}
+  ~StopSignals() {
+    // A signal that came after the last check is taken too: unblocked, it would kill.
+    const timespec zero{};
+    while (sigtimedwait(&set_, nullptr, &zero) > 0) {
+    }
+    pthread_sigmask(SIG_SETMASK, &old_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+  bool stopped() {
+    const timespec zero{};
+    if (!stop_ && sigtimedwait(&set_, nullptr, &zero) > 0) stop_ = true;
+    return stop_;
+  }
+  /// Sleeps until t_ns (CLOCK_MONOTONIC) or a stop signal, whichever comes first.
+  void sleep_until(std::int64_t t_ns) {
+    while (!stop_) {
+      const std::int64_t left = t_ns - monotonic_ns();
+      if (left <= 0) return;
+      const timespec rel{static_cast<time_t>(left / 1'000'000'000),
+                         static_cast<long>(left % 1'000'000'000)};
+      if (sigtimedwait(&set_, nullptr, &rel) > 0) stop_ = true;
+    }
+  }
+
+ private:
+  sigset_t set_{};
+  sigset_t old_{};
+  bool stop_ = false;
+};
+
+// The --link symlink goes when serve-pty does, by an error too.
+class RemoveOnExit {
+ public:
+  explicit RemoveOnExit(std::string path) : path_(std::move(path)) {}
+  ~RemoveOnExit() {
+    std::error_code ec;
+    std::filesystem::remove(path_, ec);
+  }
+  RemoveOnExit(const RemoveOnExit&) = delete;
+  RemoveOnExit& operator=(const RemoveOnExit&) = delete;
+
+ private:
+  std::string path_;
+};
 
 struct Counts {
   std::uint64_t samples = 0;
@@ -80,9 +136,10 @@ struct Counts {
 };
 
 // Writes one message whole or not at all, so a full buffer never leaves half a frame.
-void send(int master, const std::vector<std::uint8_t>& b, bool wait, Counts& c) {
+void send(int master, const std::vector<std::uint8_t>& b, bool wait, Counts& c, StopSignals& stop) {
   if (b.empty()) return;
   for (;;) {
+    if (stop.stopped()) return;
     pollfd hup{master, POLLOUT, 0};
     ::poll(&hup, 1, 0);
     if (hup.revents & POLLHUP) {
@@ -90,7 +147,7 @@ void send(int master, const std::vector<std::uint8_t>& b, bool wait, Counts& c) 
         ++c.unread;
         return;
       }
-      ::usleep(10'000);  // --speed 0 waits for a reader
+      stop.sleep_until(monotonic_ns() + 10'000'000);  // --speed 0 waits for a reader
       continue;
     }
     const ssize_t n = ::write(master, b.data(), b.size());
@@ -153,11 +210,15 @@ void run_serve_pty(const ServeOptions& o) {
     cfmakeraw(&t);
     if (tcsetattr(slave.get(), TCSANOW, &t) != 0) fail("tcsetattr " + slave_path);
   }
+  // Before the path is published: whoever reads it may signal at once.
+  StopSignals stop;
+  std::optional<RemoveOnExit> link;
   if (!o.link.empty()) {
     const std::string tmp = o.link + ".tmp";
     std::filesystem::remove(tmp);
     std::filesystem::create_symlink(slave_path, tmp);
     std::filesystem::rename(tmp, o.link);
+    link.emplace(o.link);
   }
   fmt::print("{}\n", slave_path);
   std::fflush(stdout);
@@ -168,11 +229,12 @@ void run_serve_pty(const ServeOptions& o) {
   std::int64_t loop_offset_ns = 0;
   std::optional<Pacer> pacer;
   std::int64_t next_describe_ns = 0;
-  for (;;) {
+  while (!stop.stopped()) {
     const recording::ImuColumns cols(reader->header(), reader->path());
     std::int64_t first_ns = 0, last_ns = 0, rows = 0;
     std::vector<std::uint8_t> bytes;
     while (const auto* row = reader->next()) {
+      if (stop.stopped()) break;
       const auto r = cols.record(*row);
       const std::int64_t t_ns = recording::seconds_to_ns(r.t_s);
       if (rows++ == 0) first_ns = t_ns;
@@ -187,19 +249,19 @@ void run_serve_pty(const ServeOptions& o) {
         pacer.emplace(monotonic_ns(), *s.t_dev_ns, o.speed > 0.0 ? o.speed : 1.0);
         next_describe_ns = *s.t_dev_ns;
       }
-      if (!wait) sleep_until(pacer->due_ns(*s.t_dev_ns));
+      if (!wait) stop.sleep_until(pacer->due_ns(*s.t_dev_ns));
       if (*s.t_dev_ns >= next_describe_ns) {
-        send(master.get(), encoder->describe(), wait, c);
+        send(master.get(), encoder->describe(), wait, c, stop);
         next_describe_ns = *s.t_dev_ns + describe_every_ns;
       }
       bytes.clear();
       encoder->encode(s, bytes);
-      send(master.get(), bytes, wait, c);
+      send(master.get(), bytes, wait, c, stop);
       ++c.samples;
     }
     bytes.clear();
     encoder->flush(bytes);
-    send(master.get(), bytes, wait, c);
+    send(master.get(), bytes, wait, c, stop);
     if (!o.loop || rows == 0) break;
     loop_offset_ns += loop_span_ns(first_ns, last_ns, rows);
     reader = std::make_unique<recording::Reader>(o.log);
@@ -207,7 +269,7 @@ void run_serve_pty(const ServeOptions& o) {
   // Give a connected reader a moment to drain the pty before it goes away.
   pollfd hup{master.get(), POLLOUT, 0};
   if (::poll(&hup, 1, 0) >= 0 && !(hup.revents & POLLHUP)) ::usleep(300'000);
-  if (!o.link.empty()) std::filesystem::remove(o.link);
+  link.reset();
   fmt::print(stderr,
              "serve-pty: {} samples as {}: {} bytes written, {} unread (no reader), {} dropped "
              "(reader too slow)\n",

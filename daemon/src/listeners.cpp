@@ -67,7 +67,8 @@ Fd listen_unix(const std::string& path, mode_t mode, const std::string& group,
   std::optional<gid_t> gid;
   if (!group.empty()) {
     const struct group* g = ::getgrnam(group.c_str());
-    if (!g) throw RuntimeError(fmt::format("socket.group: no group named '{}'", group));
+    // A configuration mistake, not a run-time failure: exit 2, like every other bad key.
+    if (!g) throw ConfigError(fmt::format("socket.group: no group named '{}'", group));
     gid = g->gr_gid;
   }
   // On Linux fchmod() of a socket descriptor changes the socket's own inode, not the file that

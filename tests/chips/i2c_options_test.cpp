@@ -3,6 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include "quatd/drivers/chips/bmi160/bmi160.hpp"
+#include "quatd/drivers/chips/icm42688p/icm42688p.hpp"
+#include "quatd/drivers/chips/lsm6ds3/lsm6ds3.hpp"
+#include "quatd/drivers/chips/lsm6dsox/lsm6dsox.hpp"
+#include "quatd/drivers/chips/mpu6xxx/mpu6xxx.hpp"
+#include "quatd/drivers/i2c/chip_probe.hpp"
+
 namespace quatd::drivers::i2c {
 namespace {
 
@@ -17,6 +24,22 @@ std::string error_of(const std::string& s) {
     return e.what();
   }
   return "";
+}
+
+// Without rate=, every chip runs at a rate it has, the one nearest 1 kHz (1000 Hz itself is
+// not a BMI160 or ST rate, so one number cannot be everyone's default).
+TEST(I2cOptions, WithoutRateEveryChipConfiguresAtARateItHas) {
+  const ChipOptions o = parse("i2c:/dev/i2c-1").chip_options;
+  EXPECT_DOUBLE_EQ(chips::bmi160_settings(o).rate_hz, 800.0);
+  EXPECT_DOUBLE_EQ(chips::icm42688p_settings(o).rate_hz, 1000.0);
+  EXPECT_DOUBLE_EQ(chips::lsm6dsox_settings(o).rate_hz, 833.0);
+  EXPECT_DOUBLE_EQ(chips::lsm6ds3_settings(o, chips::lsm6ds3::LSM6DS3).rate_hz, 833.0);
+  EXPECT_DOUBLE_EQ(chips::lsm6ds3_settings(o, chips::lsm6ds3::LSM6DSL).rate_hz, 833.0);
+  for (const auto& id : kChipIdentities) {
+    if (id.family == ChipFamily::kMpu6xxx) {
+      EXPECT_EQ(chips::mpu6xxx_settings(id, o).smplrt_div, 0) << id.part;  // 1 kHz / (1 + 0)
+    }
+  }
 }
 
 TEST(I2cOptions, ParsesEveryOption) {
@@ -38,12 +61,12 @@ TEST(I2cOptions, ParsesEveryOption) {
   EXPECT_EQ(o.check_interval_ns, 250'000'000);
 }
 
-TEST(I2cOptions, DefaultsAreAutoProbingAt1kHz) {
+TEST(I2cOptions, DefaultsAreAutoProbingAtTheChipsOwnDefaultRate) {
   const auto o = parse("i2c:/dev/i2c-3");
   EXPECT_EQ(o.chip, "auto");
   EXPECT_FALSE(o.address);
   EXPECT_FALSE(o.drdy);
-  EXPECT_DOUBLE_EQ(o.chip_options.rate_hz, 1000.0);
+  EXPECT_DOUBLE_EQ(o.chip_options.rate_hz, 0.0);
   EXPECT_EQ(o.chip_options.gyro_range_dps, 2000);
   EXPECT_EQ(o.chip_options.accel_range_g, 16);
 }

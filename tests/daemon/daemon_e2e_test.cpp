@@ -491,11 +491,15 @@ TEST(DaemonEndToEnd, BadConfigurationExitsTwoNamingTheKey) {
       {quatd_args(sock, "replay:" + kLog, {"--listen", "localhost"}), "socket.listen"},
       {{QUATD_PATH, "--socket", sock, "--allow-root"}, "source.uri"},
       {{QUATD_PATH, "--no-such-flag"}, "no-such-flag"},
+      {quatd_args(sock, "replay:" + kLog, {"--socket-group", "quatd-no-such-group"}),
+       "socket.group: no group named 'quatd-no-such-group'"},
   };
   for (const auto& c : cases) {
     const auto r = testing::run_process(c.args, 30);
     EXPECT_EQ(r.exit_code, 2) << c.in_message << ": " << r.err;
     EXPECT_NE((r.err + r.out).find(c.in_message), std::string::npos) << r.err;
+    // Nothing of a daemon that did not start stays on disk.
+    EXPECT_FALSE(std::filesystem::exists(sock)) << c.in_message;
   }
 }
 

@@ -8,7 +8,7 @@ quatd_test(drivers_serial_test
   LIBS quatd::drivers quatd::recording spdlog::spdlog util)
 quatd_test(drivers_serve_pty_test
   SOURCES serve_pty_test.cpp
-  LIBS quatd::drivers quatd::recording)
+  LIBS quatd::drivers quatd::recording quatd_test_support)
 target_compile_definitions(drivers_serve_pty_test PRIVATE QUATCTL_PATH="$<TARGET_FILE:quatctl>"
                                                           QUATD_PATH="$<TARGET_FILE:quatd>")
 add_dependencies(drivers_serve_pty_test quatctl quatd)

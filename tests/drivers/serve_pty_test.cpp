@@ -19,6 +19,7 @@
 #include "quatd/drivers/serial/serial_source.hpp"
 #include "quatd/recording/imu_columns.hpp"
 #include "quatd/recording/reader.hpp"
+#include "run_process.hpp"
 
 namespace quatd::quatctl {
 namespace {
@@ -80,6 +81,7 @@ class Child {
     }
     return line;
   }
+  void signal(int sig) { ::kill(pid_, sig); }
   // The exit status, waiting at most `ms`; -1 when still running.
   int wait_exit(int ms) {
     for (int i = 0; i < ms / 10; ++i) {
@@ -139,6 +141,22 @@ TEST(ServePty, StreamsALogThatSerialSourceReceivesIntact) {
   EXPECT_EQ(source->state(), drivers::SourceState::kReconnecting);
 }
 
+TEST(ServePty, ASignalEndsTheStreamAndRemovesTheLink) {
+  for (const int sig : {SIGTERM, SIGINT, SIGHUP}) {
+    testing::TempDir dir;
+    const std::string link = dir.file("imu");
+    Child child({QUATCTL_PATH, "serve-pty",
+                 std::string(QUATD_SOURCE_DIR) + "/data/broad_21_fast_combined_30-60s.csv",
+                 "--protocol", "csv", "--loop", "--link", link});
+    const std::string pty = child.first_line();
+    ASSERT_EQ(pty.rfind("/dev/pts/", 0), 0u) << "first line: '" << pty << "'";
+    ASSERT_EQ(std::filesystem::read_symlink(link).string(), pty);
+    child.signal(sig);
+    EXPECT_EQ(child.wait_exit(5000), 0) << "signal " << sig;
+    EXPECT_FALSE(std::filesystem::is_symlink(link)) << "signal " << sig;
+  }
+}
+
 TEST(ReadSerial, WritesTheSamplesServePtyServesAsALog) {
   testing::TempDir dir;
   Child server({QUATCTL_PATH, "serve-pty",
@@ -162,6 +180,24 @@ TEST(ReadSerial, WritesTheSamplesServePtyServesAsALog) {
   // The log's first row has gx = 0.003195698 and ax = 0.1203713 (CSV keeps 9 digits).
   EXPECT_NE(first_row.find(",0.003195698,"), std::string::npos) << first_row;
   EXPECT_NE(first_row.find(",0.1203713,"), std::string::npos) << first_row;
+}
+
+TEST(ReadSerial, NothingDecodedIsAFailureAndLeavesNoLog) {
+  testing::TempDir dir;
+  // CSV lines read as IMUF frames: bytes arrive, no sample decodes.
+  Child server({QUATCTL_PATH, "serve-pty",
+                std::string(QUATD_SOURCE_DIR) + "/data/broad_21_fast_combined_30-60s.csv",
+                "--protocol", "csv", "--speed", "0"});
+  const std::string pty = server.first_line();
+  ASSERT_EQ(pty.rfind("/dev/pts/", 0), 0u) << "first line: '" << pty << "'";
+  const std::string out = dir.file("read.csv");
+  const auto r =
+      testing::run_process({QUATCTL_PATH, "read-serial", "serial:" + pty + "?protocol=imuf",
+                            "--seconds", "1", "-o", out},
+                           20);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("no sample decoded"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 TEST(ReadSerial, RejectsAUriThatIsNotSerialWithStatus2) {

@@ -42,7 +42,7 @@ I2cOptions parse_i2c_options(const SourceUri& uri) {
     o.drdy = DataReadySpec{s.substr(0, colon), offset};
   }
   auto& c = o.chip_options;
-  c.rate_hz = uri.number("rate", 1000.0, 1.0, 32000.0);
+  if (uri.options.count("rate")) c.rate_hz = uri.number("rate", 0.0, 1.0, 32000.0);
   c.gyro_range_dps = static_cast<int>(uri.integer("gyro_range", 2000, 15, 4000));
   c.accel_range_g = static_cast<int>(uri.integer("accel_range", 16, 2, 32));
   c.lpf_hz = uri.number("lpf", 0.0, 0.0, 10000.0);

@@ -43,19 +43,19 @@ Bmi160Settings bmi160_settings(const i2c::ChipOptions& o) {
   s.accel_fs_g = kAccelFs[a];
   s.gyr_range = i2c::choose_option(kGyroFs, o.gyro_range_dps, "gyro_range", "BMI160");
   s.gyro_fs_dps = kGyroFs[s.gyr_range];
+  const double rate = o.rate_hz > 0.0 ? o.rate_hz : 800.0;
   bool found = false;
   for (std::uint8_t c = ODR_CODE_MIN; c <= ODR_CODE_MAX; ++c) {
     const double hz = 100.0 * std::pow(2.0, c - 8);
-    if (std::abs(hz - o.rate_hz) < 1e-6) {
+    if (std::abs(hz - rate) < 1e-6) {
       s.odr_code = c;
       s.rate_hz = hz;
       found = true;
     }
   }
   if (!found) {
-    throw UriError(
-        fmt::format("option rate={} is not a BMI160 output rate (25, 50, 100, 200, 400, 800, 1600)",
-                    o.rate_hz));
+    throw UriError(fmt::format(
+        "option rate={} is not a BMI160 output rate (25, 50, 100, 200, 400, 800, 1600)", rate));
   }
   if (o.lpf_hz > 0) {
     // Normal mode's 3 dB bandwidth is about ODR·0.4; OSR2 and OSR4 halve it each time (BMI160

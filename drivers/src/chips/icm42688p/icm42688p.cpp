@@ -42,11 +42,12 @@ Icm42688pSettings icm42688p_settings(const i2c::ChipOptions& o) {
   Icm42688pSettings s;
   s.gyro_fs_sel = i2c::choose_option(kGyroRanges, o.gyro_range_dps, "gyro_range", "ICM-42688-P");
   s.accel_fs_sel = i2c::choose_option(kAccelRanges, o.accel_range_g, "accel_range", "ICM-42688-P");
+  const double rate = o.rate_hz > 0.0 ? o.rate_hz : 1000.0;
   bool found = false;
   std::string list;
   for (const auto& c : ODR_CODES) {
     list += fmt::format("{}{}", list.empty() ? "" : ", ", c.rate_hz);
-    if (std::abs(c.rate_hz - o.rate_hz) < 1e-6) {
+    if (std::abs(c.rate_hz - rate) < 1e-6) {
       s.odr_code = c.code;
       s.rate_hz = c.rate_hz;
       found = true;
@@ -54,7 +55,7 @@ Icm42688pSettings icm42688p_settings(const i2c::ChipOptions& o) {
   }
   if (!found) {
     throw UriError(
-        fmt::format("option rate={} is not an ICM-42688-P output rate ({})", o.rate_hz, list));
+        fmt::format("option rate={} is not an ICM-42688-P output rate ({})", rate, list));
   }
   if (o.lpf_hz > 0) {
     // The widest bandwidth not above the request.

@@ -30,7 +30,8 @@ static_assert(lsm6ds3_configuration(Lsm6ds3Settings{}).find(reg::CTRL3_C)->set &
 Lsm6ds3Settings lsm6ds3_settings(const i2c::ChipOptions& o, const Variant& v) {
   Lsm6ds3Settings s;
   s.ranges = st_lsm6dsx::choose_ranges(o, v.part);
-  s.odr_code = st_lsm6dsx::choose_odr_code(o.rate_hz, v.max_odr_code, v.part);
+  s.odr_code =
+      st_lsm6dsx::choose_odr_code(o.rate_hz > 0.0 ? o.rate_hz : 833.0, v.max_odr_code, v.part);
   s.rate_hz = st_lsm6dsx::ODR_HZ[s.odr_code];
   if (o.lpf_hz > 0) {
     bool found = false;

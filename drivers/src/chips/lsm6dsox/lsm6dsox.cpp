@@ -28,7 +28,7 @@ static_assert(lsm6dsox_configuration(Lsm6dsoxSettings{}).find(reg::CTRL3_C)->set
 Lsm6dsoxSettings lsm6dsox_settings(const i2c::ChipOptions& o) {
   Lsm6dsoxSettings s;
   s.ranges = st_lsm6dsx::choose_ranges(o, "LSM6DSOX");
-  s.odr_code = st_lsm6dsx::choose_odr_code(o.rate_hz, 10, "LSM6DSOX");
+  s.odr_code = st_lsm6dsx::choose_odr_code(o.rate_hz > 0.0 ? o.rate_hz : 833.0, 10, "LSM6DSOX");
   s.rate_hz = ODR_HZ[s.odr_code];
   if (o.lpf_hz > 0) {
     std::uint8_t c = 0;

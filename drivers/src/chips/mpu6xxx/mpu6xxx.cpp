@@ -48,12 +48,13 @@ Mpu6xxxSettings mpu6xxx_settings(const i2c::ChipIdentity& id, const i2c::ChipOpt
   s.mpu6500_family = id.who_am_i != WHO_AM_I_MPU6050;
   s.gyro_fs_sel = i2c::choose_option(kGyroRanges, o.gyro_range_dps, "gyro_range", id.part);
   s.accel_fs_sel = i2c::choose_option(kAccelRanges, o.accel_range_g, "accel_range", id.part);
-  if (o.rate_hz > INTERNAL_RATE_DLPF_HZ || o.rate_hz < INTERNAL_RATE_DLPF_HZ / 256.0) {
+  const double requested = o.rate_hz > 0.0 ? o.rate_hz : 1000.0;
+  if (requested > INTERNAL_RATE_DLPF_HZ || requested < INTERNAL_RATE_DLPF_HZ / 256.0) {
     throw UriError(
         fmt::format("option rate={} is not supported by the {} through its FIFO (3.9 .. 1000 Hz)",
-                    o.rate_hz, id.part));
+                    requested, id.part));
   }
-  const long div = std::lround(INTERNAL_RATE_DLPF_HZ / o.rate_hz) - 1;
+  const long div = std::lround(INTERNAL_RATE_DLPF_HZ / requested) - 1;
   s.smplrt_div = static_cast<std::uint8_t>(std::clamp(div, 0L, 255L));
   const double rate = INTERNAL_RATE_DLPF_HZ / (1.0 + s.smplrt_div);
   const auto& bw = s.mpu6500_family ? kMpu6500GyroBandwidthHz : kMpu6050GyroBandwidthHz;

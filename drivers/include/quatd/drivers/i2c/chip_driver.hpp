@@ -43,7 +43,10 @@ struct ChipCounters {
 /// The options a chip driver needs, already range-checked for type by the URI layer; each
 /// driver checks them against what the chip can do and throws drivers::UriError naming the key.
 struct ChipOptions {
-  double rate_hz = 1000.0;    ///< requested output data rate, Hz (the chip's nearest)
+  /// Requested output data rate, Hz; 0: the chip's default, the rate nearest 1 kHz it offers
+  /// (no one default suits every chip: 1000 Hz is not a BMI160 or an ST rate). Each driver
+  /// accepts only rates its chip has (MPU: rounded to its divider) and names them otherwise.
+  double rate_hz = 0.0;
   int gyro_range_dps = 2000;  ///< full scale, degrees/s
   int accel_range_g = 16;     ///< full scale, g
   double lpf_hz = 0.0;        ///< low-pass bandwidth, Hz; 0 = chip default for the rate
