@@ -133,7 +133,11 @@ Quaternion from_two_vectors(const Vec3& from, const Vec3& to) noexcept {
   // perpendicular to a (rounding in a × b would tilt it toward a by up to 1e-16/|a × b|).
   Vec3 axis = v - dot(v, a) * a;
   const double s = norm(axis);
-  if (s < 1e-300) {
+  // Below about 1e-154 the squares inside norm() are subnormal and the computed length has
+  // lost bits, so axis / s would not be unit (found by filter_fuzz: an accelerometer sample
+  // (1e-308, 2e-159, -25.7) gave |q| = 1.00003). An axis that small is antiparallel to within
+  // 1e-150 rad anyway.
+  if (s < 1e-150) {
     const Vec3 helper = std::abs(a.x) < 0.9 ? Vec3{1.0, 0.0, 0.0} : Vec3{0.0, 1.0, 0.0};
     axis = normalized(cross(a, helper));
   } else {

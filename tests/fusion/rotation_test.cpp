@@ -207,6 +207,16 @@ TEST(TwoVectors, AntiparallelAndParallel) {
   expect_vec_near(rotate(from_two_vectors(a, b), a), normalized(b), 1e-12);
 }
 
+TEST(TwoVectors, AntiparallelWithTinyComponentsStaysUnit) {
+  // The cross product's components square to subnormals: the axis length loses bits.
+  for (const Vec3 a :
+       {Vec3{1e-308, 2e-159, -25.7}, Vec3{3e-160, 0, -1}, Vec3{1e-200, 1e-170, -1}}) {
+    const Quaternion q = from_two_vectors(a, Vec3{0, 0, 1});
+    EXPECT_NEAR(norm(q), 1.0, 1e-15) << a.x << " " << a.y;
+    expect_vec_near(rotate(q, normalized(a)), Vec3{0, 0, 1}, 1e-15);
+  }
+}
+
 TEST(AngleBetween, KnownAnglesAndSignInvariance) {
   RandomRotations r;
   for (int n = 0; n < 1000; ++n) {
