@@ -69,7 +69,7 @@ void run_fuse(const FuseOptions& o) {
 
   const std::size_t t_col = *reader.header().index("t");
   fusion::ErrorRms moving;
-  std::size_t rows = 0;
+  std::size_t rows = 0, mag_rows = 0;
   double first_t = 0.0, last_t = 0.0;
   while (const Row* row = reader.next()) {
     const ImuRecord r = cols.record(*row);
@@ -85,6 +85,7 @@ void run_fuse(const FuseOptions& o) {
       const auto e = fusion::orientation_error(q, *r.truth);
       if (r.movement.value_or(true)) moving.add(e);
     }
+    if (r.mag) ++mag_rows;
     if (rows++ == 0) first_t = r.t_s;
     last_t = r.t_s;
   }
@@ -95,9 +96,20 @@ void run_fuse(const FuseOptions& o) {
   const auto& d = filter.diagnostics();
   fmt::print(stderr, "fused {} samples ({:.1f} s of data) in {:.3f} s -> {}\n", rows,
              last_t - first_t, secs, o.output);
+  // The mode is what the run was, not the state of its last sample: a 9D log whose field is
+  // disturbed at the end is still a 9D fusion.
+  std::string mode;
+  if (o.no_mag) {
+    mode = "6D (--no-mag)";
+  } else if (mag_rows == 0) {
+    mode = "6D (no magnetometer in the log)";
+  } else {
+    mode = fmt::format("9D (magnetometer in {} of {} samples; at the end {})", mag_rows, rows,
+                       d.mag_used ? "heading tied to magnetic north"
+                                  : "field disturbed, heading held by the gyro");
+  }
   fmt::print(stderr, "mode: {}; rejected samples: {}; gyro bias [rad/s]: {:+.5f} {:+.5f} {:+.5f}\n",
-             d.mag_used ? "9D (magnetometer)" : "6D (no magnetometer)", d.rejected_samples,
-             d.gyro_bias.x, d.gyro_bias.y, d.gyro_bias.z);
+             mode, d.rejected_samples, d.gyro_bias.x, d.gyro_bias.y, d.gyro_bias.z);
   const auto e = fusion::to_euler(filter.orientation());
   fmt::print(stderr, "final orientation: yaw {:+.2f} deg, pitch {:+.2f} deg, roll {:+.2f} deg\n",
              e.yaw * kDeg, e.pitch * kDeg, e.roll * kDeg);

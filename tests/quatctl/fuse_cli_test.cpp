@@ -5,6 +5,10 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "cli.hpp"
 #include "quatd/recording/reader.hpp"
@@ -46,7 +50,37 @@ TEST(QuatctlFuse, NoMagIsReportedAs6D) {
   TempDir dir;
   const auto r = quatctl({"fuse", kExcerpt, "-o", dir.file("o.csv"), "--no-mag"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_THAT(r.err, HasSubstr("6D"));
+  EXPECT_THAT(r.err, HasSubstr("mode: 6D (--no-mag)"));
+}
+
+TEST(QuatctlFuse, ALogWithAMagnetometerIsReportedAs9DEvenWhenItsEndIsDisturbed) {
+  TempDir dir;
+  // The excerpt with its magnetometer tripled over the last 5 s: the filter stops using it.
+  std::ifstream in(kExcerpt);
+  std::string text, line;
+  int data_rows = 0;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] != '#' && line[0] != 't' && ++data_rows > 8571 - 1430) {
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');)
+        cells.push_back(c);
+      cells.resize(std::max<std::size_t>(cells.size(), 10));
+      for (int k = 7; k <= 9; ++k)
+        cells[k] = std::to_string(3.0 * std::stod(cells[k]));
+      line.clear();
+      for (std::size_t k = 0; k < cells.size(); ++k)
+        line += (k ? "," : "") + cells[k];
+    }
+    text += line + "\n";
+  }
+  const std::string log = dir.write("disturbed.csv", text);
+  const auto r = quatctl({"fuse", log, "-o", dir.file("o.csv")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("mode: 9D (magnetometer in 8571 of 8571 samples; at the end field "
+                               "disturbed"));
+  const auto clean = quatctl({"fuse", kExcerpt, "-o", dir.file("c.csv")});
+  EXPECT_THAT(clean.err, HasSubstr("at the end heading tied to magnetic north"));
 }
 
 TEST(QuatctlFuse, MalformedLogExitsTwoNamingTheLine) {
