@@ -33,8 +33,15 @@ struct PlotOptions {
   bool no_mag = false;
 };
 
+// Yaw and roll are not drawn where |pitch| is above this: at ±90° (gimbal lock) they are not
+// defined, only their sum or difference is, and near it a small change of orientation swings
+// them by up to 180° — spikes that are no error of the estimate. The error panel, which is not
+// Euler-based, is drawn everywhere.
+constexpr double kGimbalLockPitchDeg = 85.0;
+
 struct Track {
   std::vector<double> t, yaw, pitch, roll;
+  std::size_t near_gimbal_lock = 0;  ///< rows whose yaw and roll were left out
   void add(double time, const std::optional<fusion::Quaternion>& q) {
     t.push_back(time);
     if (!q) {
@@ -44,8 +51,14 @@ struct Track {
       return;
     }
     const auto e = fusion::to_euler(*q);
-    yaw.push_back(e.yaw * kDeg);
     pitch.push_back(e.pitch * kDeg);
+    if (std::abs(e.pitch * kDeg) > kGimbalLockPitchDeg) {
+      ++near_gimbal_lock;
+      yaw.push_back(std::nan(""));
+      roll.push_back(std::nan(""));
+      return;
+    }
+    yaw.push_back(e.yaw * kDeg);
     roll.push_back(e.roll * kDeg);
   }
 };
@@ -155,16 +168,22 @@ void run_plot(const PlotOptions& o) {
 
   const std::string what = raw ? "quatd filter" : "estimate";
   std::vector<Panel> panels;
-  const auto angle_panel = [&](const char* name, const std::vector<double>& e,
-                               const std::vector<double>& tr, double wrap, double range) {
-    Panel p{name, "deg", {}, -range, range};
+  // The y ranges follow the data (a fixed ±180° would flatten a few degrees of motion or
+  // error into a line); a wrapping angle's jumps at ±180° still break the line.
+  const std::string gimbal_note =
+      est.near_gimbal_lock + truth.near_gimbal_lock > 0
+          ? fmt::format(" — not drawn where |pitch| > {:g}° (gimbal lock)", kGimbalLockPitchDeg)
+          : "";
+  const auto angle_panel = [&](const std::string& name, const std::vector<double>& e,
+                               const std::vector<double>& tr, double wrap) {
+    Panel p{name, "deg", {}, 0.0, 0.0};
     p.series.push_back({what, "#1f77b4", false, est.t, e, wrap});
     if (have_truth) p.series.push_back({"truth", "#d62728", true, truth.t, tr, wrap});
     panels.push_back(std::move(p));
   };
-  angle_panel("Yaw (about up)", est.yaw, truth.yaw, 180.0, 180.0);
-  angle_panel("Pitch", est.pitch, truth.pitch, 0.0, 90.0);
-  angle_panel("Roll", est.roll, truth.roll, 180.0, 180.0);
+  angle_panel("Yaw (about up)" + gimbal_note, est.yaw, truth.yaw, 180.0);
+  angle_panel("Pitch", est.pitch, truth.pitch, 0.0);
+  angle_panel("Roll" + gimbal_note, est.roll, truth.roll, 180.0);
   if (have_truth) {
     panels.push_back({"Error vs truth",
                       "deg",
