@@ -239,12 +239,17 @@ class Client:
     # [control] enabled = true and this peer's uid/gid is allowed, and never work over TCP.
 
     def reset(self):
-        """Forgets the orientation (not the gyro bias) and re-initialises."""
+        """Starts over: forgets the orientation, the tare and the set heading (not the gyro
+        bias, the magnetic reference or the calibration) and re-initialises."""
         return self.request({"cmd": "reset"}, "ACK")
 
-    def set_heading(self, deg):
-        """Rotates about the vertical so that yaw becomes `deg` degrees, in [-360, 360]."""
-        return self.request({"cmd": "set_heading", "deg": deg}, "ACK")
+    def set_heading(self, deg, frame=None):
+        """Makes the yaw `deg` degrees, in [-360, 360], in `frame`'s sense of yaw (ENU, NED or
+        NWU; default: the daemon's output.frame). An offset that stays, also in 9D."""
+        cmd = {"cmd": "set_heading", "deg": deg}
+        if frame is not None:
+            cmd["frame"] = frame
+        return self.request(cmd, "ACK")
 
     def tare(self):
         """Makes the current orientation the identity."""

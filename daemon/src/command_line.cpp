@@ -32,6 +32,8 @@ void CommandLine::add_to(CLI::App& app) {
                  "seconds a connection may go without completing a command line (default 10; 0 "
                  "off)");
   app.add_option("--frame", frame, "default output earth frame: ENU, NED or NWU");
+  app.add_option("--declination", declination_deg,
+                 "magnetic declination, degrees east of true north: 9D heading from true north");
   app.add_option("--queue-bytes", queue_bytes, "per-client output queue limit in bytes");
   app.add_option("--queue-records", queue_records, "per-client output queue limit in records");
   app.add_option("--calibration", calibration,
@@ -70,6 +72,12 @@ void CommandLine::apply(Config& c) const {
     c.line_timeout_s = *line_timeout_s;
   }
   if (frame) c.default_frame = parse_frame_option(*frame, "--frame");
+  if (declination_deg) {
+    if (!(*declination_deg >= -180.0 && *declination_deg <= 180.0))
+      throw ConfigError(
+          fmt::format("--declination: {} is out of range [-180, 180] degrees", *declination_deg));
+    c.declination_deg = *declination_deg;
+  }
   if (queue_bytes) c.queue.max_bytes = *queue_bytes;
   if (queue_records) c.queue.max_records = *queue_records;
   if (state_file) c.state_file = *state_file;

@@ -335,6 +335,7 @@ Config parse_config(std::string_view text, std::string_view origin) {
     std::string frame;
     s.get("frame", frame);
     if (s.node("frame")) c.default_frame = parse_frame_option(frame, "output.frame");
+    s.get("declination_deg", c.declination_deg, -180.0, 180.0);
     s.get("stale_after_s", c.stale_after_s, 0.001, 3600.0);
     s.check_unknown();
   }

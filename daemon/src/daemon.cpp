@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <numbers>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -74,6 +75,7 @@ Daemon::Daemon(DaemonParts parts)
       config_(parts_.config),
       log_(parts_.log),
       pipeline_(config_.calibration, config_.filter) {
+  pipeline_.set_declination_deg(config_.declination_deg);
   publisher_ =
       std::make_unique<Publisher>(loop_, *this, publisher_settings(config_, parts_.release),
                                   parts_.publisher_log ? parts_.publisher_log : log_);
@@ -345,6 +347,7 @@ void Daemon::reload() {
       fresh.listen != config_.listen)
     log_->warn("SIGHUP: source and socket changes take effect at the next start");
   pipeline_.reconfigure(fresh.calibration, fresh.filter);
+  pipeline_.set_declination_deg(fresh.declination_deg);
   publisher_->set_settings(publisher_settings(fresh, parts_.release));
   log_->set_level(spdlog::level::from_str(fresh.log_level));
   fresh.source_uri = config_.source_uri;
@@ -378,7 +381,7 @@ std::optional<std::string> Daemon::control(const Command& command) {
     pipeline_.reset();
   } else if (const auto* h = std::get_if<SetHeadingCommand>(&command)) {
     if (!pipeline_.last()) return "set_heading: no sample yet";
-    pipeline_.set_heading_deg(h->deg);
+    pipeline_.set_heading_deg(h->deg, h->frame.value_or(config_.default_frame));
   } else if (std::holds_alternative<TareCommand>(command)) {
     if (!pipeline_.last()) return "tare: no sample yet";
     pipeline_.tare();
@@ -446,7 +449,19 @@ nlohmann::json Daemon::status() const {
         {"rejected_samples", d.rejected_samples},
         {"reinitialisations", d.reinitialisations}}},
       {"flags", json::parse(flags_json(flags))},
+      {"heading", heading_status()},
   };
+}
+
+nlohmann::json Daemon::heading_status() const {
+  const auto& f = pipeline_.filter();
+  const bool magnetic = f.params().use_mag && f.state().heading_initialised;
+  return {{"reference", !magnetic                        ? "free (6D: no magnetometer in use)"
+                        : config_.declination_deg != 0.0 ? "true north"
+                                                         : "magnetic north"},
+          {"declination_deg", config_.declination_deg},
+          {"offset_deg", pipeline_.heading_offset_rad() * 180.0 / std::numbers::pi},
+          {"tared", pipeline_.tared()}};
 }
 
 }  // namespace quatd::daemon

@@ -45,4 +45,10 @@ fusion::Quaternion enu_to(EarthFrame f) noexcept {
   return fusion::Quaternion::identity();
 }
 
+fusion::Quaternion heading_turn_in(EarthFrame f, double delta_rad) noexcept {
+  // F's z axis in ENU coordinates: a turn by delta about it is F's yaw growing by delta.
+  const fusion::Vec3 z_f = fusion::rotate(fusion::conjugate(enu_to(f)), fusion::Vec3{0, 0, 1});
+  return fusion::from_axis_angle(z_f, delta_rad);
+}
+
 }  // namespace quatd::daemon

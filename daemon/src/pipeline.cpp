@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "quatd/daemon/pipeline.hpp"
 
+#include <cmath>
 #include <numbers>
 
 #include "quatd/client/binary_frame.hpp"
@@ -32,8 +33,9 @@ const Snapshot& Pipeline::process(const drivers::Sample& raw) noexcept {
   Snapshot snap;
   snap.seq = next_seq_++;
   snap.raw = raw;
-  const fusion::Quaternion q = filter_.orientation();
-  snap.q = tare_ == fusion::Quaternion::identity() ? q : fusion::normalized(q * tare_);
+  const fusion::Quaternion q = untared();
+  snap.tared = tare_.has_value();
+  snap.q = tare_ ? fusion::normalized(q * fusion::conjugate(*tare_)) : q;
   snap.flags = flags_from(d, d.rejected_samples != rejected_before, s.mag.has_value(),
                           filter_.params().use_mag);
   last_ = snap;
@@ -45,12 +47,42 @@ void Pipeline::reconfigure(const Calibration& calibration, const fusion::Params&
   filter_.set_params(params);
 }
 
-void Pipeline::set_heading_deg(double deg) noexcept {
-  filter_.set_heading(deg * std::numbers::pi / 180.0);
+fusion::Quaternion Pipeline::untared() const noexcept {
+  fusion::Quaternion q = filter_.orientation();
+  // The filter's north is magnetic north once its heading is tied to the field; declination D
+  // east of true north puts magnetic north at −D about ENU z from true north.
+  if (declination_rad_ != 0.0 && filter_.params().use_mag && filter_.state().heading_initialised)
+    q = fusion::from_axis_angle({0, 0, 1}, -declination_rad_) * q;
+  if (heading_offset_ != fusion::Quaternion::identity()) q = heading_offset_ * q;
+  // Untouched when nothing was applied: records stay bit-identical to the filter's output
+  // (and to quatctl fuse's).
+  return q == filter_.orientation() ? q : fusion::normalized(q);
+}
+
+void Pipeline::set_declination_deg(double deg) noexcept {
+  declination_rad_ = deg * std::numbers::pi / 180.0;
+}
+
+void Pipeline::reset() noexcept {
+  filter_.reset();
+  tare_.reset();
+  heading_offset_ = fusion::Quaternion::identity();
+}
+
+void Pipeline::set_heading_deg(double deg, EarthFrame f) noexcept {
+  const double now = fusion::to_euler(orientation_in(f, untared())).yaw;
+  double delta = deg * std::numbers::pi / 180.0 - now;
+  delta = std::remainder(delta, 2.0 * std::numbers::pi);
+  heading_offset_ = fusion::normalized(heading_turn_in(f, delta) * heading_offset_);
+}
+
+double Pipeline::heading_offset_rad() const noexcept {
+  return std::remainder(2.0 * std::atan2(heading_offset_.z, heading_offset_.w),
+                        2.0 * std::numbers::pi);
 }
 
 void Pipeline::tare() noexcept {
-  tare_ = fusion::conjugate(filter_.orientation());
+  tare_ = untared();
 }
 
 }  // namespace quatd::daemon

@@ -174,13 +174,22 @@ tl::expected<Command, std::string> parse_command(std::string_view line) {
     return TareCommand{};
   }
   if (cmd == "set_heading") {
-    if (auto e = check_keys(j, cmd, {"deg"})) return Unexpected(*e);
+    if (auto e = check_keys(j, cmd, {"deg", "frame"})) return Unexpected(*e);
     if (!j.contains("deg") || !j["deg"].is_number())
       return Unexpected("set_heading: 'deg' must be a number (degrees)");
     const double deg = j["deg"].get<double>();
     if (!std::isfinite(deg) || std::abs(deg) > 360.0)
       return Unexpected(fmt::format("set_heading: 'deg' {} out of range [-360, 360]", deg));
-    return SetHeadingCommand{deg};
+    SetHeadingCommand h{deg, std::nullopt};
+    if (j.contains("frame")) {
+      std::string s;
+      if (auto e = get_string(j, "set_heading", "frame", s)) return Unexpected(*e);
+      h.frame = parse_earth_frame(s);
+      if (!h.frame)
+        return Unexpected(
+            fmt::format("set_heading: unknown frame '{}' (expected ENU, NED or NWU)", s));
+    }
+    return h;
   }
   return Unexpected(fmt::format(
       "unknown cmd '{}' (expected watch, poll, status, reset, set_heading or tare)", cmd));
@@ -238,7 +247,7 @@ std::string flags_json(std::uint16_t flags) {
 std::string encode_record(const Snapshot& snap, Format format, Encoding encoding, EarthFrame frame,
                           std::uint16_t extra_flags) {
   const std::uint16_t flags = snap.flags | extra_flags;
-  const fusion::Quaternion q = orientation_in(frame, snap.q);
+  const fusion::Quaternion q = orientation_in(frame, snap.q, snap.tared);
   const drivers::Sample& r = snap.raw;
   if (encoding == Encoding::kBinary) {
     client::Frame f;

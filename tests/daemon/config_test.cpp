@@ -47,6 +47,7 @@ line_timeout_s = 2.5
 queue_bytes = 1000
 queue_records = 10
 frame = "NED"
+declination_deg = -4.5
 stale_after_s = 2
 [filter]
 tau_acc_s = 1.5
@@ -89,6 +90,7 @@ log_target = "stderr"
   EXPECT_EQ(c.queue.max_bytes, 1000u);
   EXPECT_EQ(c.queue.max_records, 10u);
   EXPECT_EQ(c.default_frame, EarthFrame::kNed);
+  EXPECT_EQ(c.declination_deg, -4.5);
   EXPECT_EQ(c.stale_after_s, 2.0);
   EXPECT_EQ(c.filter.tau_acc_s, 1.5);
   EXPECT_EQ(c.filter.tau_mag_s, 4.0);
@@ -161,6 +163,7 @@ TEST(Config, EveryBadValueNamesItsKey) {
       {"[output]\nqueue_bytes = -1", "output.queue_bytes"},
       {"[output]\nqueue_bytes = 0\nqueue_records = 0", "output.queue_bytes"},
       {"[output]\nframe = \"NEU\"", "output.frame"},
+      {"[output]\ndeclination_deg = 181", "output.declination_deg"},
       {"[output]\nstale_after_s = 0", "output.stale_after_s"},
       {"[filter]\ntau_acc_s = -1", "filter.tau_acc_s"},
       {"[filter]\ntau_acc_s = \"3\"", "filter.tau_acc_s"},

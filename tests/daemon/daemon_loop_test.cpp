@@ -366,10 +366,18 @@ TEST(DaemonLoop, ControlCommandsAreRefusedUnlessEnabledAndAllowed) {
     }
     c.send_line(R"({"cmd":"tare"})");
     EXPECT_EQ(read_json(c), (json{{"class", "ACK"}, {"cmd", "tare"}}));
-    c.send_line(R"({"cmd":"set_heading","deg":30})");
+    c.send_line(R"({"cmd":"set_heading","deg":30,"frame":"NED"})");
     EXPECT_EQ(read_json(c)["class"], "ACK");
+    c.send_line(R"({"cmd":"status"})");
+    const json h = read_json(c)["heading"];
+    EXPECT_EQ(h["tared"], true) << h;
+    EXPECT_NE(h["offset_deg"].get<double>(), 0.0) << h;
     c.send_line(R"({"cmd":"reset"})");
     EXPECT_EQ(read_json(c)["class"], "ACK");
+    c.send_line(R"({"cmd":"status"})");
+    const json r = read_json(c)["heading"];
+    EXPECT_EQ(r["tared"], false) << r;
+    EXPECT_EQ(r["offset_deg"].get<double>(), 0.0) << r;
   }
 }
 

@@ -46,6 +46,10 @@ TEST(CommandParsing, WatchDisableAndBareCommands) {
   const auto h = parse_command(R"({"cmd":"set_heading","deg":-90.5})");
   ASSERT_TRUE(h);
   EXPECT_EQ(std::get<SetHeadingCommand>(*h).deg, -90.5);
+  EXPECT_FALSE(std::get<SetHeadingCommand>(*h).frame);
+  const auto ned = parse_command(R"({"cmd":"set_heading","deg":10,"frame":"ned"})");
+  ASSERT_TRUE(ned);
+  EXPECT_EQ(std::get<SetHeadingCommand>(*ned).frame, EarthFrame::kNed);
 }
 
 TEST(CommandParsing, ControlCommandsAreMarkedAsSuch) {
@@ -84,6 +88,7 @@ TEST(CommandParsing, BadCommandsNameWhatIsWrong) {
       {R"({"cmd":"poll","x":1})", "poll: unknown key 'x'"},
       {R"({"cmd":"set_heading"})", "'deg' must be a number"},
       {R"({"cmd":"set_heading","deg":1e9})", "out of range"},
+      {R"({"cmd":"set_heading","deg":1,"frame":"XYZ"})", "unknown frame 'XYZ'"},
   };
   for (const auto& c : cases) {
     const auto r = parse_command(c.line);

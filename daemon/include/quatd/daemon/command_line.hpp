@@ -20,7 +20,7 @@ struct CommandLine {
   std::optional<std::size_t> max_clients, max_tcp_clients, reserved_local_clients,
       max_clients_per_peer, queue_bytes, queue_records;
   std::optional<unsigned> wait_clients;
-  std::optional<double> drain_timeout_s, line_timeout_s;
+  std::optional<double> drain_timeout_s, line_timeout_s, declination_deg;
   bool allow_root = false;
 
   /// Registers every flag on `app`.

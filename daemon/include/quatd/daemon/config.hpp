@@ -56,6 +56,9 @@ struct Config {
   // [output]
   QueueLimits queue;                            ///< output.queue_bytes, output.queue_records
   EarthFrame default_frame = EarthFrame::kEnu;  ///< output.frame / --frame
+  /// output.declination_deg / --declination: magnetic declination, degrees east of true north
+  /// ([-180, 180]); in 9D the heading then refers to true north. 0: magnetic north.
+  double declination_deg = 0.0;
   double stale_after_s = 0.5;  ///< output.stale_after_s: no sample for this long → `stale`
 
   // [filter]

@@ -62,6 +62,7 @@ class Daemon final : public PublisherHost {
   [[nodiscard]] nlohmann::json status() const override;
   /// STATUS "calibration": the file in force (null for none or inline keys), whether any
   /// correction is applied, and the file's [calibration.quality] table.
+  [[nodiscard]] nlohmann::json heading_status() const;
   [[nodiscard]] nlohmann::json calibration_status() const;
   [[nodiscard]] const std::optional<Snapshot>& current() const override { return pipeline_.last(); }
   [[nodiscard]] bool stale() const override;

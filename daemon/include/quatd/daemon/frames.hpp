@@ -24,9 +24,18 @@ std::optional<EarthFrame> parse_earth_frame(std::string_view s) noexcept;
 
 /// c_F: ENU coordinates → F coordinates (v_F = c_F ⊗ v_ENU ⊗ c_F*).
 fusion::Quaternion enu_to(EarthFrame f) noexcept;
-/// The orientation q (sensor → ENU) as sensor → F, canonical (w ≥ 0) when q is.
-inline fusion::Quaternion orientation_in(EarthFrame f, const fusion::Quaternion& q_enu) noexcept {
-  return f == EarthFrame::kEnu ? q_enu : enu_to(f) * q_enu;
+/// The orientation q (sensor → ENU) as sensor → F, canonical (w ≥ 0) when q is. A tared q (a
+/// rotation relative to the tared attitude, about ENU axes) is expressed in F's axes on both
+/// sides, c_F ⊗ q ⊗ c_F*, so that the tared attitude is the identity in every frame.
+inline fusion::Quaternion orientation_in(EarthFrame f, const fusion::Quaternion& q_enu,
+                                         bool tared = false) noexcept {
+  if (f == EarthFrame::kEnu) return q_enu;
+  const fusion::Quaternion c = enu_to(f);
+  return tared ? c * q_enu * fusion::conjugate(c) : c * q_enu;
 }
+
+/// The ENU rotation that turns the heading seen in frame F by `delta_rad` (F's own sense of
+/// yaw: counter-clockwise from above in ENU and NWU, clockwise in NED, whose z is down).
+fusion::Quaternion heading_turn_in(EarthFrame f, double delta_rad) noexcept;
 
 }  // namespace quatd::daemon

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "quatd/daemon/calibration.hpp"
+#include "quatd/daemon/frames.hpp"
 #include "quatd/daemon/snapshot.hpp"
 #include "quatd/fusion/filter.hpp"
 
@@ -28,17 +29,34 @@ class Pipeline {
   /// SIGHUP: new parameters and calibration, the filter state kept.
   void reconfigure(const Calibration& calibration, const fusion::Params& params) noexcept;
 
-  /// Control commands (docs/protocol.md).
-  void reset() noexcept { filter_.reset(); }
-  /// Heading of the fused (untared) orientation, degrees counter-clockwise from east (ENU).
-  void set_heading_deg(double deg) noexcept;
-  /// Makes the current orientation the identity: a body-side rotation applied from now on.
+  /// Magnetic declination, degrees east of true north (output.declination_deg): in 9D, once
+  /// the heading is tied to magnetic north, the output is turned so that north is true north.
+  void set_declination_deg(double deg) noexcept;
+
+  /// Control commands (docs/protocol.md "Heading and tare").
+  /// Starts over: the orientation, the tare and the set heading are forgotten; the gyro bias,
+  /// the magnetic reference, the calibration and the declination are kept.
+  void reset() noexcept;
+  /// Makes the (untared) yaw seen in frame `f` equal `deg` from now on. An offset about the
+  /// vertical kept in front of the filter, so in 9D the filter keeps tracking north and the
+  /// set heading stays (a heading relative to magnetic or, with a declination, true north).
+  void set_heading_deg(double deg, EarthFrame f = EarthFrame::kEnu) noexcept;
+  /// Makes the current attitude the identity, in every output frame, until reset or the next
+  /// tare (records then carry the rotation since the tare, Snapshot::tared).
   void tare() noexcept;
+  [[nodiscard]] bool tared() const noexcept { return tare_.has_value(); }
+  /// The set_heading offset, radians about the vertical (ENU, counter-clockwise).
+  [[nodiscard]] double heading_offset_rad() const noexcept;
 
  private:
   Calibration calibration_;
   fusion::Filter filter_;
-  fusion::Quaternion tare_;
+  /// Sensor → ENU as published before the tare: declination and set_heading applied.
+  [[nodiscard]] fusion::Quaternion untared() const noexcept;
+
+  fusion::Quaternion heading_offset_;  ///< about ENU z, in front of the filter
+  double declination_rad_ = 0.0;
+  std::optional<fusion::Quaternion> tare_;  ///< the untared attitude at the tare
   std::uint64_t next_seq_ = 0;
   std::optional<Snapshot> last_;
 };

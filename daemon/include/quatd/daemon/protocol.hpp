@@ -52,7 +52,8 @@ struct PollCommand {};
 struct StatusCommand {};
 struct ResetCommand {};
 struct SetHeadingCommand {
-  double deg = 0.0;  ///< new yaw, degrees, ENU (counter-clockwise from east)
+  double deg = 0.0;  ///< new yaw, degrees, in `frame`'s sense (ENU: counter-clockwise from east)
+  std::optional<EarthFrame> frame;  ///< absent: the configured default frame
 };
 struct TareCommand {};
 
