@@ -359,6 +359,16 @@ void Daemon::reload() {
 
 void Daemon::save_bias() {
   if (config_.state_file.empty()) return;
+  // relearn starts from zero: a run that never rested long enough to learn a bias must not
+  // overwrite the one a previous run learnt. Three time constants at rest: within 5 % of it.
+  const double settled_s = 3.0 * config_.filter.tau_bias_rest_s;
+  if (config_.bias_policy == BiasPolicy::kRelearn && pipeline_.rest_seconds() < settled_s) {
+    log_->info(
+        "gyro bias not saved: {:.1f} s at rest this run, {:.1f} s needed to trust it ({} "
+        "kept)",
+        pipeline_.rest_seconds(), settled_s, config_.state_file);
+    return;
+  }
   try {
     save_gyro_bias(config_.state_file, pipeline_.gyro_bias());
     log_->info("gyro bias saved to {}", config_.state_file);

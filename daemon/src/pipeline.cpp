@@ -27,9 +27,11 @@ Pipeline::Pipeline(const Calibration& calibration, const fusion::Params& params)
 
 const Snapshot& Pipeline::process(const drivers::Sample& raw) noexcept {
   const drivers::Sample s = calibration_.apply(raw);
+  if (raw.flags & drivers::kSampleNewSegment) filter_.restart_segment();
   const std::uint64_t rejected_before = filter_.diagnostics().rejected_samples;
   filter_.update(s.imu());
   const auto& d = filter_.diagnostics();
+  if (d.rest) rest_s_ += d.period_s;
   Snapshot snap;
   snap.seq = next_seq_++;
   snap.raw = raw;
@@ -43,6 +45,10 @@ const Snapshot& Pipeline::process(const drivers::Sample& raw) noexcept {
 }
 
 void Pipeline::reconfigure(const Calibration& calibration, const fusion::Params& params) noexcept {
+  // A new mounting turns the body frame the filter works in; turned with it, the filter goes
+  // on without converging to the new frame over seconds.
+  if (!(calibration.mounting == calibration_.mounting))
+    filter_.rotate_body(calibration_.mounting * fusion::conjugate(calibration.mounting));
   calibration_ = calibration;
   filter_.set_params(params);
 }

@@ -130,6 +130,25 @@ void Filter::reset() noexcept {
   ++diag_.reinitialisations;
 }
 
+void Filter::restart_segment() noexcept {
+  std::optional<double> yaw;
+  if (state_.tilt_initialised) yaw = to_euler(state_.q).yaw;
+  reset();
+  state_.carried_yaw_rad = yaw;
+}
+
+void Filter::rotate_body(const Quaternion& r) noexcept {
+  const Quaternion r_inv = conjugate(r);
+  state_.q_gyro = normalized(state_.q_gyro * r);
+  state_.q = state_.q_corr * state_.q_gyro;
+  state_.gyro_bias = rotate(r_inv, state_.gyro_bias);
+  state_.mag_latest = rotate(r_inv, state_.mag_latest);
+  state_.mag_latest_q_gyro = normalized(state_.mag_latest_q_gyro * r);
+  // Its low-passes are body-frame vectors; rest has to be seen again in the new frame.
+  state_.rest = RestDetector{};
+  diag_.gyro_bias = state_.gyro_bias;
+}
+
 void Filter::set_heading(double yaw_rad) noexcept {
   const EulerZYX e = to_euler(state_.q);
   state_.q_corr = normalized(from_rotation_vector({0.0, 0.0, yaw_rad - e.yaw}) * state_.q_corr);
@@ -315,19 +334,24 @@ void Filter::correct(std::int64_t t_ns, const Vec3& gyro) noexcept {
 }
 
 void Filter::update(const ImuSample& s) noexcept {
-  diag_.rejected =
-      !sample_plausible(s, coeffs_) || (state_.last_t_ns && s.t_ns <= *state_.last_t_ns);
+  const bool not_after = state_.last_t_ns && s.t_ns <= *state_.last_t_ns;
+  // A clock that jumps back by more than a gap starts a new segment; rejecting every sample
+  // until the time caught up again would leave the output frozen for as long as the jump.
+  const bool jumped_back =
+      not_after && static_cast<double>(*state_.last_t_ns - s.t_ns) * 1e-9 > params_.max_gap_s;
+  diag_.rejected = !sample_plausible(s, coeffs_) || (not_after && !jumped_back);
   if (diag_.rejected) {
     ++diag_.rejected_samples;
     return;
   }
+  if (jumped_back) restart_segment();
   diag_.saturated = s.saturated;
   if (s.saturated) ++diag_.saturated_samples;
   double dt = 0.0;
   if (state_.last_t_ns) {
     dt = static_cast<double>(s.t_ns - *state_.last_t_ns) * 1e-9;
     if (dt > params_.max_gap_s) {
-      reset();
+      restart_segment();
       dt = 0.0;
     } else {
       track_period(dt);
@@ -345,7 +369,12 @@ void Filter::update(const ImuSample& s) noexcept {
     if (have_mag) {
       state_.last_mag_t_ns = s.t_ns;
       initialise_heading(rotate(state_.q_corr, *s.mag));
+    } else if (state_.carried_yaw_rad) {
+      const double yaw = to_euler(state_.q_corr).yaw;
+      state_.q_corr = normalized(from_rotation_vector({0.0, 0.0, *state_.carried_yaw_rad - yaw}) *
+                                 state_.q_corr);
     }
+    state_.carried_yaw_rad.reset();
     state_.q = state_.q_corr;
     diag_.rest = false;
     diag_.gyro_bias = state_.gyro_bias;

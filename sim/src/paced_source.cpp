@@ -84,6 +84,7 @@ void PacedSource::fetch() {
   waiting_ = false;
   try {
     std::optional<drivers::Sample> s = stream_->next();
+    bool new_pass = false;
     if (!s && options_.loop && pass_samples_ > 0) {
       const std::int64_t period = stream_->period_ns().value_or(
           pass_samples_ > 1
@@ -94,8 +95,10 @@ void PacedSource::fetch() {
       ++loops_;
       pass_samples_ = 0;
       s = stream_->next();
+      new_pass = true;
     }
     if (!s) return;
+    if (new_pass) s->flags |= drivers::kSampleNewSegment;
     if (pass_samples_++ == 0) pass_first_ns_ = s->t_ns;
     pass_last_ns_ = s->t_ns;
     const std::int64_t t = s->t_ns + loop_shift_ns_;

@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: MIT
+#include <cmath>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -71,6 +72,51 @@ TEST(Pipeline, TareMakesTheCurrentOrientationTheIdentity) {
   s.t_ns = 2;
   const auto after = p.process(s).q;
   EXPECT_LT(fusion::angle_between(after, fusion::Quaternion::identity()), 1e-6);
+}
+
+TEST(Pipeline, ANewSegmentStartsTheFilterOverWithTheHeadingKept) {
+  fusion::Params six;
+  six.use_mag = false;
+  Pipeline p({}, six);
+  drivers::Sample s;
+  s.accel = {0, 0, 9.81};
+  s.gyro = {0, 0, 0.5};  // turning about the vertical
+  for (int i = 0; i < 400; ++i) {
+    s.t_ns = 1'000'000'000 + i * 5'000'000LL;
+    p.process(s);
+  }
+  const double yaw = fusion::to_euler(p.last()->q).yaw;
+  ASSERT_GT(std::abs(yaw), 0.5);
+  // A replay's next pass begins: a different tilt, the same time line.
+  s.t_ns += 5'000'000;
+  s.gyro = {};
+  s.accel = {0, 9.81 * std::sin(0.3), 9.81 * std::cos(0.3)};
+  s.flags = drivers::kSampleNewSegment;
+  const auto& snap = p.process(s);
+  EXPECT_EQ(p.filter().diagnostics().reinitialisations, 1u);
+  EXPECT_NEAR(fusion::to_euler(snap.q).yaw, yaw, 1e-9);
+  EXPECT_NEAR(fusion::to_euler(snap.q).roll, -0.3, 1e-9);
+}
+
+TEST(Pipeline, AMountingChangeOnReloadAppliesWithoutATransient) {
+  Pipeline p({}, {});
+  drivers::Sample s;
+  const fusion::Vec3 accel{0, 0, 9.81}, mag{0, 19, -45};
+  for (int i = 0; i < 4000; ++i) {
+    s.t_ns = 1'000'000'000 + i * 5'000'000LL;
+    s.accel = accel;
+    s.mag = mag;
+    p.process(s);
+  }
+  const fusion::Quaternion before = p.last()->q;
+  // The sensor is now declared mounted turned 90° about x: the same samples, another body.
+  Calibration c;
+  c.mounting = fusion::from_axis_angle({1, 0, 0}, std::numbers::pi / 2);
+  p.reconfigure(c, {});
+  s.t_ns += 5'000'000;
+  const fusion::Quaternion after = p.process(s).q;
+  // Body → earth is now (sensor → earth) ⊗ (body → sensor) at once, not seconds later.
+  EXPECT_LT(fusion::angle_between(after, before * fusion::conjugate(c.mounting)), 1e-3);
 }
 
 }  // namespace

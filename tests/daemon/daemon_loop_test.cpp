@@ -503,8 +503,26 @@ TEST(DaemonLoop, GyroBiasIsLoadedWhenTrustedAndSavedAtStop) {
     c.send_line(R"({"cmd":"status"})");
     EXPECT_EQ(read_json(c)["gyro_bias"], json::array({0.0, 0.0, 0.0}));
   }
-  // Relearned (here: zero, the filter learned nothing) and saved.
-  EXPECT_EQ(load_gyro_bias(cfg.state_file), (fusion::Vec3{0, 0, 0}));
+  // Nothing was learnt (no sample, no rest): the bias of the earlier run is kept, not
+  // replaced by an unsettled zero.
+  EXPECT_EQ(load_gyro_bias(cfg.state_file), (fusion::Vec3{0.01, -0.02, 0.03}));
+  // 8 s still at 200 Hz with a gyro offset: learnt at rest, and then saved.
+  std::vector<drivers::Sample> still;
+  for (int i = 0; i < 1600; ++i) {
+    drivers::Sample s;
+    s.t_ns = 1'000'000'000 + i * 5'000'000LL;
+    s.gyro = {0.004, -0.003, 0.002};
+    s.accel = {0.0, 0.0, 9.81};
+    still.push_back(s);
+  }
+  {
+    RunningDaemon d(cfg, scripted(still, true));
+    EXPECT_EQ(d.wait(20), 0);
+  }
+  const auto learnt = load_gyro_bias(cfg.state_file);
+  ASSERT_TRUE(learnt);
+  EXPECT_NEAR(learnt->x, 0.004, 2e-4);
+  EXPECT_NEAR(learnt->y, -0.003, 2e-4);
 }
 
 }  // namespace

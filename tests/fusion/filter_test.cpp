@@ -293,6 +293,70 @@ TEST(Filter, LongGapReinitialisesFromTheNextSample) {
   EXPECT_EQ(f.diagnostics().reinitialisations, 1u);
 }
 
+TEST(Filter, AGapIn6DFindsTheTiltAgainAndKeepsTheHeading) {
+  ImuSynth sim(Quaternion::identity());
+  sim.with_mag = false;
+  Filter f(params_6d());
+  f.update(sim.first().imu);
+  // Turn 60° about the vertical, then stand still.
+  run(f, sim, 2.0, [](double) { return Vec3{0.0, 0.0, std::numbers::pi / 6.0}; });
+  run(f, sim, 2.0, kStill);
+  const double yaw_before = to_euler(f.orientation()).yaw;
+  ASSERT_NEAR(yaw_before / kDeg, 60.0, 0.5);
+  // A 2 s outage during which the body tilted by 20°: the tilt comes from gravity again, the
+  // heading (unobservable in 6D) is the one from before instead of restarting at 0.
+  const SynthSample after = sim.step({0.0, 20.0 * kDeg, 0.0}, 2'000'000'000);
+  f.update(after.imu);
+  EXPECT_EQ(f.diagnostics().reinitialisations, 1u);
+  EXPECT_LT(incl_deg(f.orientation(), after.truth), 1e-6);
+  EXPECT_NEAR(to_euler(f.orientation()).yaw, yaw_before, 1e-9);
+  // reset() is an explicit start over: heading 0 again.
+  f.reset();
+  f.update(sim.step({}).imu);
+  EXPECT_NEAR(to_euler(f.orientation()).yaw, 0.0, 1e-9);
+}
+
+TEST(Filter, TimeJumpingBackByMoreThanAGapStartsANewSegmentInsteadOfFreezing) {
+  ImuSynth sim(kTilted);
+  Filter f(params_9d());
+  f.update(sim.first().imu);
+  run(f, sim, 2.0, kStill);
+  SynthSample s = sim.step({});
+  s.imu.t_ns -= 10'000'000'000;  // the source's clock went back 10 s
+  f.update(s.imu);
+  EXPECT_EQ(f.diagnostics().rejected_samples, 0u);
+  EXPECT_EQ(f.diagnostics().reinitialisations, 1u);
+  for (int i = 0; i < 10; ++i) {
+    s.imu.t_ns += sim.period_ns();
+    f.update(s.imu);
+  }
+  EXPECT_EQ(f.diagnostics().rejected_samples, 0u);
+  EXPECT_LT(total_deg(f.orientation(), s.truth), 0.01);
+}
+
+TEST(Filter, RotateBodyFollowsANewMountingWithoutATransient) {
+  ImuSynth sim(kTilted);
+  Filter f(params_9d());
+  f.update(sim.first().imu);
+  run(f, sim, 20.0, kStill);
+  // The samples come in a body frame turned by r from now on (v_old = r v_new).
+  const Quaternion r = from_euler({0.4, -0.2, 0.9});
+  const Quaternion before = f.orientation();
+  f.rotate_body(r);
+  EXPECT_LT(angle_between(f.orientation(), before * r), 1e-12);
+  const Quaternion truth_new = kTilted * r;
+  double worst = 0.0;
+  for (int i = 0; i < 2000; ++i) {
+    SynthSample s = sim.step({});
+    s.imu.accel = rotate(conjugate(r), s.imu.accel);
+    s.imu.gyro = rotate(conjugate(r), s.imu.gyro);
+    s.imu.mag = rotate(conjugate(r), *s.imu.mag);
+    f.update(s.imu);
+    worst = std::max(worst, total_deg(f.orientation(), truth_new));
+  }
+  EXPECT_LT(worst, 0.5);
+}
+
 TEST(Filter, HandlesIrregularSampleIntervals) {
   ImuSynth sim(kTilted);
   Filter f(params_9d());

@@ -129,6 +129,8 @@ TEST(ReplaySource, LoopsWithTimesIncreasingBySpanPlusTheNominalPeriod) {
   for (std::size_t i = 0; i < out.size(); ++i) {
     EXPECT_EQ(out[i].t_ns, 2'000'000'000 + static_cast<std::int64_t>(i) * 250'000'000) << i;
     EXPECT_DOUBLE_EQ(out[i].gyro.x, static_cast<double>(i % 3)) << i;
+    // Each pass but the first starts a new segment: the motion does not go on from the end.
+    EXPECT_EQ((out[i].flags & drivers::kSampleNewSegment) != 0, i == 3 || i == 6) << i;
   }
   EXPECT_EQ(counter(src, "loops"), 2u);
   EXPECT_EQ(src.state(), SourceState::kStreaming);

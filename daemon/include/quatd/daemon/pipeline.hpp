@@ -25,6 +25,8 @@ class Pipeline {
   [[nodiscard]] const fusion::Filter& filter() const noexcept { return filter_; }
   [[nodiscard]] fusion::Vec3 gyro_bias() const noexcept { return filter_.state().gyro_bias; }
   void set_gyro_bias(const fusion::Vec3& b) noexcept { filter_.set_gyro_bias(b); }
+  /// Time the sensor has been judged at rest (where the bias is learnt), s, since start.
+  [[nodiscard]] double rest_seconds() const noexcept { return rest_s_; }
 
   /// SIGHUP: new parameters and calibration, the filter state kept.
   void reconfigure(const Calibration& calibration, const fusion::Params& params) noexcept;
@@ -58,6 +60,7 @@ class Pipeline {
   double declination_rad_ = 0.0;
   std::optional<fusion::Quaternion> tare_;  ///< the untared attitude at the tare
   std::uint64_t next_seq_ = 0;
+  double rest_s_ = 0.0;
   std::optional<Snapshot> last_;
 };
 

@@ -15,6 +15,9 @@ enum SampleFlag : std::uint32_t {
   kSampleSaturated = 1u << 0,      ///< a channel reached the end of its range
   kSampleTimeEstimated = 1u << 1,  ///< the time was derived (no data-ready edge / device clock)
   kSampleAfterGap = 1u << 2,       ///< samples were lost just before this one
+  /// The stream starts again here (a replay's next pass): the motion does not continue from
+  /// the sample before, and the filter starts a new segment (fusion::Filter::restart_segment).
+  kSampleNewSegment = 1u << 3,
 };
 
 struct Sample {

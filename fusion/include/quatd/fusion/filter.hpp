@@ -181,6 +181,9 @@ struct State {
   double time_since_init_s = 0.0;
   double time_since_heading_init_s = 0.0;
   std::uint64_t heading_samples = 0;  ///< mag samples used since the heading was initialised
+  /// A new segment's heading to take when the tilt is found again without a magnetometer
+  /// sample (restart_segment()); none after reset().
+  std::optional<double> carried_yaw_rad;
   friend bool operator==(const State&, const State&) = default;
 };
 
@@ -190,8 +193,9 @@ class Filter {
 
   /// Feeds one sample. Never throws, never allocates, never does I/O. Samples with non-finite
   /// or physically impossible values (Params::max_*) or a time not after the previous one are
-  /// rejected (counted, flagged) and change nothing. A saturated sample's accelerometer is
-  /// left out of the tilt estimate.
+  /// rejected (counted, flagged) and change nothing, except a time earlier by more than
+  /// max_gap_s: the source's clock jumped, and a new segment starts (restart_segment()). A
+  /// saturated sample's accelerometer is left out of the tilt estimate.
   void update(const ImuSample& sample) noexcept;
 
   /// Sensor → earth (ENU; z up). In 6D (no magnetometer) heading starts near 0 and drifts.
@@ -206,6 +210,16 @@ class Filter {
   /// Forget the orientation (not the gyro bias, not the magnetic reference) and initialise
   /// again from the next samples.
   void reset() noexcept;
+  /// A new segment of the same stream: a gap longer than max_gap_s, time jumping back by more
+  /// than that, a replay's next pass (drivers::kSampleNewSegment). Like reset(), the tilt is
+  /// found again from gravity, but the heading is not thrown away: with a magnetometer sample
+  /// it is found again from the field, without one the previous heading is carried over (in 6D
+  /// it would otherwise restart at 0).
+  void restart_segment() noexcept;
+  /// The body frame of the samples turns by r (a body vector's old coordinates are r ⊗ new ⊗
+  /// r*), e.g. a new mounting rotation on reload: the orientation, the bias and the body-frame
+  /// state follow at once, so the output does not go through a transient.
+  void rotate_body(const Quaternion& r) noexcept;
   /// Rotate about the vertical so that the current heading becomes `yaw_rad` (ENU, from east).
   void set_heading(double yaw_rad) noexcept;
   /// Set the gyro bias estimate, rad/s (e.g. one persisted from an earlier run).
