@@ -31,6 +31,7 @@ struct FuseOptions {
   std::string output;
   std::string calibration;
   bool no_mag = false;
+  bool uncertainty = false;
   bool quiet = false;
 };
 
@@ -59,11 +60,16 @@ void run_fuse(const FuseOptions& o) {
 
   Header out_header;
   out_header.comments.push_back(
-      fmt::format("source=quatctl fuse {}{}{}", o.input, o.no_mag ? " --no-mag" : "",
+      fmt::format("source=quatctl fuse {}{}{}{}", o.input, o.no_mag ? " --no-mag" : "",
+                  o.uncertainty ? " --uncertainty" : "",
                   o.calibration.empty() ? "" : " --calibration " + o.calibration));
   if (auto rate = reader.header().meta("rate_hz"))
     out_header.comments.push_back("rate_hz=" + *rate);
   out_header.columns = {"t", "qw", "qx", "qy", "qz"};
+  if (o.uncertainty) {
+    out_header.columns.push_back("incl95_deg");
+    out_header.columns.push_back("head95_deg");
+  }
   // Refused before anything is written: `-o IN` (or a link to it) would destroy the log.
   Writer writer(o.output, out_header, std::span(&o.input, 1));
 
@@ -80,6 +86,11 @@ void run_fuse(const FuseOptions& o) {
     writer.cell(q.x);
     writer.cell(q.y);
     writer.cell(q.z);
+    if (o.uncertainty) {
+      const fusion::Uncertainty u = filter.uncertainty();
+      writer.cell(u.incl95_rad() * kDeg);
+      writer.cell(u.head95_rad() * kDeg);
+    }
     writer.end_row();
     if (r.truth) {
       const auto e = fusion::orientation_error(q, *r.truth);
@@ -120,6 +131,9 @@ void add_fuse_command(CLI::App& app) {
   cmd->add_option("-o,--output", opts->output, "output CSV t,qw,qx,qy,qz ('-' for stdout)")
       ->required();
   cmd->add_flag("--no-mag", opts->no_mag, "ignore magnetometer columns (6D fusion)");
+  cmd->add_flag("--uncertainty", opts->uncertainty,
+                "add the columns incl95_deg,head95_deg: 95 % bounds of the inclination and "
+                "heading errors (docs/uncertainty.md)");
   cmd->add_option("--calibration", opts->calibration,
                   "apply a calibration file (quatctl calibrate) before fusion, as quatd does");
   cmd->add_flag("-q,--quiet", opts->quiet, "print no summary");

@@ -51,6 +51,34 @@ Quaternion renormalized(const Quaternion& q) {
   return normalized(q);
 }
 
+// The uncertainty model's coefficients (docs/uncertainty.md).
+void set_uncertainty_coefficients(const Params& p, Coefficients& c) {
+  c.gyro_psd = p.gyro_noise_density * p.gyro_noise_density;
+  c.bias_psd = p.gyro_random_walk * p.gyro_random_walk;
+  const double step_s = c.period_s * c.window;
+  // The second-order Butterworth of the tilt (f_c = √2 / 2πτ) has a noise-equivalent bandwidth
+  // of 1.1107 f_c = 1/4τ, that of a first-order low-pass of time constant τ, and the same lag
+  // behind a ramp (τ): to white noise and to a drift it is the first-order update of gain T/τ.
+  c.tilt_gain = p.tau_acc_s > 0.0 ? std::min(step_s / p.tau_acc_s, 1.0) : 1.0;
+  const double g_sq = p.gravity_m_s2 * p.gravity_m_s2;
+  c.inv_gravity_sq_half = g_sq > 0.0 ? 0.5 / g_sq : 0.0;
+  // A window mean of white noise of density N has variance N²/T; the angle is that over g².
+  c.tilt_noise_var = g_sq > 0.0 && step_s > 0.0
+                         ? p.accel_noise_density * p.accel_noise_density / (step_s * g_sq)
+                         : 0.0;
+  c.tilt_floor_var = g_sq > 0.0 ? p.accel_bias_residual_m_s2 * p.accel_bias_residual_m_s2 / g_sq
+                                : 0.0;
+  // At rest the bias follows the gyro through two exponential low-passes in series (τ_rest
+  // filter, then τ_bias_rest): white noise of density N leaves N² / 2(τ₁ + τ₂) there. The
+  // per-sample update b⁺ = (1−α) b + α m settles at α r / (2 − α), so r is chosen to match.
+  const double tau_sum = p.rest_filter_tau_s + p.tau_bias_rest_s;
+  const double a = c.bias_rest_alpha;
+  c.bias_rest_noise_var =
+      a > 0.0 && tau_sum > 0.0 ? c.gyro_psd * (2.0 - a) / (2.0 * a * tau_sum) : 0.0;
+  c.mag_noise_var = p.mag_noise_uT * p.mag_noise_uT;
+  c.mag_floor_var = p.mag_bias_residual_uT * p.mag_bias_residual_uT;
+}
+
 }  // namespace
 
 Coefficients make_coefficients(const Params& p, double period_s) noexcept {
@@ -94,10 +122,78 @@ Coefficients make_coefficients(const Params& p, double period_s) noexcept {
                               : 0.0;
   c.inv_tau_mag = p.tau_mag_s > 0.0 ? 1.0 / p.tau_mag_s : 0.0;
   c.inv_tau_mag_recovery = p.tau_mag_recovery_s > 0.0 ? 1.0 / p.tau_mag_recovery_s : 0.0;
+  set_uncertainty_coefficients(p, c);
   return c;
 }
 
-Filter::Filter(const Params& params) : params_(params), coeffs_(make_coefficients(params, 0.0)) {}
+Filter::Filter(const Params& params) : params_(params), coeffs_(make_coefficients(params, 0.0)) {
+  const double prior = std::pow(params_.gyro_bias_prior_deg_s * kDeg, 2);
+  state_.tilt_error.bias_var = prior;
+  state_.heading_error.bias_var = prior;
+}
+
+Uncertainty Filter::uncertainty() const noexcept {
+  if (!params_.track_uncertainty) return {};
+  const double t = state_.uncertainty_pending_s;
+  const ErrorChannel tilt = state_.tilt_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
+  const ErrorChannel head =
+      state_.heading_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
+  double heading_floor = 0.0;
+  if (diag_.mag_used && state_.mag_ref.known) {
+    const double h = state_.mag_ref.norm * state_.mag_ref.cos_dip;
+    if (h > 0.0) heading_floor = coeffs_.mag_floor_var / (h * h);
+  }
+  return {tilt.angle_var + coeffs_.tilt_floor_var,
+          std::min(head.angle_var + heading_floor, kHeadingVarianceCap)};
+}
+
+void Filter::propagate_uncertainty() noexcept {
+  const double t = state_.uncertainty_pending_s;
+  state_.uncertainty_pending_s = 0.0;
+  if (!params_.track_uncertainty) return;
+  state_.tilt_error = state_.tilt_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
+  state_.heading_error = state_.heading_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
+}
+
+void Filter::correct_tilt_uncertainty(double k, const Vec3& accel_i,
+                                      const Vec3& gravity_i) noexcept {
+  if (!params_.track_uncertainty) return;
+  // The measured vertical's error this step: the window's deviation from the gravity estimate
+  // across it (linear acceleration and noise), half per horizontal axis; never less than the
+  // white noise alone.
+  const Vec3 d = accel_i - gravity_i;
+  const double g_sq = squared_norm(gravity_i);
+  const double along = g_sq > 0.0 ? dot(d, gravity_i) * dot(d, gravity_i) / g_sq : 0.0;
+  const double r = std::max(coeffs_.tilt_noise_var,
+                            (squared_norm(d) - along) * coeffs_.inv_gravity_sq_half);
+  const bool learns_bias =
+      !diag_.initialising && !state_.rest.rest && coeffs_.bias_motion_gain > 0.0;
+  state_.tilt_error.correct(k, learns_bias ? k * coeffs_.bias_motion_gain : 0.0, r);
+}
+
+double Filter::heading_measurement_var(const FieldShape& f) const noexcept {
+  if (!(f.cos_dip > 0.0)) return kHeadingVarianceCap;
+  const double tan_dip_sq = f.sin_dip * f.sin_dip / (f.cos_dip * f.cos_dip);
+  const double h = f.norm * f.cos_dip;
+  // A tilt error about the north axis moves the vertical field into east: heading error
+  // tan(dip) · tilt. A disturbance that passed the reference test deflects the horizontal
+  // field by about its size relative to the field, over cos(dip).
+  double disturbance = 0.0;
+  const MagReference& ref = state_.mag_ref;
+  if (ref.known && ref.norm > 0.0) {
+    const double dn = f.norm / ref.norm - 1.0;
+    const double ddip_sq = 2.0 * std::max(0.0, 1.0 - (f.cos_dip * ref.cos_dip +
+                                                      f.sin_dip * ref.sin_dip));
+    disturbance = (dn * dn + ddip_sq) / (f.cos_dip * f.cos_dip);
+  }
+  return coeffs_.mag_noise_var / (h * h) +
+         tan_dip_sq * (state_.tilt_error.angle_var + coeffs_.tilt_floor_var) + disturbance;
+}
+
+void Filter::correct_heading_uncertainty(double k, const FieldShape& f) noexcept {
+  if (!params_.track_uncertainty) return;
+  state_.heading_error.correct(k, 0.0, heading_measurement_var(f));
+}
 
 void Filter::restore(const State& state) noexcept {
   state_ = state;
@@ -118,6 +214,9 @@ void Filter::set_gyro_bias(const Vec3& bias_rad_s) noexcept {
 void Filter::reset() noexcept {
   State fresh;
   fresh.gyro_bias = state_.gyro_bias;
+  // The bias (and what is known of it) survives; the angles start again.
+  fresh.tilt_error.bias_var = state_.tilt_error.bias_var;
+  fresh.heading_error.bias_var = state_.heading_error.bias_var;
   fresh.mag_ref = state_.mag_ref;
   fresh.mag_ref.candidate_known = false;
   fresh.mag_ref.disturbed_for_s = 0.0;
@@ -163,6 +262,14 @@ void Filter::initialise(const ImuSample& s) noexcept {
   state_.time_since_init_s = 0.0;
   diag_.initialising = true;
   diag_.accel_weight = 1.0;
+  // One sample: the tilt is that sample's, its error the per-sample accelerometer noise (the
+  // fast-convergence phase then averages it as a running mean). The heading is defined here
+  // (6D: the drift is counted from this instant).
+  state_.tilt_error.angle_var = coeffs_.tilt_noise_var * static_cast<double>(coeffs_.window);
+  state_.tilt_error.cross = 0.0;
+  state_.heading_error.angle_var = 0.0;
+  state_.heading_error.cross = 0.0;
+  state_.uncertainty_pending_s = 0.0;
 }
 
 void Filter::correct_tilt() noexcept {
@@ -215,6 +322,9 @@ void Filter::correct_tilt() noexcept {
   // low-pass above still sees every sample, so what is held back now is applied later.
   corr.x *= weight;
   corr.y *= weight;
+  correct_tilt_uncertainty(fast ? 1.0 / static_cast<double>(state_.accel_mean_n)
+                                : weight * coeffs_.tilt_gain,
+                           accel_i, filtered);
 
   if (!fast && !state_.rest.rest && coeffs_.bias_motion_gain > 0.0) {
     // A bias error β makes the corrections average −R β dt (horizontal part); mapped back to
@@ -231,6 +341,13 @@ void Filter::correct_tilt() noexcept {
 
 void Filter::initialise_heading(const Vec3& m) noexcept {
   if (m.x == 0.0 && m.y == 0.0) return;
+  if (params_.track_uncertainty) {
+    // The heading is that one sample's: its error is the measurement's.
+    const double h = std::sqrt(m.x * m.x + m.y * m.y);
+    const double n = std::sqrt(h * h + m.z * m.z);
+    state_.heading_error.angle_var = heading_measurement_var({n, m.z / n, h / n});
+    state_.heading_error.cross = 0.0;
+  }
   state_.q_corr =
       normalized(from_rotation_vector({0.0, 0.0, std::atan2(m.x, m.y)}) * state_.q_corr);
   state_.heading_initialised = true;
@@ -282,6 +399,7 @@ void Filter::correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept {
     error = m.y > 0.0 ? m.x / h : std::atan2(m.x, m.y);
   }
   k = std::min(k, 1.0);
+  correct_heading_uncertainty(k, f);
   const double half = 0.5 * k * error;
   // (1, 0, 0, half) normalised; 1/√(1 + half²) to second order when half is tiny.
   const double half_sq = half * half;
@@ -291,6 +409,7 @@ void Filter::correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept {
 }
 
 void Filter::correct(std::int64_t t_ns, const Vec3& gyro) noexcept {
+  propagate_uncertainty();
   correct_tilt();
   // A bound on the norm (not per axis), the same bound rest detection uses: a rate the
   // rest detector would call a turn can never be held as bias.
@@ -354,11 +473,16 @@ void Filter::update(const ImuSample& s) noexcept {
 
   state_.q_gyro = integrate(state_.q_gyro, s.gyro - state_.gyro_bias, dt);
   state_.time_since_init_s += dt;
+  state_.uncertainty_pending_s += dt;
 
   const bool rest = state_.rest.update(coeffs_.rest, s.gyro, s.accel, dt);
   diag_.rest = rest;
   if (rest) {
     state_.gyro_bias += coeffs_.bias_rest_alpha * (state_.rest.gyro_lp - state_.gyro_bias);
+    if (params_.track_uncertainty) {
+      state_.tilt_error.learn_bias(coeffs_.bias_rest_alpha, coeffs_.bias_rest_noise_var);
+      state_.heading_error.learn_bias(coeffs_.bias_rest_alpha, coeffs_.bias_rest_noise_var);
+    }
   }
 
   if (s.saturated) {

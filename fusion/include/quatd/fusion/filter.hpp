@@ -14,6 +14,7 @@
 #include "quatd/fusion/mag_reference.hpp"
 #include "quatd/fusion/quaternion.hpp"
 #include "quatd/fusion/rest_detector.hpp"
+#include "quatd/fusion/uncertainty.hpp"
 
 namespace quatd::fusion {
 
@@ -101,6 +102,35 @@ struct Params {
   /// corrections' bandwidth (τ of seconds), it only saves work. Default 100.
   double correction_rate_hz = 100.0;
 
+  /// Uncertainty of the estimate (Filter::uncertainty(), docs/uncertainty.md). It is computed
+  /// beside the estimate and never changes it; false skips it (uncertainty() is then zero).
+  bool track_uncertainty = true;
+  /// The noise model, in the units `quatctl allan --kalibr` writes (docs/noise.md), so that a
+  /// sensor's own Allan figures can be set here. The defaults are a typical consumer MEMS IMU:
+  /// gyro and accelerometer noise densities of the ICM-20948 datasheet (0.015 °/s/√Hz,
+  /// 230 µg/√Hz); the gyro bias random walk of the EuRoC MAV dataset's ADIS16448 sensor.yaml
+  /// (1.94e-5, rounded up).
+  /// Gyro white noise (angle random walk), `gyroscope_noise_density`, rad/s/√Hz.
+  double gyro_noise_density = 2.6e-4;
+  /// Gyro bias random walk (rate random walk), `gyroscope_random_walk`, rad/s²/√Hz.
+  double gyro_random_walk = 2e-5;
+  /// Accelerometer white noise, `accelerometer_noise_density`, m/s²/√Hz.
+  double accel_noise_density = 2.3e-3;
+  /// What calibration leaves of the accelerometer's offset, per axis (1σ), m/s²: a constant
+  /// error of the measured vertical that no averaging removes, a floor of the tilt variance.
+  /// Default 0.05 (about 5 mg: a part calibrated on six faces; an uncalibrated one has up to
+  /// ±50 mg of zero-g offset, ICM-20948 datasheet).
+  double accel_bias_residual_m_s2 = 0.05;
+  /// Magnetometer noise, per axis per sample (1σ), µT. Default 0.4 (the ICM-20948's AK09916:
+  /// 0.15 µT/LSB resolution, a few LSB of noise).
+  double mag_noise_uT = 0.4;
+  /// What calibration leaves of the magnetometer's hard iron, and of the field's local
+  /// distortion, per axis (1σ), µT: a floor of the heading variance. Default 0.5.
+  double mag_bias_residual_uT = 0.5;
+  /// A-priori gyro bias, per axis (1σ), before any rest, deg/s. Default 1 (about the
+  /// standard deviation of a bias uniform within bias_max_deg_s).
+  double gyro_bias_prior_deg_s = 1.0;
+
   /// The sample period is tracked by a slow average; coefficients are recomputed when it moves
   /// by more than this fraction from the period they were made for. Default 0.1.
   double period_tolerance = 0.1;
@@ -126,6 +156,16 @@ struct Coefficients {
   double half_inv_gravity = 0.0;          ///< 1 / 2g, s²/m
   double inv_tau_mag = 0.0;               ///< 1/s
   double inv_tau_mag_recovery = 0.0;      ///< 1/s
+  // The uncertainty model's figures (docs/uncertainty.md).
+  double gyro_psd = 0.0;               ///< gyro white noise, (rad/s)²/Hz
+  double bias_psd = 0.0;               ///< gyro bias walk, (rad/s²)²/Hz
+  double tilt_gain = 0.0;              ///< first-order equivalent gain per correction step
+  double tilt_noise_var = 0.0;         ///< accelerometer white noise of a window mean, rad²
+  double tilt_floor_var = 0.0;         ///< accelerometer offset residual, rad²
+  double inv_gravity_sq_half = 0.0;    ///< 1 / 2g², s⁴/m²
+  double bias_rest_noise_var = 0.0;    ///< error of what the rest estimator follows, (rad/s)²
+  double mag_noise_var = 0.0;          ///< µT²
+  double mag_floor_var = 0.0;          ///< µT²
 };
 
 /// Coefficients for `params` at sample period `period_s` (s).
@@ -181,6 +221,10 @@ struct State {
   double time_since_init_s = 0.0;
   double time_since_heading_init_s = 0.0;
   std::uint64_t heading_samples = 0;  ///< mag samples used since the heading was initialised
+  // The uncertainty (docs/uncertainty.md), propagated to the latest correction step.
+  ErrorChannel tilt_error;     ///< per horizontal axis
+  ErrorChannel heading_error;  ///< about the vertical; in 6D, the drift since initialisation
+  double uncertainty_pending_s = 0.0;  ///< s since the channels were last propagated
   friend bool operator==(const State&, const State&) = default;
 };
 
@@ -197,6 +241,9 @@ class Filter {
   /// Sensor → earth (ENU; z up). In 6D (no magnetometer) heading starts near 0 and drifts.
   [[nodiscard]] Quaternion orientation() const noexcept { return state_.q; }
   [[nodiscard]] const Diagnostics& diagnostics() const noexcept { return diag_; }
+  /// How wrong orientation() may be (docs/uncertainty.md); zero when
+  /// Params::track_uncertainty is off. Never allocates, never throws, always finite.
+  [[nodiscard]] Uncertainty uncertainty() const noexcept;
   [[nodiscard]] const State& state() const noexcept { return state_; }
   [[nodiscard]] const Params& params() const noexcept { return params_; }
   [[nodiscard]] const Coefficients& coefficients() const noexcept { return coeffs_; }
@@ -220,6 +267,10 @@ class Filter {
   void correct_tilt() noexcept;
   void correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept;
   void initialise_heading(const Vec3& mag_earth) noexcept;
+  void propagate_uncertainty() noexcept;
+  [[nodiscard]] double heading_measurement_var(const FieldShape& f) const noexcept;
+  void correct_tilt_uncertainty(double k, const Vec3& accel_i, const Vec3& gravity_i) noexcept;
+  void correct_heading_uncertainty(double k, const FieldShape& f) noexcept;
 
   Params params_;
   Coefficients coeffs_;
