@@ -77,6 +77,11 @@ void set_uncertainty_coefficients(const Params& p, Coefficients& c) {
       a > 0.0 && tau_sum > 0.0 ? c.gyro_psd * (2.0 - a) / (2.0 * a * tau_sum) : 0.0;
   c.mag_noise_var = p.mag_noise_uT * p.mag_noise_uT;
   c.mag_floor_var = p.mag_bias_residual_uT * p.mag_bias_residual_uT;
+  // A sample stamped anywhere within its period (uniformly) has σ_t = period / √12.
+  const double st = p.timestamp_uncertainty_s >= 0.0 ? p.timestamp_uncertainty_s
+                                                      : c.period_s / std::sqrt(12.0);
+  c.timestamp_var = st * st;
+  c.gyro_scale_var = p.gyro_scale_error * p.gyro_scale_error;
 }
 
 }  // namespace
@@ -138,13 +143,18 @@ Uncertainty Filter::uncertainty() const noexcept {
   const ErrorChannel tilt = state_.tilt_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
   const ErrorChannel head =
       state_.heading_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
+  // A constant error of the measurement stays in the estimate whatever its latest verdict.
   double heading_floor = 0.0;
-  if (diag_.mag_used && state_.mag_ref.known) {
+  if (state_.heading_initialised && params_.use_mag && state_.mag_ref.known) {
     const double h = state_.mag_ref.norm * state_.mag_ref.cos_dip;
     if (h > 0.0) heading_floor = coeffs_.mag_floor_var / (h * h);
   }
-  return {tilt.angle_var + coeffs_.tilt_floor_var,
-          std::min(head.angle_var + heading_floor, kHeadingVarianceCap)};
+  // The instant the orientation is for is known only to σ_t: an error of σ_t ω about the
+  // rotation axis, split into its horizontal (tilt, per axis) and vertical parts.
+  const Vec3 w = rotate(state_.q, state_.last_rate);
+  const double st_sq = coeffs_.timestamp_var;
+  return {tilt.angle_var + coeffs_.tilt_floor_var + 0.5 * st_sq * (w.x * w.x + w.y * w.y),
+          std::min(head.angle_var + heading_floor + st_sq * w.z * w.z, kHeadingVarianceCap)};
 }
 
 void Filter::propagate_uncertainty() noexcept {
@@ -153,6 +163,13 @@ void Filter::propagate_uncertainty() noexcept {
   if (!params_.track_uncertainty) return;
   state_.tilt_error = state_.tilt_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
   state_.heading_error = state_.heading_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
+  // The gyro's gain and axis errors turn the step's rotation Δθ into an angle error of
+  // σ_s |Δθ| per axis: coherent within the step, taken as independent between steps (the
+  // motion changes its axis, and a movement back undoes it).
+  const double scale = coeffs_.gyro_scale_var * squared_norm(state_.window_rotation);
+  state_.window_rotation = {};
+  state_.tilt_error.angle_var += scale;
+  state_.heading_error.angle_var = std::min(state_.heading_error.angle_var + scale, kHeadingVarianceCap);
 }
 
 void Filter::correct_tilt_uncertainty(double k, const Vec3& accel_i,
@@ -474,6 +491,8 @@ void Filter::update(const ImuSample& s) noexcept {
   state_.q_gyro = integrate(state_.q_gyro, s.gyro - state_.gyro_bias, dt);
   state_.time_since_init_s += dt;
   state_.uncertainty_pending_s += dt;
+  state_.last_rate = s.gyro - state_.gyro_bias;
+  state_.window_rotation += dt * state_.last_rate;
 
   const bool rest = state_.rest.update(coeffs_.rest, s.gyro, s.accel, dt);
   diag_.rest = rest;

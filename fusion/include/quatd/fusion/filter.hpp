@@ -125,8 +125,17 @@ struct Params {
   /// 0.15 µT/LSB resolution, a few LSB of noise).
   double mag_noise_uT = 0.4;
   /// What calibration leaves of the magnetometer's hard iron, and of the field's local
-  /// distortion, per axis (1σ), µT: a floor of the heading variance. Default 0.5.
-  double mag_bias_residual_uT = 0.5;
+  /// distortion, per axis (1σ), µT: a floor of the heading variance. Default 0.25.
+  double mag_bias_residual_uT = 0.25;
+  /// The gyro's gain and axis (misalignment) error after calibration, per axis (1σ),
+  /// fraction: a turn of θ leaves an error of about this times θ. Default 0.01 (1 %: the
+  /// sensitivity tolerance and cross-axis sensitivity of MEMS gyros such as the ICM-20948 are
+  /// ±1.5 % and ±2 % before calibration).
+  double gyro_scale_error = 0.01;
+  /// How well a sample's time stamp gives the instant it was measured (1σ), s; negative: that
+  /// of a stamp anywhere within the sample period, period / √12. Turning at ω, the orientation
+  /// at the stamp is then wrong by about σ ω. Default −1.
+  double timestamp_uncertainty_s = -1.0;
   /// A-priori gyro bias, per axis (1σ), before any rest, deg/s. Default 1 (about the
   /// standard deviation of a bias uniform within bias_max_deg_s).
   double gyro_bias_prior_deg_s = 1.0;
@@ -166,6 +175,8 @@ struct Coefficients {
   double bias_rest_noise_var = 0.0;    ///< error of what the rest estimator follows, (rad/s)²
   double mag_noise_var = 0.0;          ///< µT²
   double mag_floor_var = 0.0;          ///< µT²
+  double timestamp_var = 0.0;          ///< s²
+  double gyro_scale_var = 0.0;         ///< (gain and axis error)², dimensionless
 };
 
 /// Coefficients for `params` at sample period `period_s` (s).
@@ -225,6 +236,8 @@ struct State {
   ErrorChannel tilt_error;     ///< per horizontal axis
   ErrorChannel heading_error;  ///< about the vertical; in 6D, the drift since initialisation
   double uncertainty_pending_s = 0.0;  ///< s since the channels were last propagated
+  Vec3 last_rate;                      ///< the latest bias-corrected gyro, rad/s, sensor frame
+  Vec3 window_rotation;                ///< Σ rate · dt since the last propagation, rad
   friend bool operator==(const State&, const State&) = default;
 };
 
