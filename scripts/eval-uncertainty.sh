@@ -56,12 +56,13 @@ def summary(label, sel):
         return max(c, key=lambda x: max(90 - x, x - 99))
     worst = [worst_frac(cols[0]), max(cols[1]), worst_frac(cols[2]), max(cols[3]),
              worst_frac(cols[4]), max(cols[5])]
-    ok = sum(all(90 <= v[i] <= 99 and v[i + 1] <= 2.5 for i in (0, 2, 4)) for _, v, _ in sel)
+    ok = [sum(90 <= v[i] <= 99 and v[i + 1] <= 2.5 for _, v, _ in sel) for i in (0, 2, 4)]
     print(f"{'median ' + label:<44} {med[0]:9.1f} {med[1]:6.2f} | {med[2]:9.1f} {med[3]:6.2f}"
           f" {med[4]:9.1f} {med[5]:6.2f}")
     print(f"{'worst ' + label:<44} {worst[0]:9.1f} {worst[1]:6.2f} | {worst[2]:9.1f}"
           f" {worst[3]:6.2f} {worst[4]:9.1f} {worst[5]:6.2f}")
-    print(f"{'  trials meeting 90-99 % and ratio <= 2.5':<44} {ok} of {len(sel)}")
+    print(f"{'  trials with 90-99 % and ratio <= 2.5':<44} {ok[0]:9d} {'':6} | {ok[1]:9d} {'':6}"
+          f" {ok[2]:9d}   (of {len(sel)})")
 
 summary(f"all ({len(rows)})", rows)
 summary("01-21", [r for r in rows if int(r[0][:2]) <= 21])

@@ -153,7 +153,7 @@ Uncertainty Filter::uncertainty() const noexcept {
   // rotation axis, split into its horizontal (tilt, per axis) and vertical parts.
   const Vec3 w = rotate(state_.q, state_.last_rate);
   const double st_sq = coeffs_.timestamp_var;
-  return {tilt.angle_var + coeffs_.tilt_floor_var + 0.5 * st_sq * (w.x * w.x + w.y * w.y),
+  return {tilt.angle_var + state_.leak_var + coeffs_.tilt_floor_var + 0.5 * st_sq * (w.x * w.x + w.y * w.y),
           std::min(head.angle_var + heading_floor + st_sq * w.z * w.z, kHeadingVarianceCap)};
 }
 
@@ -175,14 +175,29 @@ void Filter::propagate_uncertainty() noexcept {
 void Filter::correct_tilt_uncertainty(double k, const Vec3& accel_i,
                                       const Vec3& gravity_i) noexcept {
   if (!params_.track_uncertainty) return;
-  // The measured vertical's error this step: the window's deviation from the gravity estimate
-  // across it (linear acceleration and noise), half per horizontal axis; never less than the
-  // white noise alone.
+  // The window's deviation from the gravity estimate (linear acceleration and noise), and the
+  // part of a vector across the vertical, half per horizontal axis, as an angle variance.
   const Vec3 d = accel_i - gravity_i;
   const double g_sq = squared_norm(gravity_i);
-  const double along = g_sq > 0.0 ? dot(d, gravity_i) * dot(d, gravity_i) / g_sq : 0.0;
-  const double r = std::max(coeffs_.tilt_noise_var,
-                            (squared_norm(d) - along) * coeffs_.inv_gravity_sq_half);
+  const auto across_var = [&](const Vec3& v) {
+    const double along = g_sq > 0.0 ? dot(v, gravity_i) * dot(v, gravity_i) / g_sq : 0.0;
+    return std::max(0.0, squared_norm(v) - along) * coeffs_.inv_gravity_sq_half;
+  };
+  double r = coeffs_.tilt_noise_var;
+  if (diag_.initialising) {
+    // The running mean of the first second treats every window alike: the deviation is the
+    // measurement's error.
+    r = std::max(r, across_var(d));
+    state_.leak_lp = {};
+    state_.leak_var = 0.0;
+  } else {
+    // The low-pass passes the linear acceleration as it passes any input: what of it leaks
+    // into the gravity estimate is the same low-pass of the deviation (a fast back-and-forth
+    // movement is averaged out, a slow one is not). Its square, averaged over τ_acc, is a
+    // variance of the tilt beside the channel's, which then sees white noise only.
+    const Vec3 leak = state_.leak_lp.step(coeffs_.accel_lp, d);
+    state_.leak_var += coeffs_.tilt_gain * (across_var(leak) - state_.leak_var);
+  }
   const bool learns_bias =
       !diag_.initialising && !state_.rest.rest && coeffs_.bias_motion_gain > 0.0;
   state_.tilt_error.correct(k, learns_bias ? k * coeffs_.bias_motion_gain : 0.0, r);
@@ -204,7 +219,7 @@ double Filter::heading_measurement_var(const FieldShape& f) const noexcept {
     disturbance = (dn * dn + ddip_sq) / (f.cos_dip * f.cos_dip);
   }
   return coeffs_.mag_noise_var / (h * h) +
-         tan_dip_sq * (state_.tilt_error.angle_var + coeffs_.tilt_floor_var) + disturbance;
+         tan_dip_sq * (state_.tilt_error.angle_var + state_.leak_var + coeffs_.tilt_floor_var) + disturbance;
 }
 
 void Filter::correct_heading_uncertainty(double k, const FieldShape& f) noexcept {

@@ -118,20 +118,22 @@ struct Params {
   double accel_noise_density = 2.3e-3;
   /// What calibration leaves of the accelerometer's offset, per axis (1σ), m/s²: a constant
   /// error of the measured vertical that no averaging removes, a floor of the tilt variance.
-  /// Default 0.05 (about 5 mg: a part calibrated on six faces; an uncalibrated one has up to
-  /// ±50 mg of zero-g offset, ICM-20948 datasheet).
-  double accel_bias_residual_m_s2 = 0.05;
+  /// Default 0.04 (about 4 mg: a part calibrated on six faces; an uncalibrated one has up to
+  /// ±50 mg of zero-g offset, ICM-20948 datasheet). This, gyro_scale_error and
+  /// mag_bias_residual_uT are what the datasheets leave open; their defaults were chosen on
+  /// BROAD trials 01–21 (docs/uncertainty.md).
+  double accel_bias_residual_m_s2 = 0.04;
   /// Magnetometer noise, per axis per sample (1σ), µT. Default 0.4 (the ICM-20948's AK09916:
   /// 0.15 µT/LSB resolution, a few LSB of noise).
   double mag_noise_uT = 0.4;
   /// What calibration leaves of the magnetometer's hard iron, and of the field's local
-  /// distortion, per axis (1σ), µT: a floor of the heading variance. Default 0.25.
-  double mag_bias_residual_uT = 0.25;
+  /// distortion, per axis (1σ), µT: a floor of the heading variance. Default 0.2.
+  double mag_bias_residual_uT = 0.2;
   /// The gyro's gain and axis (misalignment) error after calibration, per axis (1σ),
-  /// fraction: a turn of θ leaves an error of about this times θ. Default 0.01 (1 %: the
+  /// fraction: a turn of θ leaves an error of about this times θ. Default 0.015 (1.5 %: the
   /// sensitivity tolerance and cross-axis sensitivity of MEMS gyros such as the ICM-20948 are
   /// ±1.5 % and ±2 % before calibration).
-  double gyro_scale_error = 0.01;
+  double gyro_scale_error = 0.015;
   /// How well a sample's time stamp gives the instant it was measured (1σ), s; negative: that
   /// of a stamp anywhere within the sample period, period / √12. Turning at ω, the orientation
   /// at the stamp is then wrong by about σ ω. Default −1.
@@ -238,6 +240,8 @@ struct State {
   double uncertainty_pending_s = 0.0;  ///< s since the channels were last propagated
   Vec3 last_rate;                      ///< the latest bias-corrected gyro, rad/s, sensor frame
   Vec3 window_rotation;                ///< Σ rate · dt since the last propagation, rad
+  Butterworth3 leak_lp;  ///< the tilt low-pass applied to the accelerometer's deviation, m/s²
+  double leak_var = 0.0;  ///< what of the linear acceleration leaks into the tilt, rad²
   friend bool operator==(const State&, const State&) = default;
 };
 
