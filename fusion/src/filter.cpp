@@ -39,6 +39,10 @@ bool sample_plausible(const ImuSample& s, const Coefficients& c) {
          (!s.mag || within(*s.mag, c.max_mag));
 }
 
+// The tilt variance of a first sample whose period (hence noise) is not known yet: (5.7°)², what a
+// sample that may be moving says of the vertical; the fast-convergence phase averages it away.
+constexpr double kUnknownTiltVar = 0.01;
+
 // Above this tilt (tan² of ~5.7°) the tilt correction takes the exact path.
 constexpr double kFirstOrderTiltSq = 0.01;
 
@@ -153,8 +157,14 @@ Uncertainty Filter::uncertainty() const noexcept {
   // rotation axis, split into its horizontal (tilt, per axis) and vertical parts.
   const Vec3 w = rotate(state_.q, state_.last_rate);
   const double st_sq = coeffs_.timestamp_var;
-  return {tilt.angle_var + state_.leak_var + coeffs_.tilt_floor_var + 0.5 * st_sq * (w.x * w.x + w.y * w.y),
+  return {tilt.angle_var + leak_var() + coeffs_.tilt_floor_var + 0.5 * st_sq * (w.x * w.x + w.y * w.y),
           std::min(head.angle_var + heading_floor + st_sq * w.z * w.z, kHeadingVarianceCap)};
+}
+
+double Filter::leak_var() const noexcept {
+  // The low-pass passes the accelerometer's white noise too, k/2 of its window variance: the
+  // channel counts that already.
+  return std::max(0.0, state_.leak_var - 0.5 * coeffs_.tilt_gain * coeffs_.tilt_noise_var);
 }
 
 void Filter::propagate_uncertainty() noexcept {
@@ -216,10 +226,13 @@ double Filter::heading_measurement_var(const FieldShape& f) const noexcept {
     const double dn = f.norm / ref.norm - 1.0;
     const double ddip_sq = 2.0 * std::max(0.0, 1.0 - (f.cos_dip * ref.cos_dip +
                                                       f.sin_dip * ref.sin_dip));
-    disturbance = (dn * dn + ddip_sq) / (f.cos_dip * f.cos_dip);
+    // The sample's own noise makes about 2σ²/|m|² of the two deviations: the measurement noise
+    // term below already has it.
+    disturbance = std::max(0.0, (dn * dn + ddip_sq - 2.0 * coeffs_.mag_noise_var / (f.norm * f.norm)) /
+                                    (f.cos_dip * f.cos_dip));
   }
   return coeffs_.mag_noise_var / (h * h) +
-         tan_dip_sq * (state_.tilt_error.angle_var + state_.leak_var + coeffs_.tilt_floor_var) + disturbance;
+         tan_dip_sq * (state_.tilt_error.angle_var + leak_var() + coeffs_.tilt_floor_var) + disturbance;
 }
 
 void Filter::correct_heading_uncertainty(double k, const FieldShape& f) noexcept {
@@ -297,7 +310,9 @@ void Filter::initialise(const ImuSample& s) noexcept {
   // One sample: the tilt is that sample's, its error the per-sample accelerometer noise (the
   // fast-convergence phase then averages it as a running mean). The heading is defined here
   // (6D: the drift is counted from this instant).
-  state_.tilt_error.angle_var = coeffs_.tilt_noise_var * static_cast<double>(coeffs_.window);
+  state_.tilt_error.angle_var = coeffs_.period_s > 0.0
+                                    ? coeffs_.tilt_noise_var * static_cast<double>(coeffs_.window)
+                                    : kUnknownTiltVar;
   state_.tilt_error.cross = 0.0;
   state_.heading_error.angle_var = 0.0;
   state_.heading_error.cross = 0.0;

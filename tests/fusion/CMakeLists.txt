@@ -5,3 +5,6 @@ quatd_test(fusion_math_test
 quatd_test(fusion_filter_test
   SOURCES filter_test.cpp filter_input_test.cpp low_pass_test.cpp broad_excerpt_test.cpp
   LIBS quatd::fusion quatd::recording)
+quatd_test(fusion_uncertainty_test
+  SOURCES uncertainty_test.cpp
+  LIBS quatd::fusion quatd::recording quatd::sim)

@@ -285,6 +285,7 @@ class Filter {
   void correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept;
   void initialise_heading(const Vec3& mag_earth) noexcept;
   void propagate_uncertainty() noexcept;
+  [[nodiscard]] double leak_var() const noexcept;
   [[nodiscard]] double heading_measurement_var(const FieldShape& f) const noexcept;
   void correct_tilt_uncertainty(double k, const Vec3& accel_i, const Vec3& gravity_i) noexcept;
   void correct_heading_uncertainty(double k, const FieldShape& f) noexcept;
