@@ -58,10 +58,11 @@ void BM_GyroIntegration(benchmark::State& state) {
 }
 BENCHMARK(BM_GyroIntegration);
 
-void run_filter(benchmark::State& state, bool use_mag) {
+void run_filter(benchmark::State& state, bool use_mag, bool uncertainty = true) {
   const auto& s = samples();
   quatd::fusion::Params p;
   p.use_mag = use_mag;
+  p.track_uncertainty = uncertainty;
   for (auto _ : state) {
     quatd::fusion::Filter f(p);
     for (const ImuSample& x : s)
@@ -81,6 +82,36 @@ void BM_Filter9D(benchmark::State& state) {
   run_filter(state, true);
 }
 BENCHMARK(BM_Filter9D);
+
+// (c) The same without the uncertainty (Params::track_uncertainty off): its cost is the
+// difference. Reading it once per sample (what quatctl fuse --uncertainty does) is counted in
+// (d).
+void BM_Filter6DNoUncertainty(benchmark::State& state) {
+  run_filter(state, false, false);
+}
+BENCHMARK(BM_Filter6DNoUncertainty);
+
+void BM_Filter9DNoUncertainty(benchmark::State& state) {
+  run_filter(state, true, false);
+}
+BENCHMARK(BM_Filter9DNoUncertainty);
+
+// (d) 9D with Filter::uncertainty() read after every sample, as a publisher would.
+void BM_Filter9DReadingUncertainty(benchmark::State& state) {
+  const auto& s = samples();
+  double sum = 0.0;
+  for (auto _ : state) {
+    quatd::fusion::Filter f;
+    for (const ImuSample& x : s) {
+      f.update(x);
+      const auto u = f.uncertainty();
+      sum += u.tilt_var_rad2 + u.heading_var_rad2;
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  per_sample(state, s.size());
+}
+BENCHMARK(BM_Filter9DReadingUncertainty);
 
 }  // namespace
 

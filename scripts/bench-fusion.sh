@@ -1,7 +1,8 @@
 #!/bin/sh
 # SPDX-License-Identifier: MIT
-# bench-fusion.sh [LOG]: ns/sample of the bare gyro step and of Filter::update (6D, 9D) over
-# LOG held in memory (default: the excerpt in data/; $QUATD_BENCH_LOG works too), and the
+# bench-fusion.sh [LOG]: ns/sample of the bare gyro step and of Filter::update (6D, 9D, with and
+# without the uncertainty) over LOG held in memory (default: the excerpt in data/;
+# $QUATD_BENCH_LOG works too), and the
 # filter/integration cost ratios. Needs a built bench ($BUILD_DIR, else build/).
 set -eu
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -26,4 +27,11 @@ g = ns["BM_GyroIntegration"]
 for k, label in [("BM_GyroIntegration", "integrate (bare gyro step)"),
                  ("BM_Filter6D", "Filter::update 6D"), ("BM_Filter9D", "Filter::update 9D")]:
     print(f"{label:<28} {ns[k]:7.1f} ns/sample   x{ns[k] / g:5.2f}")
+# The uncertainty (docs/uncertainty.md): the filter with it against the filter without.
+for k, label in [("BM_Filter6D", "6D"), ("BM_Filter9D", "9D")]:
+    off = ns[k + "NoUncertainty"]
+    print(f"uncertainty, {label}: {ns[k] - off:+6.1f} ns/sample, with/without x{ns[k] / off:5.3f}")
+r = ns["BM_Filter9DReadingUncertainty"]
+print(f"9D reading uncertainty() every sample: {r:7.1f} ns/sample,"
+      f" x{r / ns['BM_Filter9DNoUncertainty']:5.3f} of 9D without")
 PY

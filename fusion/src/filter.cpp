@@ -70,8 +70,8 @@ void set_uncertainty_coefficients(const Params& p, Coefficients& c) {
   c.tilt_noise_var = g_sq > 0.0 && step_s > 0.0
                          ? p.accel_noise_density * p.accel_noise_density / (step_s * g_sq)
                          : 0.0;
-  c.tilt_floor_var = g_sq > 0.0 ? p.accel_bias_residual_m_s2 * p.accel_bias_residual_m_s2 / g_sq
-                                : 0.0;
+  c.tilt_floor_var =
+      g_sq > 0.0 ? p.accel_bias_residual_m_s2 * p.accel_bias_residual_m_s2 / g_sq : 0.0;
   // At rest the bias follows the gyro through two exponential low-passes in series (τ_rest
   // filter, then τ_bias_rest): white noise of density N leaves N² / 2(τ₁ + τ₂) there. The
   // per-sample update b⁺ = (1−α) b + α m settles at α r / (2 − α), so r is chosen to match.
@@ -82,8 +82,8 @@ void set_uncertainty_coefficients(const Params& p, Coefficients& c) {
   c.mag_noise_var = p.mag_noise_uT * p.mag_noise_uT;
   c.mag_floor_var = p.mag_bias_residual_uT * p.mag_bias_residual_uT;
   // A sample stamped anywhere within its period (uniformly) has σ_t = period / √12.
-  const double st = p.timestamp_uncertainty_s >= 0.0 ? p.timestamp_uncertainty_s
-                                                      : c.period_s / std::sqrt(12.0);
+  const double st =
+      p.timestamp_uncertainty_s >= 0.0 ? p.timestamp_uncertainty_s : c.period_s / std::sqrt(12.0);
   c.timestamp_var = st * st;
   c.gyro_scale_var = p.gyro_scale_error * p.gyro_scale_error;
 }
@@ -145,8 +145,7 @@ Uncertainty Filter::uncertainty() const noexcept {
   if (!params_.track_uncertainty) return {};
   const double t = state_.uncertainty_pending_s;
   const ErrorChannel tilt = state_.tilt_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
-  const ErrorChannel head =
-      state_.heading_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
+  const ErrorChannel head = state_.heading_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
   // A constant error of the measurement stays in the estimate whatever its latest verdict.
   double heading_floor = 0.0;
   if (state_.heading_initialised && params_.use_mag && state_.mag_ref.known) {
@@ -157,8 +156,9 @@ Uncertainty Filter::uncertainty() const noexcept {
   // rotation axis, split into its horizontal (tilt, per axis) and vertical parts.
   const Vec3 w = rotate(state_.q, state_.last_rate);
   const double st_sq = coeffs_.timestamp_var;
-  return {tilt.angle_var + leak_var() + coeffs_.tilt_floor_var + 0.5 * st_sq * (w.x * w.x + w.y * w.y),
-          std::min(head.angle_var + heading_floor + st_sq * w.z * w.z, kHeadingVarianceCap)};
+  return {
+      tilt.angle_var + leak_var() + coeffs_.tilt_floor_var + 0.5 * st_sq * (w.x * w.x + w.y * w.y),
+      std::min(head.angle_var + heading_floor + st_sq * w.z * w.z, kHeadingVarianceCap)};
 }
 
 double Filter::leak_var() const noexcept {
@@ -179,7 +179,8 @@ void Filter::propagate_uncertainty() noexcept {
   const double scale = coeffs_.gyro_scale_var * squared_norm(state_.window_rotation);
   state_.window_rotation = {};
   state_.tilt_error.angle_var += scale;
-  state_.heading_error.angle_var = std::min(state_.heading_error.angle_var + scale, kHeadingVarianceCap);
+  state_.heading_error.angle_var =
+      std::min(state_.heading_error.angle_var + scale, kHeadingVarianceCap);
 }
 
 void Filter::correct_tilt_uncertainty(double k, const Vec3& accel_i,
@@ -224,15 +225,17 @@ double Filter::heading_measurement_var(const FieldShape& f) const noexcept {
   const MagReference& ref = state_.mag_ref;
   if (ref.known && ref.norm > 0.0) {
     const double dn = f.norm / ref.norm - 1.0;
-    const double ddip_sq = 2.0 * std::max(0.0, 1.0 - (f.cos_dip * ref.cos_dip +
-                                                      f.sin_dip * ref.sin_dip));
+    const double ddip_sq =
+        2.0 * std::max(0.0, 1.0 - (f.cos_dip * ref.cos_dip + f.sin_dip * ref.sin_dip));
     // The sample's own noise makes about 2σ²/|m|² of the two deviations: the measurement noise
     // term below already has it.
-    disturbance = std::max(0.0, (dn * dn + ddip_sq - 2.0 * coeffs_.mag_noise_var / (f.norm * f.norm)) /
-                                    (f.cos_dip * f.cos_dip));
+    disturbance =
+        std::max(0.0, (dn * dn + ddip_sq - 2.0 * coeffs_.mag_noise_var / (f.norm * f.norm)) /
+                          (f.cos_dip * f.cos_dip));
   }
   return coeffs_.mag_noise_var / (h * h) +
-         tan_dip_sq * (state_.tilt_error.angle_var + leak_var() + coeffs_.tilt_floor_var) + disturbance;
+         tan_dip_sq * (state_.tilt_error.angle_var + leak_var() + coeffs_.tilt_floor_var) +
+         disturbance;
 }
 
 void Filter::correct_heading_uncertainty(double k, const FieldShape& f) noexcept {
@@ -369,9 +372,9 @@ void Filter::correct_tilt() noexcept {
   // low-pass above still sees every sample, so what is held back now is applied later.
   corr.x *= weight;
   corr.y *= weight;
-  correct_tilt_uncertainty(fast ? 1.0 / static_cast<double>(state_.accel_mean_n)
-                                : weight * coeffs_.tilt_gain,
-                           accel_i, filtered);
+  correct_tilt_uncertainty(
+      fast ? 1.0 / static_cast<double>(state_.accel_mean_n) : weight * coeffs_.tilt_gain, accel_i,
+      filtered);
 
   if (!fast && !state_.rest.rest && coeffs_.bias_motion_gain > 0.0) {
     // A bias error β makes the corrections average −R β dt (horizontal part); mapped back to

@@ -40,9 +40,9 @@ ErrorChannel ErrorChannel::propagated(double t_s, double rate_psd, double bias_p
   // uncorrected run grow faster than linearly.
   ErrorChannel c;
   const double t2 = t_s * t_s;
-  c.angle_var = std::min(angle_var + 2.0 * t_s * cross + t2 * bias_var + t_s * rate_psd +
-                             t2 * t_s * bias_psd / 3.0,
-                         kHeadingVarianceCap);
+  c.angle_var = std::min(
+      angle_var + 2.0 * t_s * cross + t2 * bias_var + t_s * rate_psd + t2 * t_s * bias_psd / 3.0,
+      kHeadingVarianceCap);
   c.cross = cross + t_s * bias_var + 0.5 * t2 * bias_psd;
   c.bias_var = bias_var + t_s * bias_psd;
   return c;

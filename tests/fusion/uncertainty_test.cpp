@@ -44,7 +44,8 @@ TEST(Uncertainty, NonFiniteOrNegativeVariancesGiveFiniteBounds) {
   for (const Uncertainty u : {Uncertainty{nan, nan}, Uncertainty{inf, inf}, Uncertainty{-1, -1}}) {
     EXPECT_TRUE(std::isfinite(u.incl95_rad()));
     EXPECT_TRUE(std::isfinite(u.head95_rad()));
-    for (const double v : u.covariance_enu()) EXPECT_TRUE(std::isfinite(v));
+    for (const double v : u.covariance_enu())
+      EXPECT_TRUE(std::isfinite(v));
   }
   EXPECT_EQ((Uncertainty{-1, -1}.head95_rad()), 0.0);
   EXPECT_EQ((Uncertainty{nan, inf}.covariance_enu()[8]), kHeadingVarianceCap);
@@ -71,8 +72,8 @@ TEST(ErrorChannel, MatchesAMonteCarloOfItsOwnModel) {
       const double wb = std::sqrt(q_bias * dt) * n01(rng);
       const double z1 = n01(rng), z2 = n01(rng);
       // The angle's share of the bias walk over the step, correlated with wb.
-      const double wa =
-          std::sqrt(q_rate * dt) * z1 + std::sqrt(q_bias * dt * dt * dt / 12.0) * z2 + 0.5 * dt * wb;
+      const double wa = std::sqrt(q_rate * dt) * z1 + std::sqrt(q_bias * dt * dt * dt / 12.0) * z2 +
+                        0.5 * dt * wb;
       angle[i] += bias[i] * dt + wa;
       bias[i] += wb;
       const double innovation = angle[i] - std::sqrt(r) * n01(rng);
@@ -174,9 +175,11 @@ TEST_P(SimulatedCoverage, NinetyFivePercentBoundsHoldAgainstExactTruth) {
     simulate_coverage(GetParam(), true, seed, nine);
   }
   RecordProperty("incl_within", std::to_string(six.incl.fraction_within()));
-  RecordProperty("incl_bound_over_rmse", std::to_string(six.incl.mean_bound() / six.incl.rms_error()));
+  RecordProperty("incl_bound_over_rmse",
+                 std::to_string(six.incl.mean_bound() / six.incl.rms_error()));
   RecordProperty("head_within", std::to_string(nine.head.fraction_within()));
-  RecordProperty("head_bound_over_rmse", std::to_string(nine.head.mean_bound() / nine.head.rms_error()));
+  RecordProperty("head_bound_over_rmse",
+                 std::to_string(nine.head.mean_bound() / nine.head.rms_error()));
   EXPECT_GT(six.incl.fraction_within(), 0.90);
   EXPECT_LT(six.incl.mean_bound(), 2.75 * six.incl.rms_error());
   EXPECT_GT(nine.head.fraction_within(), 0.90);
@@ -200,7 +203,8 @@ TEST(FilterUncertainty, SixDHeadingGrowsWithoutLimit) {
   std::array<double, 3> h{};
   const std::array<int, 3> minutes{1, 10, 60};
   for (std::size_t i = 0; i < 3; ++i) {
-    for (; t < minutes[i] * 60'000'000'000LL; t += step) f.update(still_sample(t, false));
+    for (; t < minutes[i] * 60'000'000'000LL; t += step)
+      f.update(still_sample(t, false));
     h[i] = f.uncertainty().heading_var_rad2;
   }
   // A random walk: the variance keeps growing at (at least) the same rate, it never levels
@@ -216,7 +220,8 @@ TEST(FilterUncertainty, SixDHeadingGrowsWithoutLimit) {
 TEST(FilterUncertainty, NineDHeadingIsBoundedByTheMagnetometer) {
   Filter f;
   const std::int64_t step = 10'000'000;
-  for (std::int64_t t = 0; t < 600'000'000'000LL; t += step) f.update(still_sample(t, true));
+  for (std::int64_t t = 0; t < 600'000'000'000LL; t += step)
+    f.update(still_sample(t, true));
   EXPECT_LT(f.uncertainty().head95_rad(), 5.0 * kDeg);
 }
 
@@ -224,7 +229,8 @@ TEST(FilterUncertainty, RejectedSamplesDoNotShrinkIt) {
   Filter f;
   const std::int64_t step = 10'000'000;
   std::int64_t t = 0;
-  for (; t < 20'000'000'000LL; t += step) f.update(still_sample(t, true));
+  for (; t < 20'000'000'000LL; t += step)
+    f.update(still_sample(t, true));
   const Uncertainty before = f.uncertainty();
   // 0.4 s (less than max_gap_s) of samples the filter must reject.
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -244,7 +250,8 @@ TEST(FilterUncertainty, ADisturbedFieldLetsTheHeadingBoundGrow) {
   Filter f;
   const std::int64_t step = 10'000'000;
   std::int64_t t = 0;
-  for (; t < 60'000'000'000LL; t += step) f.update(still_sample(t, true));
+  for (; t < 60'000'000'000LL; t += step)
+    f.update(still_sample(t, true));
   const double before = f.uncertainty().heading_var_rad2;
   // A field 50 % stronger (a magnet nearby) is rejected for 15 s (a new one is adopted only
   // after 20 s of consistent motion): the heading runs on the gyro and its variance grows.

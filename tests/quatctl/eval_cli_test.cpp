@@ -48,6 +48,45 @@ TEST(QuatctlEval, ScoresOnlyMovementRowsWithTruth) {
   EXPECT_NEAR(j["inclination_deg"].get<double>(), 0.0, 1e-9);
 }
 
+// The 10° heading error against bounds of 5° on two scored rows and 15° on the third: two of
+// three outside, a mean bound of 25/3°.
+TEST(QuatctlEval, UncertaintyCountsTheScoredRowsWithinTheirBounds) {
+  TempDir dir;
+  const std::string out = dir.write("out.csv",
+                                    "t,qw,qx,qy,qz,incl95_deg,head95_deg\n"
+                                    "0.000000,0.7071067811865476,0,0,0.7071067811865476,0,0\n"
+                                    "0.010000,0.9961946980917455,0,0,0.08715574274765817,1,5\n"
+                                    "0.020000,0.9961946980917455,0,0,0.08715574274765817,1,5\n"
+                                    "0.030000,0.9961946980917455,0,0,0.08715574274765817,1,5\n"
+                                    "0.040000,0.9961946980917455,0,0,0.08715574274765817,1,15\n");
+  const auto r = quatctl({"eval", out, dir.write("truth.csv", kTruth), "--json", "--uncertainty"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(j["heading_within95"].get<double>(), 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(j["head95_mean_deg"].get<double>(), 25.0 / 3.0, 1e-9);
+  EXPECT_NEAR(j["inclination_within95"].get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(j["incl95_mean_deg"].get<double>(), 1.0, 1e-9);
+}
+
+TEST(QuatctlEval, UncertaintyWithoutBoundColumnsNamesThem) {
+  TempDir dir;
+  const auto r = quatctl(
+      {"eval", dir.write("out.csv", kHeading10), dir.write("truth.csv", kTruth), "--uncertainty"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.err, HasSubstr("incl95_deg,head95_deg"));
+}
+
+TEST(QuatctlEval, ABoundThatIsNotANumberNamesTheLineAndColumn) {
+  TempDir dir;
+  const std::string out = dir.write("out.csv",
+                                    "t,qw,qx,qy,qz,incl95_deg,head95_deg\n"
+                                    "0.000000,1,0,0,0,0,0\n"
+                                    "0.010000,1,0,0,0,x,0\n");
+  const auto r = quatctl({"eval", out, dir.write("truth.csv", kTruth), "--uncertainty"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.err, HasSubstr("out.csv:3: column 6"));
+}
+
 TEST(QuatctlEval, ScoresEveryRowWithTruthWhenThereIsNoMovementColumn) {
   TempDir dir;
   const std::string truth =

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -40,6 +41,35 @@ TEST(QuatctlFuse, WritesOneUnitQuaternionRowPerInputRow) {
   }
   EXPECT_EQ(res.next(), nullptr);
   EXPECT_EQ(n, 8571u);
+}
+
+TEST(QuatctlFuse, UncertaintyAddsTheTwoBoundColumns) {
+  TempDir dir;
+  const std::string out = dir.file("out.csv");
+  const auto r = quatctl({"fuse", kExcerpt, "-o", out, "--no-mag", "--uncertainty", "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  recording::ReaderOptions opt;
+  opt.require_imu_columns = false;
+  recording::Reader res(out, opt);
+  EXPECT_EQ(res.header().columns,
+            (std::vector<std::string>{"t", "qw", "qx", "qy", "qz", "incl95_deg", "head95_deg"}));
+  // In 6D the heading bound grows with the time integrated (a rest or a turn adds to it, it
+  // never comes down by more than the time-stamp part, σ_t ω); the inclination bound stays a
+  // few degrees.
+  double first_head = -1.0, max_head = 0.0, last_head = 0.0;
+  std::size_t n = 0;
+  while (const auto* o = res.next()) {
+    const double incl = std::stod(std::string(o->text(5)));
+    last_head = std::stod(std::string(o->text(6)));
+    // (The first samples, before the sample period is known, say 14°.)
+    EXPECT_TRUE(incl >= 0.0 && (n < 10 || incl < 10.0)) << "line " << o->line();
+    if (n == 300) first_head = last_head;  // ~1 s in
+    max_head = std::max(max_head, last_head);
+    EXPECT_GT(last_head, max_head - 1.0) << "line " << o->line();
+    ++n;
+  }
+  EXPECT_EQ(n, 8571u);
+  EXPECT_GT(last_head, first_head);
 }
 
 TEST(QuatctlFuse, NoMagIsReportedAs6D) {

@@ -168,17 +168,17 @@ struct Coefficients {
   double inv_tau_mag = 0.0;               ///< 1/s
   double inv_tau_mag_recovery = 0.0;      ///< 1/s
   // The uncertainty model's figures (docs/uncertainty.md).
-  double gyro_psd = 0.0;               ///< gyro white noise, (rad/s)²/Hz
-  double bias_psd = 0.0;               ///< gyro bias walk, (rad/s²)²/Hz
-  double tilt_gain = 0.0;              ///< first-order equivalent gain per correction step
-  double tilt_noise_var = 0.0;         ///< accelerometer white noise of a window mean, rad²
-  double tilt_floor_var = 0.0;         ///< accelerometer offset residual, rad²
-  double inv_gravity_sq_half = 0.0;    ///< 1 / 2g², s⁴/m²
-  double bias_rest_noise_var = 0.0;    ///< error of what the rest estimator follows, (rad/s)²
-  double mag_noise_var = 0.0;          ///< µT²
-  double mag_floor_var = 0.0;          ///< µT²
-  double timestamp_var = 0.0;          ///< s²
-  double gyro_scale_var = 0.0;         ///< (gain and axis error)², dimensionless
+  double gyro_psd = 0.0;             ///< gyro white noise, (rad/s)²/Hz
+  double bias_psd = 0.0;             ///< gyro bias walk, (rad/s²)²/Hz
+  double tilt_gain = 0.0;            ///< first-order equivalent gain per correction step
+  double tilt_noise_var = 0.0;       ///< accelerometer white noise of a window mean, rad²
+  double tilt_floor_var = 0.0;       ///< accelerometer offset residual, rad²
+  double inv_gravity_sq_half = 0.0;  ///< 1 / 2g², s⁴/m²
+  double bias_rest_noise_var = 0.0;  ///< error of what the rest estimator follows, (rad/s)²
+  double mag_noise_var = 0.0;        ///< µT²
+  double mag_floor_var = 0.0;        ///< µT²
+  double timestamp_var = 0.0;        ///< s²
+  double gyro_scale_var = 0.0;       ///< (gain and axis error)², dimensionless
 };
 
 /// Coefficients for `params` at sample period `period_s` (s).
@@ -240,7 +240,7 @@ struct State {
   double uncertainty_pending_s = 0.0;  ///< s since the channels were last propagated
   Vec3 last_rate;                      ///< the latest bias-corrected gyro, rad/s, sensor frame
   Vec3 window_rotation;                ///< Σ rate · dt since the last propagation, rad
-  Butterworth3 leak_lp;  ///< the tilt low-pass applied to the accelerometer's deviation, m/s²
+  Butterworth3 leak_lp;   ///< the tilt low-pass applied to the accelerometer's deviation, m/s²
   double leak_var = 0.0;  ///< what of the linear acceleration leaks into the tilt, rad²
   friend bool operator==(const State&, const State&) = default;
 };
