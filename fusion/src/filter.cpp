@@ -156,9 +156,13 @@ Uncertainty Filter::uncertainty() const noexcept {
   // rotation axis, split into its horizontal (tilt, per axis) and vertical parts.
   const Vec3 w = rotate(state_.q, state_.last_rate);
   const double st_sq = coeffs_.timestamp_var;
-  return {
-      tilt.angle_var + leak_var() + coeffs_.tilt_floor_var + 0.5 * st_sq * (w.x * w.x + w.y * w.y),
-      std::min(head.angle_var + heading_floor + st_sq * w.z * w.z, kHeadingVarianceCap)};
+  // Finite whatever came in: NaN (which no comparison passes) and overflow go to the cap.
+  const auto finite = [](double v) {
+    return v >= 0.0 && v < kHeadingVarianceCap ? v : kHeadingVarianceCap;
+  };
+  return {finite(tilt.angle_var + leak_var() + coeffs_.tilt_floor_var +
+                 0.5 * st_sq * (w.x * w.x + w.y * w.y)),
+          finite(head.angle_var + heading_floor + st_sq * w.z * w.z)};
 }
 
 double Filter::leak_var() const noexcept {
