@@ -39,6 +39,10 @@ bool sample_plausible(const ImuSample& s, const Coefficients& c) {
          (!s.mag || within(*s.mag, c.max_mag));
 }
 
+// The tilt variance of a first sample whose period (hence noise) is not known yet: (5.7°)², what a
+// sample that may be moving says of the vertical; the fast-convergence phase averages it away.
+constexpr double kUnknownTiltVar = 0.01;
+
 // Above this tilt (tan² of ~5.7°) the tilt correction takes the exact path.
 constexpr double kFirstOrderTiltSq = 0.01;
 
@@ -49,6 +53,39 @@ Quaternion renormalized(const Quaternion& q) {
   const double n2 = squared_norm(q);
   if (std::fabs(n2 - 1.0) < 1e-6) return q * (1.5 - 0.5 * n2);
   return normalized(q);
+}
+
+// The uncertainty model's coefficients (docs/uncertainty.md).
+void set_uncertainty_coefficients(const Params& p, Coefficients& c) {
+  c.gyro_psd = p.gyro_noise_density * p.gyro_noise_density;
+  c.bias_psd = p.gyro_random_walk * p.gyro_random_walk;
+  const double step_s = c.period_s * c.window;
+  // The second-order Butterworth of the tilt (f_c = √2 / 2πτ) has a noise-equivalent bandwidth
+  // of 1.1107 f_c = 1/4τ, that of a first-order low-pass of time constant τ, and the same lag
+  // behind a ramp (τ): to white noise and to a drift it is the first-order update of gain T/τ.
+  c.tilt_gain = p.tau_acc_s > 0.0 ? std::min(step_s / p.tau_acc_s, 1.0) : 1.0;
+  const double g_sq = p.gravity_m_s2 * p.gravity_m_s2;
+  c.inv_gravity_sq_half = g_sq > 0.0 ? 0.5 / g_sq : 0.0;
+  // A window mean of white noise of density N has variance N²/T; the angle is that over g².
+  c.tilt_noise_var = g_sq > 0.0 && step_s > 0.0
+                         ? p.accel_noise_density * p.accel_noise_density / (step_s * g_sq)
+                         : 0.0;
+  c.tilt_floor_var =
+      g_sq > 0.0 ? p.accel_bias_residual_m_s2 * p.accel_bias_residual_m_s2 / g_sq : 0.0;
+  // At rest the bias follows the gyro through two exponential low-passes in series (τ_rest
+  // filter, then τ_bias_rest): white noise of density N leaves N² / 2(τ₁ + τ₂) there. The
+  // per-sample update b⁺ = (1−α) b + α m settles at α r / (2 − α), so r is chosen to match.
+  const double tau_sum = p.rest_filter_tau_s + p.tau_bias_rest_s;
+  const double a = c.bias_rest_alpha;
+  c.bias_rest_noise_var =
+      a > 0.0 && tau_sum > 0.0 ? c.gyro_psd * (2.0 - a) / (2.0 * a * tau_sum) : 0.0;
+  c.mag_noise_var = p.mag_noise_uT * p.mag_noise_uT;
+  c.mag_floor_var = p.mag_bias_residual_uT * p.mag_bias_residual_uT;
+  // A sample stamped anywhere within its period (uniformly) has σ_t = period / √12.
+  const double st =
+      p.timestamp_uncertainty_s >= 0.0 ? p.timestamp_uncertainty_s : c.period_s / std::sqrt(12.0);
+  c.timestamp_var = st * st;
+  c.gyro_scale_var = p.gyro_scale_error * p.gyro_scale_error;
 }
 
 }  // namespace
@@ -94,10 +131,121 @@ Coefficients make_coefficients(const Params& p, double period_s) noexcept {
                               : 0.0;
   c.inv_tau_mag = p.tau_mag_s > 0.0 ? 1.0 / p.tau_mag_s : 0.0;
   c.inv_tau_mag_recovery = p.tau_mag_recovery_s > 0.0 ? 1.0 / p.tau_mag_recovery_s : 0.0;
+  set_uncertainty_coefficients(p, c);
   return c;
 }
 
-Filter::Filter(const Params& params) : params_(params), coeffs_(make_coefficients(params, 0.0)) {}
+Filter::Filter(const Params& params) : params_(params), coeffs_(make_coefficients(params, 0.0)) {
+  const double prior = std::pow(params_.gyro_bias_prior_deg_s * kDeg, 2);
+  state_.tilt_error.bias_var = prior;
+  state_.heading_error.bias_var = prior;
+}
+
+Uncertainty Filter::uncertainty() const noexcept {
+  if (!params_.track_uncertainty) return {};
+  const double t = state_.uncertainty_pending_s;
+  const ErrorChannel tilt = state_.tilt_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
+  const ErrorChannel head = state_.heading_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
+  // A constant error of the measurement stays in the estimate whatever its latest verdict.
+  double heading_floor = 0.0;
+  if (state_.heading_initialised && params_.use_mag && state_.mag_ref.known) {
+    const double h = state_.mag_ref.norm * state_.mag_ref.cos_dip;
+    if (h > 0.0) heading_floor = coeffs_.mag_floor_var / (h * h);
+  }
+  // The instant the orientation is for is known only to σ_t: an error of σ_t ω about the
+  // rotation axis, split into its horizontal (tilt, per axis) and vertical parts.
+  const Vec3 w = rotate(state_.q, state_.last_rate);
+  const double st_sq = coeffs_.timestamp_var;
+  // Finite whatever came in: NaN (which no comparison passes) and overflow go to the cap.
+  const auto finite = [](double v) {
+    return v >= 0.0 && v < kHeadingVarianceCap ? v : kHeadingVarianceCap;
+  };
+  return {finite(tilt.angle_var + leak_var() + coeffs_.tilt_floor_var +
+                 0.5 * st_sq * (w.x * w.x + w.y * w.y)),
+          finite(head.angle_var + heading_floor + st_sq * w.z * w.z)};
+}
+
+double Filter::leak_var() const noexcept {
+  // The low-pass passes the accelerometer's white noise too, k/2 of its window variance: the
+  // channel counts that already.
+  return std::max(0.0, state_.leak_var - 0.5 * coeffs_.tilt_gain * coeffs_.tilt_noise_var);
+}
+
+void Filter::propagate_uncertainty() noexcept {
+  const double t = state_.uncertainty_pending_s;
+  state_.uncertainty_pending_s = 0.0;
+  if (!params_.track_uncertainty) return;
+  state_.tilt_error = state_.tilt_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
+  state_.heading_error = state_.heading_error.propagated(t, coeffs_.gyro_psd, coeffs_.bias_psd);
+  // The gyro's gain and axis errors turn the step's rotation Δθ into an angle error of
+  // σ_s |Δθ| per axis: coherent within the step, taken as independent between steps (the
+  // motion changes its axis, and a movement back undoes it).
+  const double scale = coeffs_.gyro_scale_var * squared_norm(state_.window_rotation);
+  state_.window_rotation = {};
+  state_.tilt_error.angle_var += scale;
+  state_.heading_error.angle_var =
+      std::min(state_.heading_error.angle_var + scale, kHeadingVarianceCap);
+}
+
+void Filter::correct_tilt_uncertainty(double k, const Vec3& accel_i,
+                                      const Vec3& gravity_i) noexcept {
+  if (!params_.track_uncertainty) return;
+  // The window's deviation from the gravity estimate (linear acceleration and noise), and the
+  // part of a vector across the vertical, half per horizontal axis, as an angle variance.
+  const Vec3 d = accel_i - gravity_i;
+  const double g_sq = squared_norm(gravity_i);
+  const auto across_var = [&](const Vec3& v) {
+    const double along = g_sq > 0.0 ? dot(v, gravity_i) * dot(v, gravity_i) / g_sq : 0.0;
+    return std::max(0.0, squared_norm(v) - along) * coeffs_.inv_gravity_sq_half;
+  };
+  double r = coeffs_.tilt_noise_var;
+  if (diag_.initialising) {
+    // The running mean of the first second treats every window alike: the deviation is the
+    // measurement's error.
+    r = std::max(r, across_var(d));
+    state_.leak_lp = {};
+    state_.leak_var = 0.0;
+  } else {
+    // The low-pass passes the linear acceleration as it passes any input: what of it leaks
+    // into the gravity estimate is the same low-pass of the deviation (a fast back-and-forth
+    // movement is averaged out, a slow one is not). Its square, averaged over τ_acc, is a
+    // variance of the tilt beside the channel's, which then sees white noise only.
+    const Vec3 leak = state_.leak_lp.step(coeffs_.accel_lp, d);
+    state_.leak_var += coeffs_.tilt_gain * (across_var(leak) - state_.leak_var);
+  }
+  const bool learns_bias =
+      !diag_.initialising && !state_.rest.rest && coeffs_.bias_motion_gain > 0.0;
+  state_.tilt_error.correct(k, learns_bias ? k * coeffs_.bias_motion_gain : 0.0, r);
+}
+
+double Filter::heading_measurement_var(const FieldShape& f) const noexcept {
+  if (!(f.cos_dip > 0.0)) return kHeadingVarianceCap;
+  const double tan_dip_sq = f.sin_dip * f.sin_dip / (f.cos_dip * f.cos_dip);
+  const double h = f.norm * f.cos_dip;
+  // A tilt error about the north axis moves the vertical field into east: heading error
+  // tan(dip) · tilt. A disturbance that passed the reference test deflects the horizontal
+  // field by about its size relative to the field, over cos(dip).
+  double disturbance = 0.0;
+  const MagReference& ref = state_.mag_ref;
+  if (ref.known && ref.norm > 0.0) {
+    const double dn = f.norm / ref.norm - 1.0;
+    const double ddip_sq =
+        2.0 * std::max(0.0, 1.0 - (f.cos_dip * ref.cos_dip + f.sin_dip * ref.sin_dip));
+    // The sample's own noise makes about 2σ²/|m|² of the two deviations: the measurement noise
+    // term below already has it.
+    disturbance =
+        std::max(0.0, (dn * dn + ddip_sq - 2.0 * coeffs_.mag_noise_var / (f.norm * f.norm)) /
+                          (f.cos_dip * f.cos_dip));
+  }
+  return coeffs_.mag_noise_var / (h * h) +
+         tan_dip_sq * (state_.tilt_error.angle_var + leak_var() + coeffs_.tilt_floor_var) +
+         disturbance;
+}
+
+void Filter::correct_heading_uncertainty(double k, const FieldShape& f) noexcept {
+  if (!params_.track_uncertainty) return;
+  state_.heading_error.correct(k, 0.0, heading_measurement_var(f));
+}
 
 void Filter::restore(const State& state) noexcept {
   state_ = state;
@@ -118,6 +266,9 @@ void Filter::set_gyro_bias(const Vec3& bias_rad_s) noexcept {
 void Filter::reset() noexcept {
   State fresh;
   fresh.gyro_bias = state_.gyro_bias;
+  // The bias (and what is known of it) survives; the angles start again.
+  fresh.tilt_error.bias_var = state_.tilt_error.bias_var;
+  fresh.heading_error.bias_var = state_.heading_error.bias_var;
   fresh.mag_ref = state_.mag_ref;
   fresh.mag_ref.candidate_known = false;
   fresh.mag_ref.disturbed_for_s = 0.0;
@@ -182,6 +333,16 @@ void Filter::initialise(const ImuSample& s) noexcept {
   state_.time_since_init_s = 0.0;
   diag_.initialising = true;
   diag_.accel_weight = 1.0;
+  // One sample: the tilt is that sample's, its error the per-sample accelerometer noise (the
+  // fast-convergence phase then averages it as a running mean). The heading is defined here
+  // (6D: the drift is counted from this instant).
+  state_.tilt_error.angle_var = coeffs_.period_s > 0.0
+                                    ? coeffs_.tilt_noise_var * static_cast<double>(coeffs_.window)
+                                    : kUnknownTiltVar;
+  state_.tilt_error.cross = 0.0;
+  state_.heading_error.angle_var = 0.0;
+  state_.heading_error.cross = 0.0;
+  state_.uncertainty_pending_s = 0.0;
 }
 
 void Filter::correct_tilt() noexcept {
@@ -234,6 +395,9 @@ void Filter::correct_tilt() noexcept {
   // low-pass above still sees every sample, so what is held back now is applied later.
   corr.x *= weight;
   corr.y *= weight;
+  correct_tilt_uncertainty(
+      fast ? 1.0 / static_cast<double>(state_.accel_mean_n) : weight * coeffs_.tilt_gain, accel_i,
+      filtered);
 
   if (!fast && !state_.rest.rest && coeffs_.bias_motion_gain > 0.0) {
     // A bias error β makes the corrections average −R β dt (horizontal part); mapped back to
@@ -250,6 +414,13 @@ void Filter::correct_tilt() noexcept {
 
 void Filter::initialise_heading(const Vec3& m) noexcept {
   if (m.x == 0.0 && m.y == 0.0) return;
+  if (params_.track_uncertainty) {
+    // The heading is that one sample's: its error is the measurement's.
+    const double h = std::sqrt(m.x * m.x + m.y * m.y);
+    const double n = std::sqrt(h * h + m.z * m.z);
+    state_.heading_error.angle_var = heading_measurement_var({n, m.z / n, h / n});
+    state_.heading_error.cross = 0.0;
+  }
   state_.q_corr =
       normalized(from_rotation_vector({0.0, 0.0, std::atan2(m.x, m.y)}) * state_.q_corr);
   state_.heading_initialised = true;
@@ -301,6 +472,7 @@ void Filter::correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept {
     error = m.y > 0.0 ? m.x / h : std::atan2(m.x, m.y);
   }
   k = std::min(k, 1.0);
+  correct_heading_uncertainty(k, f);
   const double half = 0.5 * k * error;
   // (1, 0, 0, half) normalised; 1/√(1 + half²) to second order when half is tiny.
   const double half_sq = half * half;
@@ -310,6 +482,7 @@ void Filter::correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept {
 }
 
 void Filter::correct(std::int64_t t_ns, const Vec3& gyro) noexcept {
+  propagate_uncertainty();
   correct_tilt();
   // A bound on the norm (not per axis), the same bound rest detection uses: a rate the
   // rest detector would call a turn can never be held as bias.
@@ -383,11 +556,18 @@ void Filter::update(const ImuSample& s) noexcept {
 
   state_.q_gyro = integrate(state_.q_gyro, s.gyro - state_.gyro_bias, dt);
   state_.time_since_init_s += dt;
+  state_.uncertainty_pending_s += dt;
+  state_.last_rate = s.gyro - state_.gyro_bias;
+  state_.window_rotation += dt * state_.last_rate;
 
   const bool rest = state_.rest.update(coeffs_.rest, s.gyro, s.accel, dt);
   diag_.rest = rest;
   if (rest) {
     state_.gyro_bias += coeffs_.bias_rest_alpha * (state_.rest.gyro_lp - state_.gyro_bias);
+    if (params_.track_uncertainty) {
+      state_.tilt_error.learn_bias(coeffs_.bias_rest_alpha, coeffs_.bias_rest_noise_var);
+      state_.heading_error.learn_bias(coeffs_.bias_rest_alpha, coeffs_.bias_rest_noise_var);
+    }
   }
 
   if (s.saturated) {
