@@ -107,6 +107,7 @@ void run_eval(const EvalOptions& o) {
     j["total_deg"] = rms.total_deg();
     j["heading_deg"] = rms.heading_deg();
     j["inclination_deg"] = rms.inclination_deg();
+    j["inclination_max_deg"] = rms.inclination_max_deg();
     fmt::print("{}\n", j.dump());
     return;
   }
@@ -116,6 +117,7 @@ void run_eval(const EvalOptions& o) {
   fmt::print("{:<12} {:>9.3f}\n", "total", rms.total_deg());
   fmt::print("{:<12} {:>9.3f}\n", "heading", rms.heading_deg());
   fmt::print("{:<12} {:>9.3f}\n", "inclination", rms.inclination_deg());
+  fmt::print("{:<12} {:>9.3f}\n", "incl. max", rms.inclination_max_deg());
 }
 
 }  // namespace

@@ -1,8 +1,7 @@
 // SPDX-License-Identifier: MIT
-// quatctl fuse IN.csv -o OUT.csv [--no-mag] [--calibration CAL.toml]: the daemon's filter (and
-// calibration) over a log, one output row
-// per input row (docs/log-format.md). Prints a one-screen summary on stderr, with the BROAD errors
-// when the log carries truth.
+// quatctl fuse IN.csv -o OUT.csv [--no-mag] [--no-aid] [--vehicle] [--calibration CAL.toml]: the
+// daemon's filter (and calibration) over a log, one output row per input row (docs/log-format.md).
+// Prints a one-screen summary on stderr, with the BROAD errors when the log carries truth.
 #include <chrono>
 #include <memory>
 #include <numbers>
@@ -31,6 +30,8 @@ struct FuseOptions {
   std::string output;
   std::string calibration;
   bool no_mag = false;
+  bool no_aid = false;
+  bool vehicle = false;
   bool quiet = false;
 };
 
@@ -54,12 +55,15 @@ void run_fuse(const FuseOptions& o) {
   const ImuColumns cols(reader.header(), reader.path());
   fusion::Params params;
   params.use_mag = !o.no_mag;
+  params.vehicle = o.vehicle;
+  const bool aid = cols.has_speed() && !o.no_aid;
   fusion::Filter filter(params);
   const daemon::Calibration calibration = load_calibration(o.calibration);
 
   Header out_header;
   out_header.comments.push_back(
-      fmt::format("source=quatctl fuse {}{}{}", o.input, o.no_mag ? " --no-mag" : "",
+      fmt::format("source=quatctl fuse {}{}{}{}{}", o.input, o.no_mag ? " --no-mag" : "",
+                  o.vehicle ? " --vehicle" : "", o.no_aid ? " --no-aid" : "",
                   o.calibration.empty() ? "" : " --calibration " + o.calibration));
   if (auto rate = reader.header().meta("rate_hz"))
     out_header.comments.push_back("rate_hz=" + *rate);
@@ -73,7 +77,10 @@ void run_fuse(const FuseOptions& o) {
   double first_t = 0.0, last_t = 0.0;
   while (const Row* row = reader.next()) {
     const ImuRecord r = cols.record(*row);
-    filter.update(calibration.apply({seconds_to_ns(r.t_s), r.gyro, r.accel, r.mag, {}, 0}).imu());
+    fusion::ImuSample sample =
+        calibration.apply({seconds_to_ns(r.t_s), r.gyro, r.accel, r.mag, {}, 0}).imu();
+    if (aid) sample.speed_m_s = r.speed_m_s;
+    filter.update(sample);
     const fusion::Quaternion q = filter.orientation();
     writer.cell(row->text(t_col));
     writer.cell(q.w);
@@ -95,6 +102,7 @@ void run_fuse(const FuseOptions& o) {
   const auto& d = filter.diagnostics();
   fmt::print(stderr, "fused {} samples ({:.1f} s of data) in {:.3f} s -> {}\n", rows,
              last_t - first_t, secs, o.output);
+  if (aid) fmt::print(stderr, "speed aiding: from the log's speed column\n");
   fmt::print(stderr, "mode: {}; rejected samples: {}; gyro bias [rad/s]: {:+.5f} {:+.5f} {:+.5f}\n",
              d.mag_used ? "9D (magnetometer)" : "6D (no magnetometer)", d.rejected_samples,
              d.gyro_bias.x, d.gyro_bias.y, d.gyro_bias.z);
@@ -104,9 +112,9 @@ void run_fuse(const FuseOptions& o) {
   if (moving.count()) {
     fmt::print(stderr,
                "error vs truth (RMS over {} {}rows): total {:.2f} deg, heading {:.2f} deg, "
-               "inclination {:.2f} deg\n",
+               "inclination {:.2f} deg (max {:.2f} deg)\n",
                moving.count(), cols.has_movement() ? "movement " : "", moving.total_deg(),
-               moving.heading_deg(), moving.inclination_deg());
+               moving.heading_deg(), moving.inclination_deg(), moving.inclination_max_deg());
   }
 }
 
@@ -120,6 +128,9 @@ void add_fuse_command(CLI::App& app) {
   cmd->add_option("-o,--output", opts->output, "output CSV t,qw,qx,qy,qz ('-' for stdout)")
       ->required();
   cmd->add_flag("--no-mag", opts->no_mag, "ignore magnetometer columns (6D fusion)");
+  cmd->add_flag("--no-aid", opts->no_aid, "ignore a speed column (no speed aiding)");
+  cmd->add_flag("--vehicle", opts->vehicle,
+                "vehicle mode: hold turns and braking out of the tilt estimate (docs/vehicle.md)");
   cmd->add_option("--calibration", opts->calibration,
                   "apply a calibration file (quatctl calibrate) before fusion, as quatd does");
   cmd->add_flag("-q,--quiet", opts->quiet, "print no summary");

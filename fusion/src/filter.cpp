@@ -94,6 +94,10 @@ Coefficients make_coefficients(const Params& p, double period_s) noexcept {
                               : 0.0;
   c.inv_tau_mag = p.tau_mag_s > 0.0 ? 1.0 / p.tau_mag_s : 0.0;
   c.inv_tau_mag_recovery = p.tau_mag_recovery_s > 0.0 ? 1.0 / p.tau_mag_recovery_s : 0.0;
+  c.speed_alpha = exponential_gain(p.speed_tau_s, period_s);
+  c.vehicle_tan_gate = std::tan(p.vehicle_gate_deg * kDeg);
+  c.vehicle_gate_growth = p.vehicle_gate_growth_deg_s * kDeg;
+  c.vehicle_gate_relax = exponential_gain(p.tau_acc_s, period_s);
   return c;
 }
 
@@ -314,6 +318,21 @@ void Filter::correct(std::int64_t t_ns, const Vec3& gyro) noexcept {
   state_.mag_pending = false;
 }
 
+Vec3 Filter::gravity_in_inertial() const noexcept {
+  return rotate(conjugate(state_.q_corr), Vec3{0.0, 0.0, params_.gravity_m_s2});
+}
+
+Vec3 Filter::aided_accel(const ImuSample& s, double dt_s) noexcept {
+  diag_.speed_aided = s.speed_m_s && std::fabs(*s.speed_m_s) <= params_.max_speed_m_s;
+  if (!diag_.speed_aided) {
+    state_.speed.forget();
+    return s.accel;
+  }
+  const double v = *s.speed_m_s;
+  const double dv = state_.speed.derivative(v, dt_s, coeffs_.speed_alpha);
+  return s.accel - body_x_motion_acceleration(v, dv, s.gyro - state_.gyro_bias);
+}
+
 void Filter::update(const ImuSample& s) noexcept {
   diag_.rejected =
       !sample_plausible(s, coeffs_) || (state_.last_t_ns && s.t_ns <= *state_.last_t_ns);
@@ -365,13 +384,24 @@ void Filter::update(const ImuSample& s) noexcept {
     // The true specific force is unknown (beyond the rail): count the sample as the current
     // gravity estimate, which adds no linear acceleration, rather than a velocity change that
     // never happened and that the low-pass would hold for seconds.
-    state_.accel_sum += rotate(conjugate(state_.q_corr), Vec3{0.0, 0.0, params_.gravity_m_s2});
+    state_.accel_sum += gravity_in_inertial();
   } else {
-    state_.accel_sum += rotate(state_.q_gyro, s.accel);
-    // (|a|² − g²) / 2g is the norm deviation |a| − g to first order, without a square root.
-    const double dev = (squared_norm(s.accel) - coeffs_.gravity_sq) * coeffs_.half_inv_gravity;
-    state_.accel_dev_sum += dev * dev * coeffs_.accel_weight_inv_sq +
-                            state_.rest.accel_dev_sq * coeffs_.accel_rate_weight_inv_sq;
+    const Vec3 accel = aided_accel(s, dt);
+    const Vec3 accel_i = rotate(state_.q_gyro, accel);
+    diag_.vehicle_held =
+        params_.vehicle && state_.time_since_init_s >= params_.init_duration_s &&
+        state_.vehicle_gate.hold(rotate(state_.q_corr, accel_i), coeffs_.vehicle_tan_gate,
+                                 coeffs_.vehicle_gate_growth, coeffs_.vehicle_gate_relax, dt);
+    if (diag_.vehicle_held) {
+      // As a saturated sample: no evidence about tilt, so it adds none.
+      state_.accel_sum += gravity_in_inertial();
+    } else {
+      state_.accel_sum += accel_i;
+      // (|a|² − g²) / 2g is the norm deviation |a| − g to first order, without a square root.
+      const double dev = (squared_norm(accel) - coeffs_.gravity_sq) * coeffs_.half_inv_gravity;
+      state_.accel_dev_sum += dev * dev * coeffs_.accel_weight_inv_sq +
+                              state_.rest.accel_dev_sq * coeffs_.accel_rate_weight_inv_sq;
+    }
   }
   if (have_mag) {
     state_.mag_latest = *s.mag;

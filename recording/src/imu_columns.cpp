@@ -38,6 +38,7 @@ ImuColumns::ImuColumns(const Header& header, const std::string& file) : file_(fi
   truth_ = find_group<4>(header, {"qw", "qx", "qy", "qz"}, file, false);
   temp_ = header.index("temp");
   movement_ = header.index("movement");
+  speed_ = header.index("speed");
 }
 
 ImuRecord ImuColumns::record(const Row& row) const {
@@ -72,6 +73,7 @@ ImuRecord ImuColumns::record(const Row& row) const {
   }
   if (temp_ && row.has(*temp_)) r.temp_c = row.value(*temp_);
   if (movement_ && row.has(*movement_)) r.movement = row.value(*movement_) != 0.0;
+  if (speed_ && row.has(*speed_)) r.speed_m_s = row.value(*speed_);
   return r;
 }
 

@@ -66,9 +66,9 @@ std::optional<std::string> Header::meta(std::string_view key) const {
 }
 
 bool is_numeric_column(std::string_view n) {
-  static constexpr std::string_view kNumeric[] = {"t",  "gx", "gy",   "gz",      "ax", "ay",
-                                                  "az", "mx", "my",   "mz",      "qw", "qx",
-                                                  "qy", "qz", "temp", "movement"};
+  static constexpr std::string_view kNumeric[] = {"t",  "gx", "gy",   "gz",       "ax",   "ay",
+                                                  "az", "mx", "my",   "mz",       "qw",   "qx",
+                                                  "qy", "qz", "temp", "movement", "speed"};
   for (const auto k : kNumeric) {
     if (n == k) return true;
   }

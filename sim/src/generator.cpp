@@ -90,6 +90,7 @@ std::optional<SimSample> Generator::next() {
     s.truth = q_;
     s.accel_earth = kin.accel_earth;
     s.position_earth = kin.position_earth;
+    s.speed_m_s = kin.speed_m_s;
 
     const fusion::Quaternion to_sensor = fusion::conjugate(q_);
     const fusion::Vec3 specific_force =

@@ -4,6 +4,7 @@
 // closed forms also give the linear acceleration analytically instead of by differencing.
 #include "quatd/sim/motion.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -147,7 +148,11 @@ class Vehicle final : public MotionProfile {
         wm_(2 * kPi / p.speed_mod_period_s),
         va_(p.vibration_mps2),
         vw_(2 * kPi * p.vibration_hz),
-        vr_(p.vibration_dps * kDeg) {
+        vr_(p.vibration_dps * kDeg),
+        stand_(p.stand_s),
+        t0_(p.pull_away_s) {
+    require(p.stand_s >= 0.0, "stand_s", p.stand_s, "must be >= 0");
+    require(p.pull_away_s >= 0.0, "pull_away_s", p.pull_away_s, "must be >= 0");
     require(p.lap_s > 0.0, "lap_s", p.lap_s, "must be > 0");
     require(p.speed_mod_period_s > 0.0, "speed_mod_period_s", p.speed_mod_period_s, "must be > 0");
     require(sx_ > 0.0, "size_m", sx_, "x must be > 0");
@@ -155,38 +160,52 @@ class Vehicle final : public MotionProfile {
     require(std::abs(mod_) * wm_ < w_, "speed_mod", mod_,
             "must keep the car moving forward (|speed_mod| * lap_s / speed_mod_period_s < 1)");
     require(p.vibration_hz > 0.0, "vibration_hz", p.vibration_hz, "must be > 0");
-    const Path s = path(0.0);
-    q0_ = fusion::from_axis_angle({0, 0, 1}, std::atan2(s.v.y, s.v.x));
+    // Along the path at φ = 0, where the car stands: P'(0) = (sx, 2 sy).
+    q0_ = fusion::from_axis_angle({0, 0, 1}, std::atan2(2 * sy_, sx_));
   }
   Quaternion initial() const noexcept override { return q0_; }
   Kinematics at(double t) const noexcept override {
     const Path s = path(t);
-    // Heading rate of the velocity: (v × a)_z / |v|².
-    const double yaw_rate = (s.v.x * s.a.y - s.v.y * s.a.x) / fusion::squared_norm(s.v);
+    const double yaw_rate = s.yaw_rate;
     const double vib = std::sin(vw_ * t);
     Kinematics k;
     k.omega_body = {vr_ * std::sin(0.7 * vw_ * t), vr_ * std::sin(0.9 * vw_ * t + 1.0), yaw_rate};
     k.accel_earth = s.a + Vec3{0, 0, va_ * vib};
     k.position_earth = s.p + Vec3{0, 0, -va_ / (vw_ * vw_) * vib};
+    k.speed_m_s = s.speed;
     return k;
   }
 
  private:
   struct Path {
     Vec3 p, v, a;
+    double speed;     // along body x (negative if the car ever rolls back), m/s
+    double yaw_rate;  // of the path's tangent, rad/s
   };
-  // P(φ) = (sx sin φ, sy sin 2φ); ṗ = P'φ̇, p̈ = P''φ̇² + P'φ̈ (chain rule).
+  // P(φ) = (sx sin φ, sy sin 2φ); ṗ = P'φ̇, p̈ = P''φ̇² + P'φ̈ (chain rule). Parked until
+  // stand_s, then φ runs on u = t − stand_s less the pull-away term r(u) = φ̇₀ T₀ (1 − e^(−u/T₀))
+  // (φ̇₀ the rate at u = 0 without it), so the car starts from rest and its speed approaches
+  // that of the flying start with time constant T₀.
   Path path(double t) const noexcept {
-    const double phi = w_ * t + mod_ * std::sin(wm_ * t);
-    const double dphi = w_ + mod_ * wm_ * std::cos(wm_ * t);
-    const double ddphi = -mod_ * wm_ * wm_ * std::sin(wm_ * t);
+    const double u = std::max(0.0, t - stand_);
+    const double dphi0 = w_ + mod_ * wm_;
+    const double e = t0_ > 0.0 ? std::exp(-u / t0_) : 0.0;
+    const double phi = w_ * u + mod_ * std::sin(wm_ * u) - dphi0 * t0_ * (1.0 - e);
+    const double dphi = t > stand_ ? w_ + mod_ * wm_ * std::cos(wm_ * u) - dphi0 * e : 0.0;
+    const double ddphi =
+        t > stand_ ? -mod_ * wm_ * wm_ * std::sin(wm_ * u) + (t0_ > 0.0 ? dphi0 / t0_ * e : 0.0)
+                   : 0.0;
     const Vec3 p{sx_ * std::sin(phi), sy_ * std::sin(2 * phi), 0};
     const Vec3 d1{sx_ * std::cos(phi), 2 * sy_ * std::cos(2 * phi), 0};
     const Vec3 d2{-sx_ * std::sin(phi), -4 * sy_ * std::sin(2 * phi), 0};
-    return {p, d1 * dphi, d2 * (dphi * dphi) + d1 * ddphi};
+    // The tangent P' turns at (P' × P'')_z / |P'|² per unit φ; body x stays along it even
+    // while the car stands or rolls back.
+    const double d1_sq = fusion::squared_norm(d1);
+    const double turn = d1_sq > 0.0 ? (d1.x * d2.y - d1.y * d2.x) / d1_sq : 0.0;
+    return {p, d1 * dphi, d2 * (dphi * dphi) + d1 * ddphi, std::sqrt(d1_sq) * dphi, turn * dphi};
   }
 
-  double sx_, sy_, w_, mod_, wm_, va_, vw_, vr_;
+  double sx_, sy_, w_, mod_, wm_, va_, vw_, vr_, stand_, t0_;
   Quaternion q0_;
 };
 

@@ -18,6 +18,9 @@ std::uint64_t write_sim_log(Generator& generator, const std::string& path,
   header.columns = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
   if (mag) header.columns.insert(header.columns.end(), {"mx", "my", "mz"});
   header.columns.insert(header.columns.end(), {"qw", "qx", "qy", "qz"});
+  // Only a profile that moves along its x axis has a speed (docs/log-format.md).
+  const bool speed = generator.config().motion == Motion::kVehicle;
+  if (speed) header.columns.emplace_back("speed");
   recording::Writer writer(path, header);
   std::uint64_t rows = 0;
   const auto vec = [&writer](const fusion::Vec3& v) {
@@ -39,6 +42,7 @@ std::uint64_t write_sim_log(Generator& generator, const std::string& path,
     }
     writer.cell(s->truth.w);
     vec(s->truth.vec());
+    if (speed) writer.cell(s->speed_m_s.value_or(0.0));
     writer.end_row();
     ++rows;
   }

@@ -179,6 +179,8 @@ std::vector<std::pair<std::string_view, Setter>> make_table() {
       {"vibration_mps2", motion_scalar(&MotionParams::vibration_mps2)},
       {"vibration_hz", motion_scalar(&MotionParams::vibration_hz)},
       {"vibration_dps", motion_scalar(&MotionParams::vibration_dps)},
+      {"stand_s", motion_scalar(&MotionParams::stand_s)},
+      {"pull_away_s", motion_scalar(&MotionParams::pull_away_s)},
       {"field_ut", scalar(&SimConfig::field, &FieldModel::magnitude_ut)},
       {"inclination_deg", scalar(&SimConfig::field, &FieldModel::inclination_deg)},
       {"declination_deg", scalar(&SimConfig::field, &FieldModel::declination_deg)},

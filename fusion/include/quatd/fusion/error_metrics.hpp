@@ -2,6 +2,7 @@
 // The BROAD benchmark's orientation error metrics (Laidig et al., Data 6(7), 2021).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <numbers>
@@ -27,12 +28,17 @@ class ErrorRms {
     total_sq_ += e.total_rad * e.total_rad;
     heading_sq_ += e.heading_rad * e.heading_rad;
     inclination_sq_ += e.inclination_rad * e.inclination_rad;
+    inclination_max_ = std::max(inclination_max_, e.inclination_rad);
     ++count_;
   }
   [[nodiscard]] std::size_t count() const noexcept { return count_; }
   [[nodiscard]] double total_deg() const noexcept { return rms_deg(total_sq_); }
   [[nodiscard]] double heading_deg() const noexcept { return rms_deg(heading_sq_); }
   [[nodiscard]] double inclination_deg() const noexcept { return rms_deg(inclination_sq_); }
+  /// The largest inclination error added, deg (NaN before any).
+  [[nodiscard]] double inclination_max_deg() const noexcept {
+    return count_ ? inclination_max_ * 180.0 / std::numbers::pi : std::nan("");
+  }
 
  private:
   [[nodiscard]] double rms_deg(double sum_sq) const noexcept {
@@ -42,6 +48,7 @@ class ErrorRms {
   double total_sq_ = 0.0;
   double heading_sq_ = 0.0;
   double inclination_sq_ = 0.0;
+  double inclination_max_ = 0.0;
   std::size_t count_ = 0;
 };
 

@@ -14,6 +14,7 @@
 #include "quatd/fusion/mag_reference.hpp"
 #include "quatd/fusion/quaternion.hpp"
 #include "quatd/fusion/rest_detector.hpp"
+#include "quatd/fusion/speed_aiding.hpp"
 
 namespace quatd::fusion {
 
@@ -94,6 +95,25 @@ struct Params {
   /// Default 10.
   double mag_recovery_max_s = 10.0;
 
+  /// Vehicle mode (docs/vehicle.md): the sensor is fixed to a vehicle whose attitude changes
+  /// slowly, so an accelerometer sample whose horizontal part (in the current estimate) is
+  /// beyond the vehicle gate is taken for the vehicle's acceleration (turning, braking) and
+  /// left out of the tilt estimate. Off by default: a handheld sensor's attitude changes
+  /// fast, and its tilt errors must be corrected at once.
+  bool vehicle = false;
+  /// Vehicle gate: the horizontal specific force a sample may have, as an angle from the
+  /// vertical, deg. Default 2.
+  double vehicle_gate_deg = 2.0;
+  /// Vehicle gate: how fast the gate widens while it holds samples back (the growth of a
+  /// gyro-only tilt error, a residual gyro bias of a good MEMS part), deg/s. Default 0.05.
+  double vehicle_gate_growth_deg_s = 0.05;
+  /// Speed aiding (ImuSample::speed_m_s): time constant of the speed low-pass whose
+  /// derivative is the longitudinal acceleration, s. Default 0.2 (smooths a speed held
+  /// between 10 Hz odometry updates).
+  double speed_tau_s = 0.2;
+  /// Speed aiding: a speed beyond this (or not finite) is ignored, m/s. Default 150.
+  double max_speed_m_s = 150.0;
+
   /// Rate of the correction steps, Hz. The accelerometer (and magnetometer) samples are
   /// rotated into the almost-inertial frame and summed every sample; the low-pass, the tilt
   /// and heading corrections and the motion bias update run on the window means at about this
@@ -126,6 +146,10 @@ struct Coefficients {
   double half_inv_gravity = 0.0;          ///< 1 / 2g, s²/m
   double inv_tau_mag = 0.0;               ///< 1/s
   double inv_tau_mag_recovery = 0.0;      ///< 1/s
+  double speed_alpha = 1.0;               ///< per-sample gain of the speed low-pass
+  double vehicle_tan_gate = 0.0;          ///< tan of the vehicle gate's angle
+  double vehicle_gate_growth = 0.0;       ///< rad/s
+  double vehicle_gate_relax = 0.0;        ///< per-sample narrowing of a widened gate
 };
 
 /// Coefficients for `params` at sample period `period_s` (s).
@@ -144,6 +168,8 @@ struct Diagnostics {
   bool mag_rejected = false;    ///< the latest mag sample was judged disturbed, not used
   bool mag_used = false;        ///< heading is currently tied to magnetic north
   bool mag_recovering = false;  ///< fast heading gain after a disturbance
+  bool speed_aided = false;     ///< the latest sample's speed was used (speed aiding)
+  bool vehicle_held = false;    ///< the vehicle gate held the latest accelerometer sample back
   double period_s = 0.0;        ///< tracked sample period, s
   std::uint64_t samples = 0;    ///< accepted samples
   /// NaN/inf, a value beyond the physical bounds (Params::max_*), or time not increasing.
@@ -181,6 +207,8 @@ struct State {
   double time_since_init_s = 0.0;
   double time_since_heading_init_s = 0.0;
   std::uint64_t heading_samples = 0;  ///< mag samples used since the heading was initialised
+  SpeedAiding speed;                  ///< speed aiding (ImuSample::speed_m_s)
+  VehicleGate vehicle_gate;           ///< Params::vehicle
   friend bool operator==(const State&, const State&) = default;
 };
 
@@ -220,6 +248,8 @@ class Filter {
   void correct_tilt() noexcept;
   void correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept;
   void initialise_heading(const Vec3& mag_earth) noexcept;
+  [[nodiscard]] Vec3 aided_accel(const ImuSample& s, double dt_s) noexcept;
+  [[nodiscard]] Vec3 gravity_in_inertial() const noexcept;
 
   Params params_;
   Coefficients coeffs_;

@@ -17,6 +17,10 @@ struct ImuSample {
   /// A channel reached the end of its range (the driver's kSampleSaturated): the true value
   /// is unknown, beyond the one read.
   bool saturated = false;
+  /// Forward speed of a vehicle the sensor is fixed to, along sensor x, m/s (wheel odometry,
+  /// GNSS), when known: the filter then removes the acceleration of the vehicle's motion from
+  /// the accelerometer (speed_aiding.hpp). Absent, the filter is exactly the unaided one.
+  std::optional<double> speed_m_s{};
 };
 
 }  // namespace quatd::fusion

@@ -22,6 +22,7 @@ struct ImuRecord {
   std::optional<fusion::Quaternion> truth;  ///< sensor → earth, from qw,qx,qy,qz
   std::optional<double> temp_c;             ///< °C
   std::optional<bool> movement;             ///< BROAD's scoring flag
+  std::optional<double> speed_m_s;          ///< forward speed along sensor x, m/s
 };
 
 /// Where the known columns are in a header; found once, used for every row.
@@ -34,6 +35,7 @@ class ImuColumns {
   [[nodiscard]] bool has_mag() const noexcept { return mag_.has_value(); }
   [[nodiscard]] bool has_truth() const noexcept { return truth_.has_value(); }
   [[nodiscard]] bool has_movement() const noexcept { return movement_.has_value(); }
+  [[nodiscard]] bool has_speed() const noexcept { return speed_.has_value(); }
 
   /// Throws FormatError when gyro or accel cells are empty, or a group is partly empty.
   [[nodiscard]] ImuRecord record(const Row& row) const;
@@ -47,6 +49,7 @@ class ImuColumns {
   std::optional<std::array<std::size_t, 4>> truth_;
   std::optional<std::size_t> temp_;
   std::optional<std::size_t> movement_;
+  std::optional<std::size_t> speed_;
 };
 
 /// Seconds (as in files) to integer nanoseconds (as inside), rounded to nearest.

@@ -48,11 +48,12 @@ struct SimConfig {
 
 /// One generated sample and the truth behind it.
 struct SimSample {
-  drivers::Sample sample;       ///< what the sensor reports (t_ns from 0, ns)
-  fusion::Quaternion truth;     ///< sensor → earth at sample.t_ns
-  fusion::Vec3 omega_true;      ///< rad/s, the body rate over (t_{k−1}, t_k]
-  fusion::Vec3 accel_earth;     ///< linear acceleration, earth frame, m/s² (no gravity)
-  fusion::Vec3 position_earth;  ///< m
+  drivers::Sample sample;           ///< what the sensor reports (t_ns from 0, ns)
+  fusion::Quaternion truth;         ///< sensor → earth at sample.t_ns
+  fusion::Vec3 omega_true;          ///< rad/s, the body rate over (t_{k−1}, t_k]
+  fusion::Vec3 accel_earth;         ///< linear acceleration, earth frame, m/s² (no gravity)
+  fusion::Vec3 position_earth;      ///< m
+  std::optional<double> speed_m_s;  ///< vehicle: true speed along body x, m/s
 };
 
 class Generator {

@@ -64,9 +64,14 @@ struct MotionParams {
   double lap_s = 60.0;
   double speed_mod = 0.2;
   double speed_mod_period_s = 20.0;
-  double vibration_mps2 = 0.5;
+  double vibration_mps2 = 0.3;
   double vibration_hz = 12.0;
   double vibration_dps = 1.0;
+  /// vehicle: parked (engine running: the vibration goes on) for stand_s, then pulling away:
+  /// the speed rises from 0 toward that of the path with time constant pull_away_s. 0 and 0
+  /// give a flying start at full speed. Defaults 10 and 6.
+  double stand_s = 10.0;
+  double pull_away_s = 6.0;
 };
 
 /// What a profile says at one instant.
@@ -74,6 +79,8 @@ struct Kinematics {
   fusion::Vec3 omega_body;      ///< body rate, sensor frame, rad/s
   fusion::Vec3 accel_earth;     ///< linear acceleration (without gravity), earth frame, m/s²
   fusion::Vec3 position_earth;  ///< m (zero for the rotation-only profiles)
+  /// vehicle: the speed along body x, m/s (the body's velocity is speed · body x).
+  std::optional<double> speed_m_s{};
 };
 
 class MotionProfile {
