@@ -180,6 +180,7 @@ TEST(Generator, VehicleFacesAlongItsVelocity) {
   const auto samples = run(ideal(Motion::kVehicle, 120.0));
   for (std::size_t i = 1; i + 1 < samples.size(); i += 10) {
     const Vec3 v = samples[i + 1].position_earth - samples[i - 1].position_earth;
+    if (*samples[i].speed_m_s < 0.5) continue;  // parked, or just pulling away
     const Vec3 forward = fusion::rotate(samples[i].truth, {1, 0, 0});
     ASSERT_LT(fusion::angle_between(Vec3{v.x, v.y, 0}, Vec3{forward.x, forward.y, 0}), 2.0 * kDeg)
         << i;
