@@ -49,6 +49,22 @@ TEST(QuatctlFuse, NoMagIsReportedAs6D) {
   EXPECT_THAT(r.err, HasSubstr("6D"));
 }
 
+TEST(QuatctlFuse, UsesTheSpeedColumnUnlessNoAid) {
+  TempDir dir;
+  const std::string car = dir.file("car.csv");
+  ASSERT_EQ(quatctl({"simulate", "--motion", "vehicle", "--duration", "60", "--no-mag", "-q",
+                     "-o", car})
+                .exit_code,
+            0);
+  const auto aided = quatctl({"fuse", car, "-o", dir.file("a.csv"), "--no-mag"});
+  ASSERT_EQ(aided.exit_code, 0) << aided.err;
+  EXPECT_THAT(aided.err, HasSubstr("speed aiding"));
+  const auto plain = quatctl({"fuse", car, "-o", dir.file("p.csv"), "--no-mag", "--no-aid"});
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_THAT(plain.err, ::testing::Not(HasSubstr("speed aiding")));
+  EXPECT_THAT(plain.err, HasSubstr("(max "));
+}
+
 TEST(QuatctlFuse, MalformedLogExitsTwoNamingTheLine) {
   TempDir dir;
   const std::string bad =

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "quatd/recording/imu_columns.hpp"
+#include "quatd/recording/writer.hpp"
 #include "temp_file.hpp"
 
 namespace quatd::recording {
@@ -253,6 +254,37 @@ TEST(ImuColumns, TypedRecordWithOptionalGroups) {
   EXPECT_FALSE(b.mag);
   EXPECT_FALSE(b.truth);
   EXPECT_EQ(b.movement, false);
+}
+
+TEST(ImuColumns, SpeedColumnIsOptionalPerRowAndRoundTrips) {
+  TempDir dir;
+  const std::string path = dir.file("speed.csv");
+  Header h;
+  h.columns = {"t", "gx", "gy", "gz", "ax", "ay", "az", "speed"};
+  {
+    Writer w(path, h);
+    for (const double t : {0.0, 0.01}) {
+      w.cell(t);
+      for (int i = 0; i < 6; ++i)
+        w.cell(0.1 * i);
+      if (t == 0.0) {
+        w.cell(13.370000000000001);
+      } else {
+        w.empty_cell();  // no speed measured for this sample
+      }
+      w.end_row();
+    }
+    w.close();
+  }
+  Reader r(path);
+  const ImuColumns cols(r.header(), r.path());
+  EXPECT_TRUE(cols.has_speed());
+  EXPECT_EQ(cols.record(*r.next()).speed_m_s, 13.370000000000001);
+  EXPECT_FALSE(cols.record(*r.next()).speed_m_s);
+  Reader bad(dir.write("bad.csv", "t,gx,gy,gz,ax,ay,az,speed\n0,0,0,0,0,0,9.8,fast\n"));
+  EXPECT_THROW((void)bad.next(), FormatError);  // a known column: numbers only
+  Reader none(dir.write("none.csv", "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n"));
+  EXPECT_FALSE(ImuColumns(none.header(), none.path()).has_speed());
 }
 
 TEST(ImuColumns, PartialGroupsAndEmptyGyroAreErrors) {

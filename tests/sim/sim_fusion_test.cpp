@@ -75,7 +75,7 @@ TEST(SimulatedFusion, SixDimensionalTiltStaysWithinRegressionBounds) {
 TEST(SimulatedFusion, VehicleTiltStaysWithinRegressionBounds) {
   testing::TempDir dir;
   const auto rms = fuse_against_truth(write(dir, Motion::kVehicle, true), true);
-  // Linear accelerations up to ~1.5 m/s² mislead a gravity-only tilt correction by several
+  // Linear accelerations up to ~3 m/s² mislead a gravity-only tilt correction by several
   // degrees; the bound is about that, not about a good result.
   EXPECT_LT(rms.inclination_deg(), 12.0);
 }
