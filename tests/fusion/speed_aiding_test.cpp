@@ -21,8 +21,8 @@ constexpr double kG = 9.81;
 TEST(SpeedAiding, MotionAccelerationOfAForwardBodyIsDvdtAlongXPlusOmegaCrossV) {
   const Vec3 a = body_x_motion_acceleration(10.0, 1.5, {0.01, -0.02, 0.3});
   EXPECT_DOUBLE_EQ(a.x, 1.5);
-  EXPECT_DOUBLE_EQ(a.y, 3.0);   // a left turn (ω_z > 0) pushes the body to the left (+y)
-  EXPECT_DOUBLE_EQ(a.z, 0.2);   // ω × v = (ω_x, ω_y, ω_z) × (v, 0, 0) = (0, v ω_z, −v ω_y)
+  EXPECT_DOUBLE_EQ(a.y, 3.0);  // a left turn (ω_z > 0) pushes the body to the left (+y)
+  EXPECT_DOUBLE_EQ(a.z, 0.2);  // ω × v = (ω_x, ω_y, ω_z) × (v, 0, 0) = (0, v ω_z, −v ω_y)
   const Vec3 f{1.5, 3.0, kG + 0.2};  // f = a − g, g = (0, 0, −9.81)
   const Vec3 reaction = f - a;
   EXPECT_NEAR(reaction.x, 0.0, 1e-12);
@@ -68,8 +68,8 @@ TEST(SpeedAiding, SteadyTurnAtConstantSpeedStaysLevel) {
 }
 
 TEST(SpeedAiding, ImplausibleSpeedIsIgnored) {
-  for (const double bad : {std::numeric_limits<double>::quiet_NaN(),
-                           std::numeric_limits<double>::infinity(), 1e6}) {
+  for (const double bad :
+       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), 1e6}) {
     Filter aided, plain;
     for (int i = 0; i < 300; ++i) {
       ImuSample s;

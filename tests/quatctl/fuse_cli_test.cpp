@@ -52,10 +52,10 @@ TEST(QuatctlFuse, NoMagIsReportedAs6D) {
 TEST(QuatctlFuse, UsesTheSpeedColumnUnlessNoAid) {
   TempDir dir;
   const std::string car = dir.file("car.csv");
-  ASSERT_EQ(quatctl({"simulate", "--motion", "vehicle", "--duration", "60", "--no-mag", "-q",
-                     "-o", car})
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      quatctl({"simulate", "--motion", "vehicle", "--duration", "60", "--no-mag", "-q", "-o", car})
+          .exit_code,
+      0);
   const auto aided = quatctl({"fuse", car, "-o", dir.file("a.csv"), "--no-mag"});
   ASSERT_EQ(aided.exit_code, 0) << aided.err;
   EXPECT_THAT(aided.err, HasSubstr("speed aiding"));
