@@ -382,6 +382,8 @@ std::optional<std::string> Daemon::control(const Command& command) {
   } else if (std::holds_alternative<TareCommand>(command)) {
     if (!pipeline_.last()) return "tare: no sample yet";
     pipeline_.tare();
+  } else if (const auto* a = std::get_if<AidCommand>(&command)) {
+    pipeline_.set_speed(a->speed_m_s);
   }
   return std::nullopt;
 }
@@ -444,7 +446,9 @@ nlohmann::json Daemon::status() const {
         {"mag_used", d.mag_used},
         {"samples", d.samples},
         {"rejected_samples", d.rejected_samples},
-        {"reinitialisations", d.reinitialisations}}},
+        {"reinitialisations", d.reinitialisations},
+        {"speed_aided", d.speed_aided},
+        {"aid_speed", pipeline_.aid_speed() ? json(*pipeline_.aid_speed()) : json(nullptr)}}},
       {"flags", json::parse(flags_json(flags))},
   };
 }

@@ -27,7 +27,16 @@ Pipeline::Pipeline(const Calibration& calibration, const fusion::Params& params)
 const Snapshot& Pipeline::process(const drivers::Sample& raw) noexcept {
   const drivers::Sample s = calibration_.apply(raw);
   const std::uint64_t rejected_before = filter_.diagnostics().rejected_samples;
-  filter_.update(s.imu());
+  fusion::ImuSample imu = s.imu();
+  if (aid_) {
+    if (!aid_->since_ns) aid_->since_ns = imu.t_ns;
+    if (imu.t_ns - *aid_->since_ns > kAidHoldNs) {
+      aid_.reset();  // stale: the client stopped sending
+    } else if (!imu.speed_m_s) {
+      imu.speed_m_s = aid_->speed_m_s;
+    }
+  }
+  filter_.update(imu);
   const auto& d = filter_.diagnostics();
   Snapshot snap;
   snap.seq = next_seq_++;
@@ -47,6 +56,12 @@ void Pipeline::reconfigure(const Calibration& calibration, const fusion::Params&
 
 void Pipeline::set_heading_deg(double deg) noexcept {
   filter_.set_heading(deg * std::numbers::pi / 180.0);
+}
+
+void Pipeline::set_speed(double speed_m_s) noexcept {
+  // Counted from the next sample, in sample time: a replay paced faster than real time holds
+  // it for the same stretch of data.
+  aid_ = Aid{speed_m_s, std::nullopt};
 }
 
 void Pipeline::tare() noexcept {

@@ -150,6 +150,17 @@ std::string_view to_string(Encoding e) noexcept {
   return e == Encoding::kBinary ? "binary" : "json";
 }
 
+// The bound is the filter's (fusion::Params::max_speed_m_s): beyond it no car drives.
+tl::expected<Command, std::string> parse_aid(const json& j) {
+  if (auto e = check_keys(j, "aid", {"speed"})) return Unexpected(*e);
+  if (!j.contains("speed") || !j["speed"].is_number())
+    return Unexpected("aid: 'speed' must be a number (m/s, forward along sensor x)");
+  const double v = j["speed"].get<double>();
+  if (!std::isfinite(v) || std::abs(v) > 150.0)
+    return Unexpected(fmt::format("aid: 'speed' {} out of range [-150, 150] m/s", v));
+  return AidCommand{v};
+}
+
 tl::expected<Command, std::string> parse_command(std::string_view line) {
   json j;
   try {
@@ -182,19 +193,20 @@ tl::expected<Command, std::string> parse_command(std::string_view line) {
       return Unexpected(fmt::format("set_heading: 'deg' {} out of range [-360, 360]", deg));
     return SetHeadingCommand{deg};
   }
+  if (cmd == "aid") return parse_aid(j);
   return Unexpected(fmt::format(
-      "unknown cmd '{}' (expected watch, poll, status, reset, set_heading or tare)", cmd));
+      "unknown cmd '{}' (expected watch, poll, status, reset, set_heading, tare or aid)", cmd));
 }
 
 std::string_view command_name(const Command& c) noexcept {
-  static constexpr std::array<std::string_view, 6> kNames{"watch", "poll",        "status",
-                                                          "reset", "set_heading", "tare"};
+  static constexpr std::array<std::string_view, 7> kNames{"watch",       "poll", "status", "reset",
+                                                          "set_heading", "tare", "aid"};
   return kNames[c.index()];
 }
 
 bool is_control(const Command& c) noexcept {
   return std::holds_alternative<ResetCommand>(c) || std::holds_alternative<SetHeadingCommand>(c) ||
-         std::holds_alternative<TareCommand>(c);
+         std::holds_alternative<TareCommand>(c) || std::holds_alternative<AidCommand>(c);
 }
 
 std::string version_line(std::string_view release) {

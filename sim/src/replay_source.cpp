@@ -31,6 +31,7 @@ class LogStream final : public SampleStream {
     s.accel = r.accel;
     s.mag = r.mag;
     s.temp_c = r.temp_c;
+    s.speed_m_s = r.speed_m_s;
     return s;
   }
 

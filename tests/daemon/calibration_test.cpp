@@ -73,5 +73,38 @@ TEST(Pipeline, TareMakesTheCurrentOrientationTheIdentity) {
   EXPECT_LT(fusion::angle_between(after, fusion::Quaternion::identity()), 1e-6);
 }
 
+// The `aid` command's speed reaches the filter for kAidHoldNs of sample time and is then
+// dropped; a source's own speed wins over it.
+TEST(Pipeline, AidSpeedHoldsForABoundedTimeThenIsDropped) {
+  Pipeline p({}, {});
+  drivers::Sample s;
+  s.accel = {0, 0, 9.81};
+  const std::int64_t step = 10'000'000;  // 100 Hz
+  s.t_ns = step;
+  p.process(s);
+  EXPECT_FALSE(p.filter().diagnostics().speed_aided);
+  p.set_speed(12.5);
+  EXPECT_EQ(p.aid_speed(), 12.5);
+  std::int64_t t = s.t_ns;
+  for (; t <= s.t_ns + Pipeline::kAidHoldNs; t += step) {
+    drivers::Sample x = s;
+    x.t_ns = t + step;
+    p.process(x);
+    ASSERT_TRUE(p.filter().diagnostics().speed_aided) << t;
+  }
+  drivers::Sample late = s;
+  late.t_ns = t + 2 * step;
+  p.process(late);
+  EXPECT_FALSE(p.filter().diagnostics().speed_aided);
+  EXPECT_FALSE(p.aid_speed());
+  // A source's speed is used whatever the client said.
+  p.set_speed(3.0);
+  late.t_ns += step;
+  late.speed_m_s = 7.0;
+  p.process(late);
+  EXPECT_TRUE(p.filter().diagnostics().speed_aided);
+  EXPECT_EQ(p.filter().state().speed.speed_lp, 7.0);
+}
+
 }  // namespace
 }  // namespace quatd::daemon

@@ -370,7 +370,27 @@ TEST(DaemonLoop, ControlCommandsAreRefusedUnlessEnabledAndAllowed) {
     EXPECT_EQ(read_json(c)["class"], "ACK");
     c.send_line(R"({"cmd":"reset"})");
     EXPECT_EQ(read_json(c)["class"], "ACK");
+    c.send_line(R"({"cmd":"aid","speed":8})");
+    EXPECT_EQ(read_json(c), (json{{"class", "ACK"}, {"cmd", "aid"}}));
   }
+}
+
+TEST(DaemonLoop, AidIsAControlCommandRefusedToAnUntrustedClient) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.control.enabled = true;
+  cfg.control.uids = {::geteuid() + 1};  // not us
+  RunningDaemon d(cfg, scripted(testing::turning_samples(10), false));
+  Connection c = d.connect();
+  read_json(c);
+  c.send_line(R"({"cmd":"aid","speed":8})");
+  const json e = read_json(c);
+  EXPECT_EQ(e["class"], "ERROR");
+  EXPECT_NE(e["message"].get<std::string>().find("not in"), std::string::npos);
+  c.send_line(R"({"cmd":"status"})");
+  const json st = read_json(c);
+  ASSERT_EQ(st["class"], "STATUS");
+  EXPECT_TRUE(st["filter"]["aid_speed"].is_null());
 }
 
 TEST(DaemonLoop, ControlOverTcpIsRefusedEvenWhenEnabled) {

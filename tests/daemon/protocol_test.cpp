@@ -46,12 +46,17 @@ TEST(CommandParsing, WatchDisableAndBareCommands) {
   const auto h = parse_command(R"({"cmd":"set_heading","deg":-90.5})");
   ASSERT_TRUE(h);
   EXPECT_EQ(std::get<SetHeadingCommand>(*h).deg, -90.5);
+  const auto a = parse_command(R"({"cmd":"aid","speed":-2.25})");
+  ASSERT_TRUE(a);
+  EXPECT_EQ(std::get<AidCommand>(*a).speed_m_s, -2.25);
+  EXPECT_EQ(command_name(*a), "aid");
 }
 
 TEST(CommandParsing, ControlCommandsAreMarkedAsSuch) {
   EXPECT_TRUE(is_control(*parse_command(R"({"cmd":"reset"})")));
   EXPECT_TRUE(is_control(*parse_command(R"({"cmd":"tare"})")));
   EXPECT_TRUE(is_control(*parse_command(R"({"cmd":"set_heading","deg":1})")));
+  EXPECT_TRUE(is_control(*parse_command(R"({"cmd":"aid","speed":3.5})")));
   EXPECT_FALSE(is_control(*parse_command(R"({"cmd":"poll"})")));
   EXPECT_FALSE(is_control(*parse_command(R"({"cmd":"watch"})")));
 }
@@ -84,6 +89,10 @@ TEST(CommandParsing, BadCommandsNameWhatIsWrong) {
       {R"({"cmd":"poll","x":1})", "poll: unknown key 'x'"},
       {R"({"cmd":"set_heading"})", "'deg' must be a number"},
       {R"({"cmd":"set_heading","deg":1e9})", "out of range"},
+      {R"({"cmd":"aid"})", "'speed' must be a number"},
+      {R"({"cmd":"aid","speed":"fast"})", "'speed' must be a number"},
+      {R"({"cmd":"aid","speed":400})", "out of range"},
+      {R"({"cmd":"aid","speed":1,"deg":2})", "deg"},
   };
   for (const auto& c : cases) {
     const auto r = parse_command(c.line);

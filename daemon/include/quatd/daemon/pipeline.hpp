@@ -35,12 +35,29 @@ class Pipeline {
   /// Makes the current orientation the identity: a body-side rotation applied from now on.
   void tare() noexcept;
 
+  /// How long a speed from set_speed() is used: 1 s of sample time, longer than the gap
+  /// between updates of any odometry or GNSS receiver (≥ 1 Hz) and short enough that a client
+  /// that stopped sending cannot steer the tilt for long with a stale speed.
+  static constexpr std::int64_t kAidHoldNs = 1'000'000'000;
+  /// The `aid` command: forward speed (m/s) for the samples of the next kAidHoldNs (counted
+  /// from the latest sample's time). A source's own speed (a replay's column) wins.
+  void set_speed(double speed_m_s) noexcept;
+  /// The client's speed while it holds, nullopt once dropped.
+  [[nodiscard]] std::optional<double> aid_speed() const noexcept {
+    return aid_ ? std::optional<double>(aid_->speed_m_s) : std::nullopt;
+  }
+
  private:
   Calibration calibration_;
   fusion::Filter filter_;
   fusion::Quaternion tare_;
   std::uint64_t next_seq_ = 0;
   std::optional<Snapshot> last_;
+  struct Aid {
+    double speed_m_s;
+    std::optional<std::int64_t> since_ns;  ///< time of the first sample that used it
+  };
+  std::optional<Aid> aid_;
 };
 
 /// The record flags that describe the filter after a sample (client::FrameFlag bits).

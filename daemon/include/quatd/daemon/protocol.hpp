@@ -55,9 +55,14 @@ struct SetHeadingCommand {
   double deg = 0.0;  ///< new yaw, degrees, ENU (counter-clockwise from east)
 };
 struct TareCommand {};
+/// Speed aiding from a client (docs/vehicle.md): the vehicle's forward speed, held for
+/// Pipeline::kAidHoldNs.
+struct AidCommand {
+  double speed_m_s = 0.0;
+};
 
 using Command = std::variant<WatchCommand, PollCommand, StatusCommand, ResetCommand,
-                             SetHeadingCommand, TareCommand>;
+                             SetHeadingCommand, TareCommand, AidCommand>;
 
 /// Parses one line (without '\n'). The error message names what was wrong, e.g.
 /// "watch: unknown format 'quat' (expected quaternion, matrix, euler or raw)".

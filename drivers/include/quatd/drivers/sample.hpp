@@ -24,8 +24,15 @@ struct Sample {
   std::optional<fusion::Vec3> mag;  ///< µT
   std::optional<double> temp_c;     ///< °C
   std::uint32_t flags = 0;          ///< SampleFlag bits
+  /// Forward speed along sensor x, m/s, when the source knows it (a replayed log's `speed`
+  /// column, docs/vehicle.md).
+  std::optional<double> speed_m_s{};
 
-  [[nodiscard]] fusion::ImuSample imu() const noexcept { return {t_ns, gyro, accel, mag}; }
+  [[nodiscard]] fusion::ImuSample imu() const noexcept {
+    fusion::ImuSample s{t_ns, gyro, accel, mag};
+    s.speed_m_s = speed_m_s;
+    return s;
+  }
 };
 
 }  // namespace quatd::drivers
