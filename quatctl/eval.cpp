@@ -161,6 +161,7 @@ void run_eval(const EvalOptions& o) {
       j["heading_within95"] = head_cover.fraction_within();
       j["head95_mean_deg"] = head_cover.mean_bound() * kDeg;
     }
+    j["inclination_max_deg"] = rms.inclination_max_deg();
     fmt::print("{}\n", j.dump());
     return;
   }
@@ -180,6 +181,7 @@ void run_eval(const EvalOptions& o) {
     line("inclination", incl_cover, rms.inclination_deg());
     line("heading", head_cover, rms.heading_deg());
   }
+  fmt::print("{:<12} {:>9.3f}\n", "incl. max", rms.inclination_max_deg());
 }
 
 }  // namespace

@@ -29,7 +29,16 @@ const Snapshot& Pipeline::process(const drivers::Sample& raw) noexcept {
   const drivers::Sample s = calibration_.apply(raw);
   if (raw.flags & drivers::kSampleNewSegment) filter_.restart_segment();
   const std::uint64_t rejected_before = filter_.diagnostics().rejected_samples;
-  filter_.update(s.imu());
+  fusion::ImuSample imu = s.imu();
+  if (aid_) {
+    if (!aid_->since_ns) aid_->since_ns = imu.t_ns;
+    if (imu.t_ns - *aid_->since_ns > kAidHoldNs) {
+      aid_.reset();  // stale: the client stopped sending
+    } else if (!imu.speed_m_s) {
+      imu.speed_m_s = aid_->speed_m_s;
+    }
+  }
+  filter_.update(imu);
   const auto& d = filter_.diagnostics();
   if (d.rest) rest_s_ += d.period_s;
   Snapshot snap;
@@ -85,6 +94,12 @@ void Pipeline::set_heading_deg(double deg, EarthFrame f) noexcept {
 double Pipeline::heading_offset_rad() const noexcept {
   return std::remainder(2.0 * std::atan2(heading_offset_.z, heading_offset_.w),
                         2.0 * std::numbers::pi);
+}
+
+void Pipeline::set_speed(double speed_m_s) noexcept {
+  // Counted from the next sample, in sample time: a replay paced faster than real time holds
+  // it for the same stretch of data.
+  aid_ = Aid{speed_m_s, std::nullopt};
 }
 
 void Pipeline::tare() noexcept {

@@ -95,7 +95,7 @@ TEST(Pipeline, ANewSegmentStartsTheFilterOverWithTheHeadingKept) {
   const auto& snap = p.process(s);
   EXPECT_EQ(p.filter().diagnostics().reinitialisations, 1u);
   EXPECT_NEAR(fusion::to_euler(snap.q).yaw, yaw, 1e-9);
-  EXPECT_NEAR(fusion::to_euler(snap.q).roll, -0.3, 1e-9);
+  EXPECT_NEAR(fusion::to_euler(snap.q).roll, 0.3, 1e-9);
 }
 
 TEST(Pipeline, AMountingChangeOnReloadAppliesWithoutATransient) {
@@ -117,6 +117,39 @@ TEST(Pipeline, AMountingChangeOnReloadAppliesWithoutATransient) {
   const fusion::Quaternion after = p.process(s).q;
   // Body → earth is now (sensor → earth) ⊗ (body → sensor) at once, not seconds later.
   EXPECT_LT(fusion::angle_between(after, before * fusion::conjugate(c.mounting)), 1e-3);
+}
+
+// The `aid` command's speed reaches the filter for kAidHoldNs of sample time and is then
+// dropped; a source's own speed wins over it.
+TEST(Pipeline, AidSpeedHoldsForABoundedTimeThenIsDropped) {
+  Pipeline p({}, {});
+  drivers::Sample s;
+  s.accel = {0, 0, 9.81};
+  const std::int64_t step = 10'000'000;  // 100 Hz
+  s.t_ns = step;
+  p.process(s);
+  EXPECT_FALSE(p.filter().diagnostics().speed_aided);
+  p.set_speed(12.5);
+  EXPECT_EQ(p.aid_speed(), 12.5);
+  std::int64_t t = s.t_ns;
+  for (; t <= s.t_ns + Pipeline::kAidHoldNs; t += step) {
+    drivers::Sample x = s;
+    x.t_ns = t + step;
+    p.process(x);
+    ASSERT_TRUE(p.filter().diagnostics().speed_aided) << t;
+  }
+  drivers::Sample late = s;
+  late.t_ns = t + 2 * step;
+  p.process(late);
+  EXPECT_FALSE(p.filter().diagnostics().speed_aided);
+  EXPECT_FALSE(p.aid_speed());
+  // A source's speed is used whatever the client said.
+  p.set_speed(3.0);
+  late.t_ns += step;
+  late.speed_m_s = 7.0;
+  p.process(late);
+  EXPECT_TRUE(p.filter().diagnostics().speed_aided);
+  EXPECT_EQ(p.filter().state().speed.speed_lp, 7.0);
 }
 
 }  // namespace

@@ -50,12 +50,17 @@ TEST(CommandParsing, WatchDisableAndBareCommands) {
   const auto ned = parse_command(R"({"cmd":"set_heading","deg":10,"frame":"ned"})");
   ASSERT_TRUE(ned);
   EXPECT_EQ(std::get<SetHeadingCommand>(*ned).frame, EarthFrame::kNed);
+  const auto a = parse_command(R"({"cmd":"aid","speed":-2.25})");
+  ASSERT_TRUE(a);
+  EXPECT_EQ(std::get<AidCommand>(*a).speed_m_s, -2.25);
+  EXPECT_EQ(command_name(*a), "aid");
 }
 
 TEST(CommandParsing, ControlCommandsAreMarkedAsSuch) {
   EXPECT_TRUE(is_control(*parse_command(R"({"cmd":"reset"})")));
   EXPECT_TRUE(is_control(*parse_command(R"({"cmd":"tare"})")));
   EXPECT_TRUE(is_control(*parse_command(R"({"cmd":"set_heading","deg":1})")));
+  EXPECT_TRUE(is_control(*parse_command(R"({"cmd":"aid","speed":3.5})")));
   EXPECT_FALSE(is_control(*parse_command(R"({"cmd":"poll"})")));
   EXPECT_FALSE(is_control(*parse_command(R"({"cmd":"watch"})")));
 }
@@ -89,6 +94,10 @@ TEST(CommandParsing, BadCommandsNameWhatIsWrong) {
       {R"({"cmd":"set_heading"})", "'deg' must be a number"},
       {R"({"cmd":"set_heading","deg":1e9})", "out of range"},
       {R"({"cmd":"set_heading","deg":1,"frame":"XYZ"})", "unknown frame 'XYZ'"},
+      {R"({"cmd":"aid"})", "'speed' must be a number"},
+      {R"({"cmd":"aid","speed":"fast"})", "'speed' must be a number"},
+      {R"({"cmd":"aid","speed":400})", "out of range"},
+      {R"({"cmd":"aid","speed":1,"deg":2})", "deg"},
   };
   for (const auto& c : cases) {
     const auto r = parse_command(c.line);

@@ -15,6 +15,7 @@
 #include "quatd/fusion/quaternion.hpp"
 #include "quatd/fusion/rest_detector.hpp"
 #include "quatd/fusion/uncertainty.hpp"
+#include "quatd/fusion/speed_aiding.hpp"
 
 namespace quatd::fusion {
 
@@ -94,6 +95,25 @@ struct Params {
   /// Longest fast-recovery phase (it lasts as long as the disturbance did, up to this), s.
   /// Default 10.
   double mag_recovery_max_s = 10.0;
+
+  /// Vehicle mode (docs/vehicle.md): the sensor is fixed to a vehicle whose attitude changes
+  /// slowly, so an accelerometer sample whose horizontal part (in the current estimate) is
+  /// beyond the vehicle gate is taken for the vehicle's acceleration (turning, braking) and
+  /// left out of the tilt estimate. Off by default: a handheld sensor's attitude changes
+  /// fast, and its tilt errors must be corrected at once.
+  bool vehicle = false;
+  /// Vehicle gate: the horizontal specific force a sample may have, as an angle from the
+  /// vertical, deg. Default 2.
+  double vehicle_gate_deg = 2.0;
+  /// Vehicle gate: how fast the gate widens while it holds samples back (the growth of a
+  /// gyro-only tilt error, a residual gyro bias of a good MEMS part), deg/s. Default 0.05.
+  double vehicle_gate_growth_deg_s = 0.05;
+  /// Speed aiding (ImuSample::speed_m_s): time constant of the speed low-pass whose
+  /// derivative is the longitudinal acceleration, s. Default 0.2 (smooths a speed held
+  /// between 10 Hz odometry updates).
+  double speed_tau_s = 0.2;
+  /// Speed aiding: a speed beyond this (or not finite) is ignored, m/s. Default 150.
+  double max_speed_m_s = 150.0;
 
   /// Rate of the correction steps, Hz. The accelerometer (and magnetometer) samples are
   /// rotated into the almost-inertial frame and summed every sample; the low-pass, the tilt
@@ -179,6 +199,10 @@ struct Coefficients {
   double mag_floor_var = 0.0;        ///< µT²
   double timestamp_var = 0.0;        ///< s²
   double gyro_scale_var = 0.0;       ///< (gain and axis error)², dimensionless
+  double speed_alpha = 1.0;               ///< per-sample gain of the speed low-pass
+  double vehicle_tan_gate = 0.0;          ///< tan of the vehicle gate's angle
+  double vehicle_gate_growth = 0.0;       ///< rad/s
+  double vehicle_gate_relax = 0.0;        ///< per-sample narrowing of a widened gate
 };
 
 /// Coefficients for `params` at sample period `period_s` (s).
@@ -197,6 +221,8 @@ struct Diagnostics {
   bool mag_rejected = false;    ///< the latest mag sample was judged disturbed, not used
   bool mag_used = false;        ///< heading is currently tied to magnetic north
   bool mag_recovering = false;  ///< fast heading gain after a disturbance
+  bool speed_aided = false;     ///< the latest sample's speed was used (speed aiding)
+  bool vehicle_held = false;    ///< the vehicle gate held the latest accelerometer sample back
   double period_s = 0.0;        ///< tracked sample period, s
   std::uint64_t samples = 0;    ///< accepted samples
   /// NaN/inf, a value beyond the physical bounds (Params::max_*), or time not increasing.
@@ -245,6 +271,8 @@ struct State {
   Vec3 window_rotation;                ///< Σ rate · dt since the last propagation, rad
   Butterworth3 leak_lp;   ///< the tilt low-pass applied to the accelerometer's deviation, m/s²
   double leak_var = 0.0;  ///< what of the linear acceleration leaks into the tilt, rad²
+  SpeedAiding speed;                  ///< speed aiding (ImuSample::speed_m_s)
+  VehicleGate vehicle_gate;           ///< Params::vehicle
   friend bool operator==(const State&, const State&) = default;
 };
 
@@ -303,6 +331,8 @@ class Filter {
   [[nodiscard]] double heading_measurement_var(const FieldShape& f) const noexcept;
   void correct_tilt_uncertainty(double k, const Vec3& accel_i, const Vec3& gravity_i) noexcept;
   void correct_heading_uncertainty(double k, const FieldShape& f) noexcept;
+  [[nodiscard]] Vec3 aided_accel(const ImuSample& s, double dt_s) noexcept;
+  [[nodiscard]] Vec3 gravity_in_inertial() const noexcept;
 
   Params params_;
   Coefficients coeffs_;
