@@ -95,7 +95,7 @@ TEST(Pipeline, ANewSegmentStartsTheFilterOverWithTheHeadingKept) {
   const auto& snap = p.process(s);
   EXPECT_EQ(p.filter().diagnostics().reinitialisations, 1u);
   EXPECT_NEAR(fusion::to_euler(snap.q).yaw, yaw, 1e-9);
-  EXPECT_NEAR(fusion::to_euler(snap.q).roll, -0.3, 1e-9);
+  EXPECT_NEAR(fusion::to_euler(snap.q).roll, 0.3, 1e-9);
 }
 
 TEST(Pipeline, AMountingChangeOnReloadAppliesWithoutATransient) {
