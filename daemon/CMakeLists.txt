@@ -23,6 +23,8 @@ quatd_library(daemon
     src/protocol.cpp
     src/publisher.cpp
     src/source_factory.cpp
+    src/time_keeping.cpp
+    src/validity.cpp
   PUBLIC_DEPS quatd::daemon_config quatd::drivers quatd::fusion quatd::client spdlog::spdlog nlohmann_json::nlohmann_json
               CLI11::CLI11 tl::expected
   PRIVATE_DEPS quatd::recording fmt::fmt tomlplusplus::tomlplusplus PkgConfig::LIBSYSTEMD)

@@ -83,6 +83,25 @@ std::string frame_option(const std::string& name) {
   throw UsageError(fmt::format("--frame: unknown frame '{}' (expected ENU, NED or NWU)", name));
 }
 
+std::uint32_t extras_option(const std::string& names) {
+  std::uint32_t mask = 0;
+  std::size_t start = 0;
+  while (start <= names.size()) {
+    const auto comma = std::min(names.find(',', start), names.size());
+    const std::string name = names.substr(start, comma - start);
+    const auto e = client::parse_extra(name);
+    if (!e) {
+      std::string known;
+      for (const auto& x : client::kExtras)
+        known += (known.empty() ? "" : ", ") + std::string(x.name);
+      throw UsageError(fmt::format("--extras: unknown extra '{}' (expected {})", name, known));
+    }
+    mask |= client::extra_bit(*e);
+    start = comma + 1;
+  }
+  return mask;
+}
+
 std::string record_header(client::FrameFormat format, const PrintOptions& o) {
   std::string h = fmt::format("{:>8} {:>12}", "seq", "t_s");
   switch (format) {
@@ -111,6 +130,29 @@ std::string record_header(client::FrameFormat format, const PrintOptions& o) {
       break;
     }
   }
+  for (std::size_t i = 0; i < client::kExtras.size(); ++i) {
+    if (!((o.extras >> i) & 1u)) continue;
+    switch (static_cast<client::Extra>(i)) {
+      case client::Extra::kRate:
+        for (const char* a : {"x", "y", "z"})
+          h += fmt::format(" {:>9}", fmt::format("w{}_{}", a, o.degrees ? "dps" : "rps"));
+        break;
+      case client::Extra::kLinAcc:
+        for (const char* a : {"x", "y", "z"})
+          h += fmt::format(" {:>9}", fmt::format("l{}_ms2", a));
+        break;
+      case client::Extra::kLinAccEarth:
+        for (const char* a : {"x", "y", "z"})
+          h += fmt::format(" {:>9}", fmt::format("le{}_ms2", a));
+        break;
+      case client::Extra::kUtc:
+        h += fmt::format(" {:>17}", "utc_s");
+        break;
+      case client::Extra::kLatency:
+        h += fmt::format(" {:>10}", "latency_us");
+        break;
+    }
+  }
   return h + "  flags";
 }
 
@@ -135,6 +177,30 @@ std::string record_line(const client::Record& r, const PrintOptions& o) {
       for (std::size_t i = 3; i < 9; ++i)
         s += " " + fixed(r.values[i], 9, 3);
       break;
+  }
+  for (std::size_t i = 0; i < client::kExtras.size(); ++i) {
+    const auto e = static_cast<client::Extra>(i);
+    if (!((o.extras >> i) & 1u)) continue;
+    const auto v = r.extra(e);
+    const double nan = std::nan("");
+    const auto at = [&v, nan](std::size_t k) { return k < v.size() ? v[k] : nan; };
+    switch (e) {
+      case client::Extra::kRate:
+        for (std::size_t k = 0; k < 3; ++k)
+          s += " " + fixed(o.degrees ? at(k) * kRadToDeg : at(k), 9, 4);
+        break;
+      case client::Extra::kLinAcc:
+      case client::Extra::kLinAccEarth:
+        for (std::size_t k = 0; k < 3; ++k)
+          s += " " + fixed(at(k), 9, 3);
+        break;
+      case client::Extra::kUtc:
+        s += " " + fixed(at(0), 17, 6);
+        break;
+      case client::Extra::kLatency:
+        s += " " + fixed(at(0) * 1e6, 10, 1);
+        break;
+    }
   }
   const auto names = client::flag_names(r.flags);
   return s + "  " + (names.empty() ? std::string("-") : fmt::format("{}", fmt::join(names, ",")));

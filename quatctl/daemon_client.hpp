@@ -32,7 +32,8 @@ client::Connection connect_to_daemon(const DaemonAddress& address, std::string* 
 
 /// How a record is printed for people.
 struct PrintOptions {
-  bool degrees = false;  ///< euler angles in degrees, gyro in deg/s
+  bool degrees = false;      ///< euler angles in degrees, gyro in deg/s
+  std::uint32_t extras = 0;  ///< client::Extra columns after the payload
 };
 
 /// The column header line matching print_record() for `format`.
@@ -44,5 +45,8 @@ std::string record_line(const client::Record& record, const PrintOptions& option
 client::FrameFormat format_option(const std::string& name);
 /// Reads the value of --frame (ENU|NED|NWU, any case), upper-cased; a UsageError otherwise.
 std::string frame_option(const std::string& name);
+/// Reads the value of --extras (names separated by commas, docs/protocol.md "Extras") as
+/// client::Extra bits; a UsageError naming an unknown one.
+std::uint32_t extras_option(const std::string& names);
 
 }  // namespace quatd::quatctl

@@ -119,6 +119,28 @@ void print_status(const json& s) {
              state.empty() ? "tracking" : fmt::format("{}", fmt::join(state, ", ")),
              num(filter, "samples"), num(filter, "rejected_samples"),
              num(filter, "reinitialisations"));
+  const json validity = s.value("validity", json::object());
+  if (validity.is_object() && !validity.empty()) {
+    const json changes = validity.value("changes", json::object());
+    fmt::print("validity  attitude {}, heading {}; changes: attitude {}, heading {}\n",
+               validity.value("attitude_valid", false) ? "valid" : "NOT valid",
+               validity.value("heading_valid", false) ? "valid" : "NOT valid",
+               num(changes, "attitude_valid"), num(changes, "heading_valid"));
+  }
+  const json events = s.value("events", json::object());
+  if (events.is_object() && !events.empty())
+    fmt::print("events    {} saturated, {} after a gap, {} time estimated, {} rejected\n",
+               num(events, "saturated_samples"), num(events, "after_gap_samples"),
+               num(events, "time_estimated_samples"), num(events, "rejected_samples"));
+  const json latency = s.value("latency", json());
+  if (latency.is_object())
+    fmt::print("latency   p50 {}, p99 {}, max {} (measurement to publication, last {} samples)\n",
+               num(latency, "p50_us", " µs"), num(latency, "p99_us", " µs"),
+               num(latency, "max_us", " µs"), num(latency, "samples"));
+  const json time = s.value("time", json::object());
+  if (time.is_object() && !time.empty())
+    fmt::print("time      t on the {} clock; {} wall-clock steps\n",
+               time.value("clock", std::string("?")), num(time, "clock_steps"));
   const json bias = s.value("gyro_bias", json::array());
   if (bias.is_array() && bias.size() == 3 && bias[0].is_number() && bias[1].is_number() &&
       bias[2].is_number()) {

@@ -19,6 +19,7 @@
 #include "daemon_client.hpp"
 #include "quatd/client/binary_frame.hpp"
 #include "quatd/client/connection.hpp"
+#include "quatd/client/record.hpp"
 #include "quatd/recording/imu_columns.hpp"
 #include "quatd/recording/writer.hpp"
 
@@ -79,10 +80,26 @@ void run_record(const RecordOptions& o) {
   if (!status.is_discarded() && status.contains("source"))
     header.comments.push_back(
         fmt::format("device={}", status["source"].value("description", std::string("?"))));
-  header.columns = {"t", "gx", "gy", "gz", "ax", "ay", "az", "mx", "my", "mz"};
+  // The drivers' per-sample events and the wall-clock instant ride along (docs/log-format.md):
+  // a column a reader does not know is kept by tools that copy and ignored by fusion.
+  header.columns = {"t",
+                    "gx",
+                    "gy",
+                    "gz",
+                    "ax",
+                    "ay",
+                    "az",
+                    "mx",
+                    "my",
+                    "mz",
+                    "saturated",
+                    "after_gap",
+                    "time_estimated",
+                    "utc"};
   recording::Writer writer(o.output, header);
 
-  conn.request(R"({"cmd":"watch","format":"raw","encoding":"binary"})", "WATCH", kTimeoutMs);
+  conn.request(R"({"cmd":"watch","format":"raw","encoding":"binary","extras":["utc"]})", "WATCH",
+               kTimeoutMs);
   std::uint64_t rows = 0;
   std::optional<std::int64_t> first_t;
   std::uint64_t gaps = 0;
@@ -109,6 +126,15 @@ void run_record(const RecordOptions& o) {
     } else {
       for (std::size_t i = 6; i < 9; ++i)
         writer.cell(f->values[i]);
+    }
+    for (const auto flag :
+         {client::kFlagSaturated, client::kFlagAfterGap, client::kFlagTimeEstimated})
+      writer.cell(std::string_view((f->flags & flag) != 0 ? "1" : "0"));
+    const client::Record rec = client::to_record(*f);
+    if (const auto utc = rec.extra(client::Extra::kUtc); !utc.empty() && !std::isnan(utc[0])) {
+      writer.cell(utc[0]);
+    } else {
+      writer.empty_cell();
     }
     writer.end_row();
     // Flushing every few rows puts the data on disk as it comes and reports a full disk

@@ -21,6 +21,7 @@ struct WatchCliOptions {
   double rate_hz = 0;
   std::optional<std::uint64_t> count;
   std::string frame;
+  std::string extras;
   bool degrees = false;
   bool json = false;
   double timeout_s = 0;
@@ -36,10 +37,11 @@ void run_watch(const WatchCliOptions& o) {
   w.format = format_option(o.format);
   w.rate_hz = o.rate_hz;
   if (!o.frame.empty()) w.frame = frame_option(o.frame);
+  if (!o.extras.empty()) w.extras = extras_option(o.extras);
   auto conn = connect_to_daemon(o.address);
   conn.watch(w, kAnswerTimeoutMs);
 
-  const PrintOptions print{o.degrees};
+  const PrintOptions print{o.degrees, w.extras};
   if (!o.json) fmt::print("{}\n", record_header(w.format, print));
   std::uint64_t n = 0;
   double quiet_s = 0;
@@ -82,8 +84,9 @@ void add_watch_command(CLI::App& app) {
   auto o = std::make_shared<WatchCliOptions>();
   auto* c = app.add_subcommand("watch", "print the orientation stream of a running quatd");
   c->footer(
-      "Columns: seq (sample counter), t_s (source time, s), the values of the format, flags\n"
-      "(initializing, rest, accel_rejected, mag_rejected, no_mag, stale, rejected; '-' when\n"
+      "Columns: seq (sample counter), t_s (source time, s), the values of the format, the\n"
+      "--extras, flags (docs/protocol.md: states such as attitude_valid, heading_valid,\n"
+      "mag_disturbed, mode_6d; events such as accel_rejected, saturated, after_gap; '-' when\n"
       "none). Without --count, watch runs until interrupted or until quatd ends the stream.\n"
       "Exit status: 0 the records of --count printed, or quatd ended the stream in order (its\n"
       "replay ended, it was stopped); 3 the connection was lost without that end (quatd died,\n"
@@ -102,6 +105,10 @@ void add_watch_command(CLI::App& app) {
   c->add_option("--frame", o->frame,
                 "earth frame ENU, NED or NWU (default: the daemon's "
                 "output.frame)");
+  c->add_option("--extras", o->extras,
+                "values beside the orientation, comma separated: rate (body rates), lin_acc "
+                "(gravity-free acceleration, body), lin_acc_earth (the same, earth frame), utc "
+                "(wall-clock time of the measurement), latency (measurement to publication)");
   c->add_flag("--deg", o->degrees, "euler angles in degrees and gyro rates in deg/s");
   c->add_flag("--json", o->json, "one JSON record per line, as the daemon sent it");
   c->add_option("--timeout", o->timeout_s,

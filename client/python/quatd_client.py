@@ -11,6 +11,10 @@
         for frame in c.watch(encoding="binary"):   # binary frames, as Frame tuples
             print(frame.seq, frame.t, frame.values, frame.flag_names)
 
+        for rec in c.watch(extras=["rate", "lin_acc"]):   # docs/protocol.md "Extras"
+            if "attitude_valid" in rec["flags"]:
+                print(rec["rate"], rec["lin_acc"])
+
 Records are the JSON objects of docs/protocol.md, as dicts; binary frames (docs/protocol.md
 "Binary frames") are decoded into Frame named tuples. A server ERROR record raises QuatdError.
 Only the standard library is used.
@@ -22,8 +26,8 @@ import math
 import socket
 import struct
 
-__all__ = ["Client", "QuatdError", "Frame", "decode_frame", "frame_size", "FLAG_NAMES",
-           "FORMATS", "DEFAULT_SOCKET", "MAX_LINE"]
+__all__ = ["Client", "QuatdError", "Frame", "decode_frame", "frame_size", "frame_size_of",
+           "FLAG_NAMES", "FORMATS", "EXTRAS", "DEFAULT_SOCKET", "MAX_LINE"]
 
 DEFAULT_SOCKET = "/run/quatd/quatd.sock"
 MAX_LINE = 4096  # the server closes a connection that sends a longer line
@@ -42,13 +46,20 @@ FRAME_HEADER = struct.Struct("<4sBBHQq")  # magic, version, format, flags, seq, 
 FORMATS = {1: ("quaternion", 4), 2: ("matrix", 9), 3: ("euler", 3), 4: ("raw", 9)}
 #: flag names in bit order (bit 0 first), the same as the JSON "flags" array
 FLAG_NAMES = ("initializing", "rest", "accel_rejected", "mag_rejected", "no_mag", "stale",
-              "rejected")
+              "rejected", "attitude_valid", "heading_valid", "mag_disturbed", "mode_6d",
+              "heading_initializing", "saturated", "after_gap", "time_estimated")
+#: extras in bit order (bit 0 first): (name, number of float64 values); docs/protocol.md "Extras"
+EXTRAS = (("rate", 3), ("lin_acc", 3), ("lin_acc_earth", 3), ("utc", 1), ("latency", 1))
+FRAME_HAS_EXTRAS = 0x80  # format byte bit: the payload is followed by extras
+EXTRAS_HEADER = struct.Struct("<II")  # extras mask, number of float64 values that follow
 
 
-class Frame(collections.namedtuple("Frame", "format seq t_ns flags values")):
+class Frame(collections.namedtuple("Frame", "format seq t_ns flags values extras",
+                                   defaults=(None,))):
     """One binary frame: format name, seq, t in ns (int), flag bits (int), values (tuple of
     floats: w x y z / r00..r22 / yaw pitch roll / gx gy gz ax ay az mx my mz; NaN when a
-    raw magnetometer value was not measured)."""
+    raw magnetometer value was not measured), extras (dict name -> float or list of floats,
+    as in the JSON encoding; None for a frame without extras)."""
 
     @property
     def t(self):
@@ -71,13 +82,31 @@ class Frame(collections.namedtuple("Frame", "format seq t_ns flags values")):
         else:
             key = {"quaternion": "q", "matrix": "R", "euler": "euler"}[self.format]
             rec.update({"class": "ORIENTATION", key: v})
+        rec.update(self.extras or {})
         return rec
 
 
 def frame_size(format_byte):
-    """Whole frame size in bytes for a format byte, or None when the format is unknown."""
+    """Whole size in bytes of a frame without extras for a format byte, or None when the format
+    is unknown (or has extras: see frame_size_of)."""
     f = FORMATS.get(format_byte)
     return None if f is None else FRAME_HEADER.size + 8 * f[1]
+
+
+def frame_size_of(head):
+    """The size of the frame `head` (bytes, at least the 24-byte header) begins; None for an
+    unknown format. For a frame with extras whose count is not in `head` yet, the number of
+    bytes needed to read it (call again once that many are there)."""
+    f = FORMATS.get(head[5] & ~FRAME_HAS_EXTRAS & 0xFF)
+    if f is None:
+        return None
+    base = FRAME_HEADER.size + 8 * f[1]
+    if not head[5] & FRAME_HAS_EXTRAS:
+        return base
+    if len(head) < base + EXTRAS_HEADER.size:
+        return base + EXTRAS_HEADER.size
+    _, count = EXTRAS_HEADER.unpack_from(head, base)
+    return base + EXTRAS_HEADER.size + 8 * count
 
 
 def decode_frame(data):
@@ -89,13 +118,24 @@ def decode_frame(data):
         raise ValueError(f"bad frame magic {magic!r}")
     if version != FRAME_VERSION:
         raise ValueError(f"unsupported frame version {version}")
-    if fmt not in FORMATS:
+    base_fmt = fmt & ~FRAME_HAS_EXTRAS & 0xFF
+    if base_fmt not in FORMATS:
         raise ValueError(f"unknown frame format {fmt}")
-    name, n = FORMATS[fmt]
-    if len(data) != FRAME_HEADER.size + 8 * n:
-        raise ValueError(f"{name} frame of {len(data)} bytes (expected {FRAME_HEADER.size + 8 * n})")
+    name, n = FORMATS[base_fmt]
+    size = frame_size_of(data)
+    if len(data) != size:
+        raise ValueError(f"{name} frame of {len(data)} bytes (expected {size})")
     values = struct.unpack_from(f"<{n}d", data, FRAME_HEADER.size)
-    return Frame(name, seq, t_ns, flags, values)
+    if not fmt & FRAME_HAS_EXTRAS:
+        return Frame(name, seq, t_ns, flags, values)
+    mask, count = EXTRAS_HEADER.unpack_from(data, FRAME_HEADER.size + 8 * n)
+    extra = struct.unpack_from(f"<{count}d", data, FRAME_HEADER.size + 8 * n + EXTRAS_HEADER.size)
+    extras, at = {}, 0
+    for bit, (key, width) in enumerate(EXTRAS):
+        if mask >> bit & 1 and at + width <= count:
+            extras[key] = extra[at] if width == 1 else list(extra[at:at + width])
+            at += width
+    return Frame(name, seq, t_ns, flags, values, extras)
 
 
 class Client:
@@ -147,10 +187,10 @@ class Client:
         while True:
             if self._buf[:1] == FRAME_MAGIC[:1]:
                 if len(self._buf) >= FRAME_HEADER.size:
-                    size = frame_size(self._buf[5])
+                    size = frame_size_of(self._buf)
                     if size is None:
                         raise QuatdError(f"unknown frame format {self._buf[5]} from quatd")
-                    if len(self._buf) >= size:
+                    if len(self._buf) >= size and frame_size_of(self._buf) == size:
                         data, self._buf = self._buf[:size], self._buf[size:]
                         return decode_frame(data)
             elif b"\n" in self._buf:
@@ -204,14 +244,19 @@ class Client:
         """The STATUS record: source, rates, counters, clients, bias, filter state."""
         return self.request({"cmd": "status"}, "STATUS")
 
-    def watch(self, format="quaternion", rate=0, frame=None, count=None, encoding="json"):
+    def watch(self, format="quaternion", rate=0, frame=None, count=None, encoding="json",
+              extras=None):
         """Subscribes now and returns an iterator over the records (dicts for encoding "json",
         Frame tuples for "binary"); `count` stops after that many. `frame` None takes the
-        daemon's output.frame. The WATCH answer is kept in `self.watch_settings`; refused
-        settings raise QuatdError here, not on the first record."""
+        daemon's output.frame. `extras` names values every record carries besides (EXTRAS:
+        "rate", "lin_acc", "lin_acc_earth", "utc", "latency"). The WATCH answer is kept in
+        `self.watch_settings`; refused settings raise QuatdError here, not on the first
+        record."""
         cmd = {"cmd": "watch", "format": format, "encoding": encoding}
         if frame is not None:
             cmd["frame"] = frame
+        if extras:
+            cmd["extras"] = list(extras)
         if rate:
             cmd["rate"] = rate
         self.watch_settings = self.request(cmd, "WATCH")

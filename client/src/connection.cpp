@@ -131,7 +131,8 @@ bool Connection::extract(Message& out) {
   if (avail == 0) return false;
   if (buf_[pos_] == static_cast<char>(kFrameMagic[0])) {
     if (avail < kFrameHeaderSize) return false;
-    const std::size_t size = frame_size(static_cast<std::uint8_t>(buf_[pos_ + 5]));
+    const std::size_t size =
+        frame_size({reinterpret_cast<const std::uint8_t*>(buf_.data() + pos_), avail});
     if (size == 0) {
       // Not a frame we know: hand the rest over as a line so the caller sees the garbage.
       out = {Message::Kind::kLine, buf_.substr(pos_)};
@@ -241,6 +242,12 @@ std::string Connection::watch(const WatchOptions& o, int timeout_ms) {
                         {"encoding", o.binary ? "binary" : "json"},
                         {"rate", o.rate_hz}};
   if (!o.frame.empty()) cmd["frame"] = o.frame;
+  if (o.extras != 0) {
+    nlohmann::json names = nlohmann::json::array();
+    for (std::size_t i = 0; i < kExtras.size(); ++i)
+      if ((o.extras >> i) & 1u) names.push_back(std::string(kExtras[i].name));
+    cmd["extras"] = names;
+  }
   return request(cmd.dump(), "WATCH", timeout_ms);
 }
 

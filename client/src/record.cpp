@@ -4,6 +4,7 @@
 // protocol release must give an error naming the field, not a wrong number.
 #include "quatd/client/record.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -33,11 +34,33 @@ void read_array(const json& j, const char* key, std::size_t n, Record& r, std::s
     r.values[at + i] = number_or_nan((*it)[i], key);
 }
 
+void read_extras(const json& j, Record& r) {
+  for (std::size_t i = 0; i < kExtras.size(); ++i) {
+    const auto& [name, width] = kExtras[i];
+    const auto it = j.find(name);
+    if (it == j.end()) continue;
+    const std::string key(name);
+    if (width == 1) {
+      r.extra_values[r.extra_count] = number_or_nan(*it, key);
+    } else {
+      if (!it->is_array() || it->size() != width)
+        throw std::runtime_error(fmt::format("record has no {}-element '{}' array", width, key));
+      for (std::size_t k = 0; k < width; ++k)
+        r.extra_values[r.extra_count + k] = number_or_nan((*it)[k], key);
+    }
+    r.extra_count += width;
+    r.extras |= std::uint32_t{1} << i;
+  }
+}
+
 }  // namespace
 
 const std::vector<std::string_view>& flag_names() noexcept {
   static const std::vector<std::string_view> kNames{
-      "initializing", "rest", "accel_rejected", "mag_rejected", "no_mag", "stale", "rejected"};
+      "initializing",  "rest",          "accel_rejected", "mag_rejected",
+      "no_mag",        "stale",         "rejected",       "attitude_valid",
+      "heading_valid", "mag_disturbed", "mode_6d",        "heading_initializing",
+      "saturated",     "after_gap",     "time_estimated"};
   return kNames;
 }
 
@@ -75,6 +98,11 @@ Record to_record(const Frame& f) noexcept {
   r.flags = f.flags;
   r.values = f.values;
   r.count = f.count;
+  // Values of extras this build does not know follow the known ones (bit order) and are
+  // dropped with them.
+  r.extras = f.extras & kKnownExtras;
+  r.extra_values = f.extra_values;
+  r.extra_count = std::min(f.extra_count, extras_width(r.extras));
   return r;
 }
 
@@ -134,6 +162,7 @@ std::optional<Record> parse_record(std::string_view line) {
     if (!f.is_string()) throw std::runtime_error("record flag that is not a string");
     if (const auto bit = flag_bit(f.get<std::string>())) r.flags |= *bit;
   }
+  read_extras(j, r);
   return r;
 }
 

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "quatd/client/binary_frame.hpp"
+#include "quatd/client/record.hpp"
 #include "quatd/daemon/bias_store.hpp"
 #include "quatd/daemon/listeners.hpp"
 
@@ -220,10 +221,17 @@ void Daemon::step_source() {
     throw RuntimeError(fmt::format("source {}: {}", parts_.source->describe(), e.what()));
   }
   snapshots_.clear();
-  for (const auto& s : batch_)
+  if (!batch_.empty()) track_realtime();
+  for (const auto& s : batch_) {
     snapshots_.push_back(pipeline_.process(s));
+    log_state_changes(snapshots_.back());
+  }
   // One write per client per batch: a backlog goes out in large sendmsg() calls.
-  publisher_->publish(snapshots_);
+  const std::int64_t publish_ns = parts_.clock->now_ns();
+  if (parts_.source->host_time())
+    for (const auto& s : batch_)
+      latency_.add(publish_ns - s.t_ns);
+  publisher_->publish(snapshots_, publish_ns);
   if (!batch_.empty()) {
     last_sample_ns_ = now;
     if (!ready_sent_) {
@@ -251,6 +259,35 @@ void Daemon::step_source() {
   }
   update_source_fd();
   arm_source_timer(*next);
+}
+
+void Daemon::track_realtime() {
+  // Both clocks back to back: the step's own time may be from before the source's work.
+  const std::int64_t mono = parts_.clock->now_ns();
+  if (const auto step = realtime_.update(mono, parts_.clock->realtime_ns()))
+    log_->warn("the wall clock stepped by {:+.3f} s; UTC stamps follow it from now on",
+               static_cast<double>(*step) * 1e-9);
+  pipeline_.set_realtime_offset(parts_.source->host_time() ? realtime_.offset_ns() : std::nullopt);
+}
+
+void Daemon::log_state_changes(const Snapshot& snap) {
+  using namespace quatd::client;
+  constexpr std::uint16_t kState = kFlagAttitudeValid | kFlagHeadingValid | kFlagMagDisturbed |
+                                   kFlagMode6d | kFlagHeadingInitializing;
+  const std::uint16_t now = snap.flags & kState;
+  if (now == state_flags_) return;
+  const std::uint16_t was = state_flags_;
+  state_flags_ = now;
+  if (!log_->should_log(spdlog::level::debug)) return;
+  std::vector<std::string> parts;
+  for (std::size_t i = 0; i < 16; ++i) {
+    const auto bit = static_cast<std::uint16_t>(1u << i);
+    if (!((now ^ was) & bit)) continue;
+    const auto names = flag_names(bit);
+    if (!names.empty()) parts.push_back(fmt::format("{}{}", now & bit ? "+" : "-", names[0]));
+  }
+  log_->debug("sample {} (t {:.3f} s): state {}", snap.seq,
+              static_cast<double>(snap.raw.t_ns) * 1e-9, fmt::join(parts, " "));
 }
 
 bool Daemon::stale() const {
@@ -444,9 +481,56 @@ nlohmann::json Daemon::status() const {
         {"mag_used", d.mag_used},
         {"samples", d.samples},
         {"rejected_samples", d.rejected_samples},
+        {"saturated_samples", d.saturated_samples},
         {"reinitialisations", d.reinitialisations}}},
+      {"events", events_status()},
+      {"validity", validity_status()},
+      {"time", time_status()},
+      {"latency", latency_status()},
       {"flags", json::parse(flags_json(flags))},
   };
+}
+
+nlohmann::json Daemon::events_status() const {
+  const auto& e = pipeline_.events();
+  const auto& d = pipeline_.filter().diagnostics();
+  return {{"saturated_samples", e.saturated},
+          {"after_gap_samples", e.after_gap},
+          {"time_estimated_samples", e.time_estimated},
+          {"rejected_samples", d.rejected_samples}};
+}
+
+nlohmann::json Daemon::validity_status() const {
+  using namespace quatd::client;
+  const auto& v = pipeline_.validity();
+  const auto& c = v.changes();
+  const std::uint16_t f = stale() ? 0 : v.flags();
+  return {{"attitude_valid", (f & kFlagAttitudeValid) != 0},
+          {"heading_valid", (f & kFlagHeadingValid) != 0},
+          {"changes",
+           {{"attitude_valid", c.attitude_valid},
+            {"heading_valid", c.heading_valid},
+            {"mag_disturbed", c.mag_disturbed},
+            {"mode_6d", c.mode_6d},
+            {"heading_initializing", c.heading_initializing}}}};
+}
+
+nlohmann::json Daemon::time_status() const {
+  const auto offset = realtime_.offset_ns();
+  return {{"clock", parts_.source->host_time() ? "monotonic" : "source"},
+          {"realtime_offset_s",
+           offset ? nlohmann::json(static_cast<double>(*offset) * 1e-9) : nlohmann::json(nullptr)},
+          {"clock_steps", realtime_.steps()}};
+}
+
+nlohmann::json Daemon::latency_status() const {
+  if (!parts_.source->host_time()) return nullptr;
+  const auto s = latency_.summary();
+  constexpr double kUs = 1e-3;
+  return {{"samples", s.samples},
+          {"p50_us", static_cast<double>(s.p50_ns) * kUs},
+          {"p99_us", static_cast<double>(s.p99_ns) * kUs},
+          {"max_us", static_cast<double>(s.max_ns) * kUs}};
 }
 
 }  // namespace quatd::daemon

@@ -21,6 +21,15 @@ std::uint16_t flags_from(const fusion::Diagnostics& d, bool rejected, bool had_m
   return f;
 }
 
+std::uint16_t event_flags(std::uint32_t sample_flags) noexcept {
+  using namespace quatd::client;
+  std::uint16_t f = 0;
+  if (sample_flags & drivers::kSampleSaturated) f |= kFlagSaturated;
+  if (sample_flags & drivers::kSampleAfterGap) f |= kFlagAfterGap;
+  if (sample_flags & drivers::kSampleTimeEstimated) f |= kFlagTimeEstimated;
+  return f;
+}
+
 Pipeline::Pipeline(const Calibration& calibration, const fusion::Params& params)
     : calibration_(calibration), filter_(params) {}
 
@@ -33,9 +42,23 @@ const Snapshot& Pipeline::process(const drivers::Sample& raw) noexcept {
   snap.seq = next_seq_++;
   snap.raw = raw;
   const fusion::Quaternion q = filter_.orientation();
-  snap.q = tare_ == fusion::Quaternion::identity() ? q : fusion::normalized(q * tare_);
-  snap.flags = flags_from(d, d.rejected_samples != rejected_before, s.mag.has_value(),
-                          filter_.params().use_mag);
+  const bool tared = !(tare_ == fusion::Quaternion::identity());
+  snap.q = tared ? fusion::normalized(q * tare_) : q;
+  const bool rejected = d.rejected_samples != rejected_before;
+  const fusion::Params& p = filter_.params();
+  snap.flags = flags_from(d, rejected, s.mag.has_value(), p.use_mag);
+  snap.flags |= validity_.update({s.t_ns, &d, &filter_.state(), &p, s.mag.has_value()});
+  snap.flags |= event_flags(raw.flags);
+  events_.saturated += (raw.flags & drivers::kSampleSaturated) ? 1 : 0;
+  events_.after_gap += (raw.flags & drivers::kSampleAfterGap) ? 1 : 0;
+  events_.time_estimated += (raw.flags & drivers::kSampleTimeEstimated) ? 1 : 0;
+
+  // The tared body frame B' has q_out = q ⊗ tare, so v_B' = tare* ⊗ v_S ⊗ tare.
+  const fusion::Vec3 w_sensor = s.gyro - d.gyro_bias;
+  snap.rate = tared ? fusion::rotate(fusion::conjugate(tare_), w_sensor) : w_sensor;
+  snap.lin_acc_enu = fusion::rotate(q, s.accel) - fusion::Vec3{0.0, 0.0, p.gravity_m_s2};
+  snap.lin_acc_body = fusion::rotate(fusion::conjugate(snap.q), snap.lin_acc_enu);
+  if (realtime_offset_ns_) snap.utc_ns = raw.t_ns + *realtime_offset_ns_;
   last_ = snap;
   return *last_;
 }

@@ -13,6 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "quatd/client/binary_frame.hpp"
+#include "quatd/client/extras.hpp"
+#include "quatd/client/record.hpp"
 
 namespace quatd::daemon {
 namespace {
@@ -20,8 +22,14 @@ namespace {
 using nlohmann::json;
 using Unexpected = tl::unexpected<std::string>;
 
-constexpr std::array<std::string_view, 7> kFlagNames{
-    "initializing", "rest", "accel_rejected", "mag_rejected", "no_mag", "stale", "rejected"};
+std::string extra_names_text() {
+  std::string out;
+  for (std::size_t i = 0; i < client::kExtras.size(); ++i) {
+    if (i > 0) out += i + 1 == client::kExtras.size() ? " or " : ", ";
+    out += client::kExtras[i].name;
+  }
+  return out;
+}
 
 std::optional<std::string> check_keys(const json& j, std::string_view cmd,
                                       std::initializer_list<std::string_view> known) {
@@ -44,7 +52,7 @@ std::optional<std::string> get_string(const json& j, std::string_view cmd, const
 }
 
 tl::expected<Command, std::string> parse_watch(const json& j) {
-  if (auto e = check_keys(j, "watch", {"enable", "format", "encoding", "rate", "frame"}))
+  if (auto e = check_keys(j, "watch", {"enable", "format", "encoding", "rate", "frame", "extras"}))
     return Unexpected(*e);
   WatchCommand w;
   if (j.contains("enable")) {
@@ -93,6 +101,17 @@ tl::expected<Command, std::string> parse_watch(const json& j) {
     w.frame = parse_earth_frame(s);
     if (!w.frame)
       return Unexpected(fmt::format("watch: unknown frame '{}' (expected ENU, NED or NWU)", s));
+  }
+  if (j.contains("extras")) {
+    const json& x = j["extras"];
+    if (!x.is_array()) return Unexpected("watch: 'extras' must be an array of names");
+    for (const json& name : x) {
+      const auto e = name.is_string() ? client::parse_extra(name.get<std::string>()) : std::nullopt;
+      if (!e)
+        return Unexpected(
+            fmt::format("watch: unknown extra {} (expected {})", name.dump(), extra_names_text()));
+      w.extras |= client::extra_bit(*e);
+    }
   }
   return w;
 }
@@ -216,6 +235,13 @@ std::string watch_line(bool enable, const StreamSettings& s) {
     j["encoding"] = to_string(s.encoding);
     j["rate"] = s.rate_hz;
     j["frame"] = to_string(s.frame);
+    // Only when asked for: the answer to a watch without extras stays as it always was.
+    if (s.extras != 0) {
+      json names = json::array();
+      for (std::size_t i = 0; i < client::kExtras.size(); ++i)
+        if ((s.extras >> i) & 1u) names.push_back(client::kExtras[i].name);
+      j["extras"] = names;
+    }
   }
   return j.dump() + "\n";
 }
@@ -223,29 +249,74 @@ std::string watch_line(bool enable, const StreamSettings& s) {
 std::string flags_json(std::uint16_t flags) {
   std::string out = "[";
   bool first = true;
-  for (std::size_t i = 0; i < kFlagNames.size(); ++i) {
-    if (!(flags & (1u << i))) continue;
+  for (const std::string_view name : client::flag_names(flags)) {
     if (!first) out += ',';
     first = false;
     out += '"';
-    out += kFlagNames[i];
+    out += name;
     out += '"';
   }
   out += ']';
   return out;
 }
 
-std::string encode_record(const Snapshot& snap, Format format, Encoding encoding, EarthFrame frame,
-                          std::uint16_t extra_flags) {
-  const std::uint16_t flags = snap.flags | extra_flags;
+std::size_t extra_values(const Snapshot& snap, EarthFrame frame, std::uint32_t mask,
+                         std::int64_t publish_ns, std::span<double> out) noexcept {
+  using client::Extra;
+  const double nan = std::nan("");
+  std::size_t n = 0;
+  const auto put = [&](std::initializer_list<double> values) {
+    for (const double v : values)
+      if (n < out.size()) out[n++] = v;
+  };
+  for (std::size_t i = 0; i < client::kExtras.size(); ++i) {
+    if (!((mask >> i) & 1u)) continue;
+    switch (static_cast<Extra>(i)) {
+      case Extra::kRate:
+        put({snap.rate.x, snap.rate.y, snap.rate.z});
+        break;
+      case Extra::kLinAcc:
+        put({snap.lin_acc_body.x, snap.lin_acc_body.y, snap.lin_acc_body.z});
+        break;
+      case Extra::kLinAccEarth: {
+        const fusion::Vec3 a = frame == EarthFrame::kEnu
+                                   ? snap.lin_acc_enu
+                                   : fusion::rotate(enu_to(frame), snap.lin_acc_enu);
+        put({a.x, a.y, a.z});
+        break;
+      }
+      case Extra::kUtc:
+        put({snap.utc_ns ? static_cast<double>(*snap.utc_ns) * 1e-9 : nan});
+        break;
+      case Extra::kLatency:
+        // Only a sample on the host's clock has a publication delay to measure.
+        put({snap.utc_ns ? static_cast<double>(publish_ns - snap.raw.t_ns) * 1e-9 : nan});
+        break;
+    }
+  }
+  return n;
+}
+
+std::string encode_record(const Snapshot& snap, const EncodeOptions& o) {
+  const Format format = o.format;
+  const EarthFrame frame = o.frame;
+  std::uint16_t flags = snap.flags | o.extra_flags;
+  // A record that is no longer fresh describes an estimate nobody should act on.
+  if (flags & client::kFlagStale)
+    flags &= static_cast<std::uint16_t>(~(client::kFlagAttitudeValid | client::kFlagHeadingValid));
   const fusion::Quaternion q = orientation_in(frame, snap.q);
+  std::array<double, client::kMaxExtraValues> extras{};
+  const std::size_t n_extras = extra_values(snap, frame, o.extras, o.publish_ns, extras);
   const drivers::Sample& r = snap.raw;
-  if (encoding == Encoding::kBinary) {
+  if (o.encoding == Encoding::kBinary) {
     client::Frame f;
     f.format = frame_format(format);
     f.flags = flags;
     f.seq = snap.seq;
     f.t_ns = r.t_ns;
+    f.extras = o.extras;
+    f.extra_values = extras;
+    f.extra_count = n_extras;
     switch (format) {
       case Format::kQuaternion:
         f.values = {q.w, q.x, q.y, q.z};
@@ -268,7 +339,7 @@ std::string encode_record(const Snapshot& snap, Format format, Encoding encoding
         break;
       }
     }
-    std::string out(client::frame_size(static_cast<std::uint8_t>(f.format)), '\0');
+    std::string out(client::encoded_size(f), '\0');
     client::encode_frame(
         f, std::span<std::uint8_t>(reinterpret_cast<std::uint8_t*>(out.data()), out.size()));
     return out;
@@ -309,15 +380,33 @@ std::string encode_record(const Snapshot& snap, Format format, Encoding encoding
       append_array(out, {e.yaw, e.pitch, e.roll});
     }
   }
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < client::kExtras.size(); ++i) {
+    if (!((o.extras >> i) & 1u)) continue;
+    const auto& [name, width] = client::kExtras[i];
+    fmt::format_to(std::back_inserter(out), R"(,"{}":)", name);
+    if (width == 1) {
+      append_number(out, extras[at]);
+    } else {
+      out += '[';
+      for (std::size_t k = 0; k < width; ++k) {
+        if (k > 0) out += ',';
+        append_number(out, extras[at + k]);
+      }
+      out += ']';
+    }
+    at += width;
+  }
   out += R"(,"flags":)";
   out += flags_json(flags);
   out += "}\n";
   return out;
 }
 
-std::string poll_answer(const Snapshot& snap, Format format, EarthFrame frame,
-                        std::uint16_t extra_flags) {
-  std::string out = encode_record(snap, format, Encoding::kJson, frame, extra_flags);
+std::string poll_answer(const Snapshot& snap, const EncodeOptions& options) {
+  EncodeOptions o = options;
+  o.encoding = Encoding::kJson;
+  std::string out = encode_record(snap, o);
   // Every JSON record ends in "}\n".
   out.insert(out.size() - 2, R"(,"poll":true)");
   return out;

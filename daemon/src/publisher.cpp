@@ -172,9 +172,9 @@ void Publisher::accept_on(Listener& l) {
     clients_.emplace(id, std::move(c));
     loop_.add(fd, events_for(ref), [this, id](std::uint32_t ev) { on_client_event(id, ev); });
     if (ref.peer) {
-      log_->info("client {} connected (pid {}, uid {})", id, ref.peer->pid, ref.peer->uid);
+      log_->debug("client {} connected (pid {}, uid {})", id, ref.peer->pid, ref.peer->uid);
     } else {
-      log_->info("client {} connected ({})", id, l.transport == Transport::kTcp ? "tcp" : "unix");
+      log_->debug("client {} connected ({})", id, l.transport == Transport::kTcp ? "tcp" : "unix");
     }
     send(ref, version_line(settings_.release), false);
     if (ref.dead) close_client(id, "peer gone");
@@ -396,9 +396,11 @@ void Publisher::handle_line(Client& c, std::string_view line) {
   if (line.find_first_not_of(" \t") == std::string_view::npos) return;
   auto cmd = parse_command(line);
   if (!cmd) {
+    log_->debug("client {}: refused a command: {}", c.id, cmd.error());
     send(c, error_line(cmd.error()), false);
     return;
   }
+  log_->debug("client {}: {}", c.id, command_name(*cmd));
   if (is_control(*cmd)) {
     if (auto why = control_refusal(settings_.control, c.transport, c.peer)) {
       warn_limited(*log_, c.refusal_log, host_.now_ns(), "client {}: {}", c.id, *why);
@@ -413,48 +415,55 @@ void Publisher::handle_line(Client& c, std::string_view line) {
     send(c, nlohmann::json{{"class", "ACK"}, {"cmd", command_name(*cmd)}}.dump() + "\n", false);
     return;
   }
-  std::visit(Overloaded{
-                 [&](const WatchCommand& w) {
-                   if (!w.enable) {
-                     c.watching = false;
-                     send(c, watch_line(false, c.settings), false);
-                     return;
-                   }
-                   StreamSettings s;
-                   s.format = w.format.value_or(Format::kQuaternion);
-                   s.encoding = w.encoding.value_or(Encoding::kJson);
-                   s.rate_hz = w.rate_hz.value_or(0.0);
-                   s.frame = w.frame.value_or(settings_.default_frame);
-                   c.settings = s;
-                   c.decimator = Decimator(s.rate_hz);
-                   send(c, watch_line(true, s), false);
-                   const bool was = c.watching;
-                   c.watching = true;
-                   if (!was) host_.on_watch();
-                 },
-                 [&](const PollCommand&) {
-                   const auto& cur = host_.current();
-                   if (!cur) {
-                     send(c, error_line("poll: no sample yet"), false);
-                     return;
-                   }
-                   send(c,
-                        poll_answer(*cur, c.settings.format, c.settings.frame,
-                                    host_.stale() ? client::kFlagStale : 0),
-                        false);
-                 },
-                 [&](const StatusCommand&) {
-                   nlohmann::json j = host_.status();
-                   j["clients"] = clients_.size();
-                   j["watching"] = watching();
-                   j["dropped"] = c.queue.dropped();
-                   j["dropped_all_clients"] = dropped_total();
-                   send(c, j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
-                        false);
-                 },
-                 [&](const auto&) {},
-             },
-             *cmd);
+  std::visit(
+      Overloaded{
+          [&](const WatchCommand& w) {
+            if (!w.enable) {
+              c.watching = false;
+              send(c, watch_line(false, c.settings), false);
+              return;
+            }
+            StreamSettings s;
+            s.format = w.format.value_or(Format::kQuaternion);
+            s.encoding = w.encoding.value_or(Encoding::kJson);
+            s.rate_hz = w.rate_hz.value_or(0.0);
+            s.frame = w.frame.value_or(settings_.default_frame);
+            s.extras = w.extras;
+            c.settings = s;
+            c.decimator = Decimator(s.rate_hz);
+            std::string answer = watch_line(true, s);
+            log_->debug("client {}: streaming {}", c.id,
+                        std::string_view(answer).substr(0, answer.size() - 1));
+            send(c, std::move(answer), false);
+            const bool was = c.watching;
+            c.watching = true;
+            if (!was) host_.on_watch();
+          },
+          [&](const PollCommand&) {
+            const auto& cur = host_.current();
+            if (!cur) {
+              send(c, error_line("poll: no sample yet"), false);
+              return;
+            }
+            const auto& st = c.settings;
+            send(c,
+                 poll_answer(*cur,
+                             {st.format, Encoding::kJson, st.frame, st.extras,
+                              host_.stale() ? std::uint16_t{client::kFlagStale} : std::uint16_t{0},
+                              host_.now_ns()}),
+                 false);
+          },
+          [&](const StatusCommand&) {
+            nlohmann::json j = host_.status();
+            j["clients"] = clients_.size();
+            j["watching"] = watching();
+            j["dropped"] = c.queue.dropped();
+            j["dropped_all_clients"] = dropped_total();
+            send(c, j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", false);
+          },
+          [&](const auto&) {},
+      },
+      *cmd);
 }
 
 void Publisher::send(Client& c, std::string record, bool droppable) {
@@ -493,6 +502,21 @@ bool Publisher::flush(Client& c) {
 }
 
 void Publisher::publish(std::span<const Snapshot> batch) {
+  publish(batch, host_.now_ns());
+}
+
+SharedRecord Publisher::encoded_with_extras(std::size_t sample, const Snapshot& snap,
+                                            const StreamSettings& s, std::int64_t publish_ns) {
+  // Few clients ask for extras, in few combinations: a short list searched in order.
+  for (const auto& e : encoded_extras_)
+    if (e.sample == sample && e.settings == s) return e.record;
+  auto r = std::make_shared<const std::string>(
+      encode_record(snap, {s.format, s.encoding, s.frame, s.extras, 0, publish_ns}));
+  encoded_extras_.push_back({sample, s, r});
+  return r;
+}
+
+void Publisher::publish(std::span<const Snapshot> batch, std::int64_t publish_ns) {
   // [sample][format][encoding][frame], encoded on first use.
   constexpr std::size_t kFormats = 4, kEncodings = 2, kFrames = 3;
   constexpr std::size_t kVariants = kFormats * kEncodings * kFrames;
@@ -514,11 +538,15 @@ void Publisher::publish(std::span<const Snapshot> batch) {
     SharedRecord newest;
     for (std::size_t i = 0; i < batch.size(); ++i) {
       if (!c.decimator.accept(batch[i].raw.t_ns)) continue;
+      if (newest) c.queue.push(std::move(newest), true);
+      if (s.extras != 0) {
+        newest = encoded_with_extras(i, batch[i], s, publish_ns);
+        continue;
+      }
       SharedRecord& r = encoded_[i * kVariants + k];
       if (!r)
         r = std::make_shared<const std::string>(
             encode_record(batch[i], s.format, s.encoding, s.frame));
-      if (newest) c.queue.push(std::move(newest), true);
       newest = r;
     }
     if (!newest) continue;
@@ -533,6 +561,7 @@ void Publisher::publish(std::span<const Snapshot> batch) {
     arm_if_left(c);
   }
   encoded_.clear();
+  encoded_extras_.clear();
   for (const auto id : gone)
     close_client(id, "peer gone");
 }
@@ -543,7 +572,13 @@ void Publisher::close_client(std::uint64_t id, std::string_view why) {
   Client& c = *it->second;
   loop_.remove(c.fd.get());
   dropped_closed_ += c.queue.dropped();
-  log_->info("client {} closed: {} ({} records dropped)", id, why, c.queue.dropped());
+  // Debug, not info: connections come and go as fast as peers make them, and the journal must
+  // not be driven by them. Dropped records are worth a word at info.
+  if (c.queue.dropped() > 0) {
+    log_->info("client {} closed: {} ({} records dropped)", id, why, c.queue.dropped());
+  } else {
+    log_->debug("client {} closed: {}", id, why);
+  }
   clients_.erase(it);
 }
 

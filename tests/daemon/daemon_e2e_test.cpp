@@ -182,8 +182,13 @@ TEST(DaemonEndToEnd, QuatctlRecordWritesTheSamplesOfTheLog) {
   const recording::ImuColumns oc(orig.header(), kLog);
   const recording::ImuColumns rc(rec.header(), out);
   ASSERT_TRUE(rc.has_mag());
+  // The drivers' events and the wall-clock instant follow the IMU columns.
+  const auto& cols = rec.header().columns;
+  ASSERT_EQ(cols.size(), 14u);
+  EXPECT_EQ(std::vector<std::string>(cols.begin() + 10, cols.end()),
+            (std::vector<std::string>{"saturated", "after_gap", "time_estimated", "utc"}));
   std::size_t n = 0;
-  std::optional<double> offset;
+  std::optional<double> offset, utc_offset;
   while (const auto* row = orig.next()) {
     const auto* row2 = rec.next();
     ASSERT_NE(row2, nullptr) << "recording ends early at row " << n;
@@ -195,6 +200,15 @@ TEST(DaemonEndToEnd, QuatctlRecordWritesTheSamplesOfTheLog) {
     // Host time line: the log's times plus one constant offset.
     if (!offset) offset = b.t_s - a.t_s;
     EXPECT_NEAR(b.t_s - a.t_s, *offset, 1e-6) << n;
+    // A replay's samples carry no driver events.
+    for (std::size_t c = 10; c < 13; ++c)
+      EXPECT_EQ(row2->value(c), 0.0) << n;
+    // UTC = t + the wall clock's offset, which does not move during a replay of 30 s
+    // (a step of the wall clock would be logged; none is expected here).
+    const double utc = row2->value(13);
+    EXPECT_GT(utc, 1.5e9) << n;  // after 2017: a wall-clock time, not a monotonic one
+    if (!utc_offset) utc_offset = utc - b.t_s;
+    EXPECT_NEAR(utc - b.t_s, *utc_offset, 1e-3) << n;
     ++n;
   }
   EXPECT_EQ(rec.next(), nullptr);

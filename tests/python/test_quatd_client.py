@@ -6,6 +6,7 @@ Every wait is bounded."""
 import math
 import os
 import socket
+import struct
 import subprocess
 import sys
 import tempfile
@@ -98,6 +99,21 @@ class FrameDecoding(unittest.TestCase):
             with self.assertRaisesRegex(ValueError, reason):
                 decode_frame(bad)
 
+    def test_decodes_a_frame_with_extras_and_skips_unknown_ones(self):
+        # Euler, flags attitude_valid, extras rate (bit 0) and latency (bit 4) plus an extra
+        # of a later release (bit 9, two values) after them, which is skipped.
+        head = bytes.fromhex("51415444 01 83 8000") + bytes(16) + bytes(24)
+        tail = (struct.pack("<II", (1 << 0) | (1 << 4) | (1 << 9), 6)
+                + struct.pack("<6d", 0.1, 0.2, 0.3, 0.004, 7.0, 8.0))
+        self.assertEqual(quatd_client.frame_size_of(head), len(head) + 8)
+        self.assertEqual(quatd_client.frame_size_of(head + tail), len(head) + 8 + 48)
+        f = decode_frame(head + tail)
+        self.assertEqual(f.format, "euler")
+        self.assertEqual(f.flag_names, ["attitude_valid"])
+        self.assertEqual(f.extras, {"rate": [0.1, 0.2, 0.3], "latency": 0.004})
+        with self.assertRaisesRegex(ValueError, "bytes"):
+            decode_frame(head + tail[:-8])
+
     def test_frame_sizes_follow_the_protocol_table(self):
         self.assertEqual([quatd_client.frame_size(b) for b in (1, 2, 3, 4, 5)],
                          [56, 96, 48, 96, None])
@@ -122,6 +138,29 @@ class LiveDaemon(unittest.TestCase):
                 if n == 500:
                     break
             self.assertEqual(n, 500)
+
+    def test_extras_in_binary_frames_are_the_numbers_of_the_json_records(self):
+        # docs/protocol.md "Extras": the same values in both encodings, keyed by name, and
+        # the state flags of the replay (attitude valid after the filter's first second).
+        names = ["rate", "lin_acc", "lin_acc_earth", "utc"]
+        with batch_daemon(2) as d, Client(d.socket, timeout=10) as cj, \
+                Client(d.socket, timeout=10) as cb:
+            js = cj.watch(extras=names)
+            bs = cb.watch(encoding="binary", extras=names)
+            self.assertEqual(cj.watch_settings["extras"], names)
+            n = 0
+            for j, b in zip(js, bs):
+                self.assertEqual(j["seq"], b.seq)
+                self.assertEqual(sorted(b.extras), sorted(names))
+                for key in names:
+                    self.assertEqual(j[key], b.extras[key], key)
+                self.assertEqual(b.as_record()["rate"], j["rate"])
+                self.assertEqual(j["flags"], b.flag_names)
+                n += 1
+                if n == 400:
+                    break
+            self.assertEqual(n, 400)
+            self.assertIn("attitude_valid", j["flags"])
 
     def test_a_watch_ends_at_the_end_record_of_a_finished_replay(self):
         # The whole excerpt (8571 samples), then the daemon's END: the iteration stops

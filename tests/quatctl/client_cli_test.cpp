@@ -8,6 +8,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -100,6 +102,58 @@ TEST(QuatctlWatch, JsonPrintsTheRequestedNumberOfRecordsOnePerLine) {
       n2 += v.get<double>() * v.get<double>();
     EXPECT_NEAR(n2, 1.0, 1e-9);
   }
+}
+
+TEST(QuatctlWatch, StateFlagsChangeOnceOnTheReplayWhileEventsFlicker) {
+  LiveDaemon d("0");
+  const auto r = quatctl(
+      {"watch", "--socket", d.socket(), "--json", "--extras", "rate,lin_acc,lin_acc_earth,utc"},
+      120);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = lines_of(r.out);
+  ASSERT_EQ(lines.size(), 8571u);
+  std::map<std::string, int> changes;
+  std::set<std::string> prev;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const json j = json::parse(lines[i]);
+    std::set<std::string> now;
+    for (const auto& f : j["flags"])
+      now.insert(f.get<std::string>());
+    if (i > 0)
+      for (const auto* set : {&now, &prev})
+        for (const auto& f : *set)
+          if (now.count(f) != prev.count(f)) ++changes[f];
+    prev = now;
+    ASSERT_EQ(j["rate"].size(), 3u);
+    ASSERT_EQ(j["lin_acc"].size(), 3u);
+    ASSERT_EQ(j["lin_acc_earth"].size(), 3u);
+    ASSERT_TRUE(j["utc"].is_number());
+  }
+  // Each state flag changes once, at the end of the start-up (docs/protocol.md "flags"),
+  // while the per-window verdicts come and go with the motion.
+  EXPECT_EQ(changes["attitude_valid"], 1);
+  EXPECT_EQ(changes["heading_valid"], 1);
+  EXPECT_EQ(changes["heading_initializing"], 1);
+  EXPECT_EQ(changes["mag_disturbed"], 0);
+  EXPECT_EQ(changes["mode_6d"], 0);
+  EXPECT_GT(changes["mag_rejected"], 100);
+  EXPECT_GT(changes["accel_rejected"], 100);
+  EXPECT_TRUE(prev.count("attitude_valid") && prev.count("heading_valid"));
+}
+
+TEST(QuatctlWatch, ExtrasAreColumnsAndAnUnknownOneIsAUsageError) {
+  LiveDaemon d("0");
+  const auto r = quatctl({"watch", "--socket", d.socket(), "--count", "3", "--extras", "rate"}, 60);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = lines_of(r.out);
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_EQ(fields_of(lines[0]), (std::vector<std::string>{"seq", "t_s", "w", "x", "y", "z",
+                                                           "wx_rps", "wy_rps", "wz_rps", "flags"}));
+  EXPECT_EQ(fields_of(lines[1]).size(), 10u);
+  TempDir dir;
+  const auto bad = quatctl({"watch", "--socket", dir.file("none.sock"), "--extras", "rate,cov"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--extras: unknown extra 'cov'"));
 }
 
 TEST(QuatctlWatch, ReadableColumnsMatchQuatctlFuseOnTheSameLog) {
@@ -271,12 +325,20 @@ TEST(QuatctlClient, GetAndStatusReadableAndJsonOnALiveReplay) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json s = json::parse(r.out);
   EXPECT_EQ(s["class"], "STATUS");
+  EXPECT_EQ(s["events"]["saturated_samples"], 0);
+  EXPECT_EQ(s["time"]["clock"], "monotonic");
+  EXPECT_GT(s["latency"]["samples"].get<int>(), 0);
+  EXPECT_LE(s["latency"]["p50_us"].get<double>(), s["latency"]["p99_us"].get<double>());
+  EXPECT_LE(s["latency"]["p99_us"].get<double>(), s["latency"]["max_us"].get<double>());
 
   r = quatctl({"status", "--socket", d.socket()}, 30);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("source    replay:" + kExcerpt));
   EXPECT_THAT(r.out, HasSubstr("1 connected"));  // this client
   EXPECT_THAT(r.out, HasSubstr("gyro bias"));
+  EXPECT_THAT(r.out, HasSubstr("events    0 saturated, 0 after a gap, 0 time estimated"));
+  EXPECT_THAT(r.out, HasSubstr("latency   p50 "));
+  EXPECT_THAT(r.out, HasSubstr("time      t on the monotonic clock; 0 wall-clock steps"));
   d.process().signal(SIGTERM);
   EXPECT_EQ(d.process().wait(20), 0);
 }

@@ -18,9 +18,10 @@ namespace quatd::client {
 /// The settings of a `watch` command (docs/protocol.md "watch").
 struct WatchOptions {
   FrameFormat format = FrameFormat::kQuaternion;
-  bool binary = false;  ///< binary frames instead of JSON lines
-  double rate_hz = 0;   ///< at most this many records per second of sample time; 0: every one
-  std::string frame;    ///< "ENU", "NED" or "NWU"; empty: the daemon's output.frame
+  bool binary = false;       ///< binary frames instead of JSON lines
+  double rate_hz = 0;        ///< at most this many records per second of sample time; 0: every one
+  std::string frame;         ///< "ENU", "NED" or "NWU"; empty: the daemon's output.frame
+  std::uint32_t extras = 0;  ///< Extra bits (extras.hpp) every record should carry
 };
 
 /// One unit the server sent: a JSON line (without its '\n') or a whole binary frame.

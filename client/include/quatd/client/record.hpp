@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "quatd/client/binary_frame.hpp"
+#include "quatd/client/extras.hpp"
 
 namespace quatd::client {
 
@@ -26,9 +27,21 @@ struct Record {
   std::array<double, 9> values{};
   std::size_t count = 0;         ///< how many of `values` are set (4, 9, 3 or 9)
   std::optional<double> temp_c;  ///< raw JSON records only, when measured (°C)
+  /// The extras the record carries (Extra bits, watch "extras"), their values in bit order.
+  std::uint32_t extras = 0;
+  std::array<double, kMaxExtraValues> extra_values{};
+  std::size_t extra_count = 0;
 
   [[nodiscard]] bool has(FrameFlag f) const noexcept { return (flags & f) != 0; }
   [[nodiscard]] std::span<const double> payload() const noexcept { return {values.data(), count}; }
+  /// The values of extra `e` (kExtras[e].width of them); empty when the record has none.
+  [[nodiscard]] std::span<const double> extra(Extra e) const noexcept {
+    if (!(extras & extra_bit(e))) return {};
+    const std::size_t at = extra_offset(extras, e);
+    const std::size_t w = kExtras[static_cast<std::size_t>(e)].width;
+    if (at + w > extra_count) return {};
+    return {extra_values.data() + at, w};
+  }
 };
 
 /// The protocol's flag names in bit order ("initializing", "rest", …, "rejected").

@@ -20,6 +20,7 @@
 #include "quatd/daemon/notifier.hpp"
 #include "quatd/daemon/pipeline.hpp"
 #include "quatd/daemon/publisher.hpp"
+#include "quatd/daemon/time_keeping.hpp"
 #include "quatd/drivers/clock.hpp"
 #include "quatd/drivers/source.hpp"
 
@@ -63,6 +64,11 @@ class Daemon final : public PublisherHost {
   /// STATUS "calibration": the file in force (null for none or inline keys), whether any
   /// correction is applied, and the file's [calibration.quality] table.
   [[nodiscard]] nlohmann::json calibration_status() const;
+  /// STATUS "events", "validity", "time" and "latency" (docs/protocol.md "status").
+  [[nodiscard]] nlohmann::json events_status() const;
+  [[nodiscard]] nlohmann::json validity_status() const;
+  [[nodiscard]] nlohmann::json time_status() const;
+  [[nodiscard]] nlohmann::json latency_status() const;
   [[nodiscard]] const std::optional<Snapshot>& current() const override { return pipeline_.last(); }
   [[nodiscard]] bool stale() const override;
   std::optional<std::string> control(const Command& command) override;
@@ -80,6 +86,10 @@ class Daemon final : public PublisherHost {
   void on_signal();
   void save_bias();
   [[nodiscard]] double input_rate_hz() const;
+  /// Reads both clocks before a batch: the UTC stamp of its samples, a wall-clock step logged.
+  void track_realtime();
+  /// Debug lines for the state flags that changed with `snap`.
+  void log_state_changes(const Snapshot& snap);
 
   DaemonParts parts_;
   Config& config_;
@@ -110,6 +120,9 @@ class Daemon final : public PublisherHost {
   std::deque<std::pair<std::int64_t, std::uint64_t>> rate_window_;  // (host ns, samples)
   std::vector<drivers::Sample> batch_;
   std::vector<Snapshot> snapshots_;  // batch_ after the pipeline
+  RealtimeOffset realtime_;
+  LatencyWindow latency_;
+  std::uint16_t state_flags_ = 0;  // the state bits of the previous snapshot
 };
 
 }  // namespace quatd::daemon

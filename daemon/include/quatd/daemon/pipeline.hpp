@@ -8,9 +8,17 @@
 
 #include "quatd/daemon/calibration.hpp"
 #include "quatd/daemon/snapshot.hpp"
+#include "quatd/daemon/validity.hpp"
 #include "quatd/fusion/filter.hpp"
 
 namespace quatd::daemon {
+
+/// Samples the drivers flagged (drivers::SampleFlag), counted since start (status "events").
+struct SampleEventCounts {
+  std::uint64_t saturated = 0;
+  std::uint64_t after_gap = 0;
+  std::uint64_t time_estimated = 0;
+};
 
 class Pipeline {
  public:
@@ -24,6 +32,14 @@ class Pipeline {
   [[nodiscard]] const fusion::Filter& filter() const noexcept { return filter_; }
   [[nodiscard]] fusion::Vec3 gyro_bias() const noexcept { return filter_.state().gyro_bias; }
   void set_gyro_bias(const fusion::Vec3& b) noexcept { filter_.set_gyro_bias(b); }
+  [[nodiscard]] const SampleEventCounts& events() const noexcept { return events_; }
+  [[nodiscard]] const ValidityTracker& validity() const noexcept { return validity_; }
+
+  /// CLOCK_REALTIME − CLOCK_MONOTONIC, ns, for the UTC stamp of the samples that follow;
+  /// nullopt when the samples are not on the host's monotonic clock (no UTC stamp).
+  void set_realtime_offset(std::optional<std::int64_t> offset_ns) noexcept {
+    realtime_offset_ns_ = offset_ns;
+  }
 
   /// SIGHUP: new parameters and calibration, the filter state kept.
   void reconfigure(const Calibration& calibration, const fusion::Params& params) noexcept;
@@ -41,10 +57,16 @@ class Pipeline {
   fusion::Quaternion tare_;
   std::uint64_t next_seq_ = 0;
   std::optional<Snapshot> last_;
+  ValidityTracker validity_;
+  SampleEventCounts events_;
+  std::optional<std::int64_t> realtime_offset_ns_;
 };
 
-/// The record flags that describe the filter after a sample (client::FrameFlag bits).
+/// The record flags that describe the filter after a sample (client::FrameFlag bits 0–6).
 std::uint16_t flags_from(const fusion::Diagnostics& d, bool rejected, bool had_mag,
                          bool use_mag) noexcept;
+/// The event bits (client::kFlagSaturated, kFlagAfterGap, kFlagTimeEstimated) of a driver's
+/// drivers::SampleFlag bits.
+std::uint16_t event_flags(std::uint32_t sample_flags) noexcept;
 
 }  // namespace quatd::daemon

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -36,6 +37,7 @@ struct StreamSettings {
   Encoding encoding = Encoding::kJson;
   double rate_hz = 0.0;  ///< at most this many records per second of sample time; 0: every one
   EarthFrame frame = EarthFrame::kEnu;
+  std::uint32_t extras = 0;  ///< client::Extra bits every record carries (watch "extras")
   friend bool operator==(const StreamSettings&, const StreamSettings&) = default;
 };
 
@@ -47,6 +49,7 @@ struct WatchCommand {
   std::optional<Encoding> encoding;
   std::optional<double> rate_hz;
   std::optional<EarthFrame> frame;
+  std::uint32_t extras = 0;  ///< client::Extra bits; absent: none
 };
 struct PollCommand {};
 struct StatusCommand {};
@@ -75,15 +78,37 @@ std::string error_line(std::string_view message);
 /// `{"class":"WATCH","enable":true,"format":...,"encoding":...,"rate":...,"frame":...}\n`.
 std::string watch_line(bool enable, const StreamSettings& s);
 
-/// The answer to `poll`: the JSON record of `snap` with `"poll":true`, so that a client that
-/// also watches a JSON stream can tell it from the stream's records.
-std::string poll_answer(const Snapshot& snap, Format format, EarthFrame frame,
-                        std::uint16_t extra_flags);
+/// How one record is encoded for a client.
+struct EncodeOptions {
+  Format format = Format::kQuaternion;
+  Encoding encoding = Encoding::kJson;
+  EarthFrame frame = EarthFrame::kEnu;
+  std::uint32_t extras = 0;       ///< client::Extra bits
+  std::uint16_t extra_flags = 0;  ///< OR-ed in (kFlagStale, which clears the valid bits)
+  std::int64_t publish_ns = 0;    ///< host monotonic time of publication, for "latency"
+};
 
 /// One record of `snap` as the client asked for it: a JSON line ending in '\n', or a binary
-/// frame (docs/protocol.md). `extra_flags` are OR-ed in (kFlagStale).
-std::string encode_record(const Snapshot& snap, Format format, Encoding encoding, EarthFrame frame,
-                          std::uint16_t extra_flags = 0);
+/// frame (docs/protocol.md).
+std::string encode_record(const Snapshot& snap, const EncodeOptions& options);
+/// encode_record() without extras.
+inline std::string encode_record(const Snapshot& snap, Format format, Encoding encoding,
+                                 EarthFrame frame, std::uint16_t extra_flags = 0) {
+  return encode_record(snap, EncodeOptions{format, encoding, frame, 0, extra_flags, 0});
+}
+
+/// The answer to `poll`: the JSON record of `snap` with `"poll":true`, so that a client that
+/// also watches a JSON stream can tell it from the stream's records.
+std::string poll_answer(const Snapshot& snap, const EncodeOptions& options);
+inline std::string poll_answer(const Snapshot& snap, Format format, EarthFrame frame,
+                               std::uint16_t extra_flags) {
+  return poll_answer(snap, EncodeOptions{format, Encoding::kJson, frame, 0, extra_flags, 0});
+}
+
+/// The values of the extras in `mask` (client::kExtras order) for `snap` seen in `frame`,
+/// written to `out`; returns how many.
+std::size_t extra_values(const Snapshot& snap, EarthFrame frame, std::uint32_t mask,
+                         std::int64_t publish_ns, std::span<double> out) noexcept;
 
 /// The names of the set flag bits, in bit order ("initializing", "rest", …).
 std::string flags_json(std::uint16_t flags);

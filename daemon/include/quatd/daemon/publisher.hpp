@@ -92,6 +92,8 @@ class Publisher {
   /// Queues the batch's snapshots (in order) for every watching client whose decimator lets
   /// them through, and writes each such client's queue as far as its socket takes it.
   void publish(std::span<const Snapshot> batch);
+  /// As above, with the host time of publication (the records' "latency" is taken from it).
+  void publish(std::span<const Snapshot> batch, std::int64_t publish_ns);
 
   /// SIGHUP: new limits, default frame and control policy; clients keep their streams.
   void set_settings(const PublisherSettings& settings);
@@ -177,6 +179,14 @@ class Publisher {
   std::uint64_t next_id_ = 1;
   std::uint64_t dropped_closed_ = 0;   // dropped counts of clients already gone
   std::vector<SharedRecord> encoded_;  // publish()'s encodings, kept for its capacity
+  struct EncodedExtras {
+    std::size_t sample;
+    StreamSettings settings;
+    SharedRecord record;
+  };
+  std::vector<EncodedExtras> encoded_extras_;  // the same for clients that asked for extras
+  SharedRecord encoded_with_extras(std::size_t sample, const Snapshot& snap,
+                                   const StreamSettings& s, std::int64_t publish_ns);
   // Repeated warnings that peers or the system can cause, one line per interval each.
   LogLimiter accept_log_, refused_log_, overlong_log_, unread_log_, timeout_log_;
   std::uint64_t lines_turn_ = 0;  // the loop turn that lines_this_turn_ counts

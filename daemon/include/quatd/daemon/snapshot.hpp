@@ -4,9 +4,11 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 
 #include "quatd/drivers/sample.hpp"
 #include "quatd/fusion/quaternion.hpp"
+#include "quatd/fusion/vec3.hpp"
 
 namespace quatd::daemon {
 
@@ -15,6 +17,17 @@ struct Snapshot {
   drivers::Sample raw;      ///< the sample as the source delivered it (before calibration)
   fusion::Quaternion q;     ///< body → ENU after calibration, fusion and tare
   std::uint16_t flags = 0;  ///< client::FrameFlag bits (kFlagStale is added at send time)
+  /// Angular velocity after calibration minus the filter's gyro bias, in the body frame of `q`
+  /// (after mounting and tare), rad/s.
+  fusion::Vec3 rate;
+  /// Specific force rotated to ENU by the filter's orientation, minus gravity (0, 0, g): the
+  /// gravity-free acceleration of the body in ENU, m/s².
+  fusion::Vec3 lin_acc_enu;
+  /// The same acceleration in the body frame of `q`, m/s².
+  fusion::Vec3 lin_acc_body;
+  /// Realtime (CLOCK_REALTIME) instant of the measurement, ns since 1970; nullopt when the
+  /// sample's time is not on the host's monotonic clock (a replay with time=log).
+  std::optional<std::int64_t> utc_ns;
 };
 
 }  // namespace quatd::daemon

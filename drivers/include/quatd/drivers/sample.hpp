@@ -25,7 +25,10 @@ struct Sample {
   std::optional<double> temp_c;     ///< °C
   std::uint32_t flags = 0;          ///< SampleFlag bits
 
-  [[nodiscard]] fusion::ImuSample imu() const noexcept { return {t_ns, gyro, accel, mag}; }
+  /// What the filter takes; a saturated sample's accelerometer is kept out of the tilt estimate.
+  [[nodiscard]] fusion::ImuSample imu() const noexcept {
+    return {t_ns, gyro, accel, mag, (flags & kSampleSaturated) != 0};
+  }
 };
 
 }  // namespace quatd::drivers

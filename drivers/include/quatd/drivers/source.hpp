@@ -51,6 +51,10 @@ class Source {
   /// what failed; empty for a normal end. The daemon logs it and exits with status 1.
   [[nodiscard]] virtual std::string failure() const { return {}; }
   [[nodiscard]] virtual std::vector<Counter> counters() const = 0;
+  /// True when the samples' times are on the host's monotonic clock (the `now_ns` of step());
+  /// false when they keep a time line of their own (a replay with time=log), which has no
+  /// wall-clock instant and no publication delay.
+  [[nodiscard]] virtual bool host_time() const noexcept { return true; }
 };
 
 }  // namespace quatd::drivers

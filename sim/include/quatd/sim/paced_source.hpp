@@ -69,6 +69,9 @@ class PacedSource : public drivers::Source {
   [[nodiscard]] int poll_fd() const noexcept override;
   [[nodiscard]] drivers::SourceState state() const noexcept override { return state_; }
   [[nodiscard]] std::vector<drivers::Counter> counters() const override;
+  [[nodiscard]] bool host_time() const noexcept override {
+    return options_.time == TimeBase::kHost;
+  }
 
   /// Why the source ended early ("log.csv:12: column 3 (gy): not a number: 'abc'"), or empty.
   [[nodiscard]] const std::string& last_error() const noexcept { return last_error_; }
