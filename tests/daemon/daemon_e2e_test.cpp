@@ -202,10 +202,10 @@ TEST(DaemonEndToEnd, QuatctlRecordWritesTheSamplesOfTheLog) {
     EXPECT_NEAR(b.t_s - a.t_s, *offset, 1e-6) << n;
     // A replay's samples carry no driver events.
     for (std::size_t c = 10; c < 13; ++c)
-      EXPECT_EQ(row2->value(c), 0.0) << n;
+      EXPECT_EQ(row2->text(c), "0") << n;
     // UTC = t + the wall clock's offset, which does not move during a replay of 30 s
     // (a step of the wall clock would be logged; none is expected here).
-    const double utc = row2->value(13);
+    const double utc = std::stod(std::string(row2->text(13)));
     EXPECT_GT(utc, 1.5e9) << n;  // after 2017: a wall-clock time, not a monotonic one
     if (!utc_offset) utc_offset = utc - b.t_s;
     EXPECT_NEAR(utc - b.t_s, *utc_offset, 1e-3) << n;
