@@ -31,8 +31,9 @@ struct Sample {
   /// column, docs/vehicle.md).
   std::optional<double> speed_m_s{};
 
+  /// What the filter takes; a saturated sample's accelerometer is kept out of the tilt estimate.
   [[nodiscard]] fusion::ImuSample imu() const noexcept {
-    fusion::ImuSample s{t_ns, gyro, accel, mag};
+    fusion::ImuSample s{t_ns, gyro, accel, mag, (flags & kSampleSaturated) != 0};
     s.speed_m_s = speed_m_s;
     return s;
   }
