@@ -5,8 +5,11 @@
 # a busy machine still does the work it claims. Each target runs in chunks of at most
 # $QUATD_FUZZ_CHUNK_SECONDS (default 900) wall-clock seconds from its growing corpus; the CPU
 # seconds each chunk used are added to build-fuzz/long/<target>.cpu, so an interrupted run
-# resumes where it stopped (delete build-fuzz/long/ to start over). Runs at nice 19: it takes
-# only what the machine leaves idle. A crash leaves its input in build-fuzz/crashes/ and fails.
+# resumes where it stopped (delete build-fuzz/long/ to start over). Runs at nice 19, and its
+# scheduler autogroup too: with autogroups (the default on Debian) the nice value only ranks
+# processes of one session against each other, and a fuzzer started from another terminal
+# would take half the machine from a build. A crash leaves its input in build-fuzz/crashes/
+# and fails.
 #   QUATD_FUZZ_TARGETS="a b"  only these targets (default: all, fuzz/CMakeLists.txt)
 #   QUATD_FUZZ_JOBS=N         targets fuzzed at a time (default 1)
 set -euo pipefail
@@ -19,6 +22,7 @@ targets=${QUATD_FUZZ_TARGETS:-$(sed -n 's/^quatd_fuzzer(\([a-z0-9_]*\).*/\1/p' f
 # scripts/fuzz.sh configures build-fuzz/ and builds the targets with the flags of its own runs.
 QUATD_FUZZ_BUILD_ONLY=1 scripts/fuzz.sh >/dev/null
 mkdir -p "$build/long" "$build/crashes"
+echo 19 >/proc/self/autogroup 2>/dev/null || true
 
 spent() { cat "$build/long/$1.cpu" 2>/dev/null || echo 0; }
 

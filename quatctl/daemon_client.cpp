@@ -151,6 +151,10 @@ std::string record_header(client::FrameFormat format, const PrintOptions& o) {
       case client::Extra::kLatency:
         h += fmt::format(" {:>10}", "latency_us");
         break;
+      case client::Extra::kCov:
+        // The standard deviations on the diagonal; the record's 9 values are in --json.
+        h += fmt::format(" {:>11} {:>11}", "tilt_sd_deg", "head_sd_deg");
+        break;
     }
   }
   return h + "  flags";
@@ -199,6 +203,10 @@ std::string record_line(const client::Record& r, const PrintOptions& o) {
         break;
       case client::Extra::kLatency:
         s += " " + fixed(at(0) * 1e6, 10, 1);
+        break;
+      case client::Extra::kCov:
+        s += " " + fixed(std::sqrt(at(0)) * kRadToDeg, 11, 3);
+        s += " " + fixed(std::sqrt(at(8)) * kRadToDeg, 11, 3);
         break;
     }
   }

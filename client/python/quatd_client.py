@@ -49,7 +49,8 @@ FLAG_NAMES = ("initializing", "rest", "accel_rejected", "mag_rejected", "no_mag"
               "rejected", "attitude_valid", "heading_valid", "mag_disturbed", "mode_6d",
               "heading_initializing", "saturated", "after_gap", "time_estimated")
 #: extras in bit order (bit 0 first): (name, number of float64 values); docs/protocol.md "Extras"
-EXTRAS = (("rate", 3), ("lin_acc", 3), ("lin_acc_earth", 3), ("utc", 1), ("latency", 1))
+EXTRAS = (("rate", 3), ("lin_acc", 3), ("lin_acc_earth", 3), ("utc", 1), ("latency", 1),
+          ("cov", 9))
 FRAME_HAS_EXTRAS = 0x80  # format byte bit: the payload is followed by extras
 EXTRAS_HEADER = struct.Struct("<II")  # extras mask, number of float64 values that follow
 

@@ -73,6 +73,7 @@ const Snapshot& Pipeline::process(const drivers::Sample& raw) noexcept {
   snap.lin_acc_enu = fusion::rotate(q, s.accel) - fusion::Vec3{0.0, 0.0, p.gravity_m_s2};
   snap.lin_acc_body = fusion::rotate(fusion::conjugate(snap.q), snap.lin_acc_enu);
   if (realtime_offset_ns_) snap.utc_ns = raw.t_ns + *realtime_offset_ns_;
+  snap.uncertainty = filter_.uncertainty();
   last_ = snap;
   return *last_;
 }

@@ -322,6 +322,14 @@ std::size_t extra_values(const Snapshot& snap, EarthFrame frame, std::uint32_t m
       case Extra::kUtc:
         put({snap.utc_ns ? static_cast<double>(*snap.utc_ns) * 1e-9 : nan});
         break;
+      case Extra::kCov: {
+        // diag(tilt, tilt, heading): the same in ENU, NED and NWU, which only swap and flip
+        // the horizontal axes and flip the vertical one (C P Cᵀ = P).
+        const auto c = snap.uncertainty.covariance_enu();
+        for (const double v : c)
+          put({v});
+        break;
+      }
       case Extra::kLatency:
         // Only a sample on the host's clock has a publication delay to measure.
         put({snap.utc_ns ? static_cast<double>(publish_ns - snap.raw.t_ns) * 1e-9 : nan});

@@ -346,12 +346,12 @@ TEST(DaemonLimits, StderrOnAFullPipeThatNobodyReadsDoesNotStopTheDaemon) {
   int p[2];
   ASSERT_EQ(::pipe2(p, O_CLOEXEC), 0);
   ::fcntl(p[1], F_SETPIPE_SZ, 4096);  // one page: filled by a few dozen lines
-  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?loop=1"), child_env(),
-                 dir.file("unused.log"), std::nullopt, p[1]);
+  // At debug level each connection logs two lines ("connected", "closed"): 200 of them are
+  // far more than the pipe holds.
+  ChildProcess d(quatd_args(sock, "replay:" + kLog + "?loop=1", {"--log-level", "debug"}),
+                 child_env(), dir.file("unused.log"), std::nullopt, p[1]);
   ::close(p[1]);
   Connection good = watch(sock, R"({"cmd":"watch","rate":100})");
-  // Each connection logs two lines ("connected", "closed"): 200 of them are far more than
-  // the pipe holds.
   for (int i = 0; i < 200; ++i) {
     Connection c = connect_when_ready(sock);
     ASSERT_EQ(read_json(c)["class"], "VERSION") << "connection " << i;

@@ -101,6 +101,20 @@ TEST(PipelineRecord, RateIsTheGyroMinusTheBiasInTheTaredBodyFrame) {
   EXPECT_NEAR(c.rate.z, 0.1, 1e-9);
 }
 
+TEST(PipelineRecord, TheCovarianceIsTheFiltersUncertainty) {
+  Pipeline p({}, {});
+  drivers::Sample s = level(kPeriodNs);
+  for (int i = 1; i <= 400; ++i) {
+    s.t_ns = i * kPeriodNs;
+    p.process(s);
+  }
+  const auto u = p.filter().uncertainty();
+  const Snapshot& snap = *p.last();
+  EXPECT_EQ(snap.uncertainty.tilt_var_rad2, u.tilt_var_rad2);
+  EXPECT_EQ(snap.uncertainty.heading_var_rad2, u.heading_var_rad2);
+  EXPECT_GT(u.tilt_var_rad2, 0.0);
+}
+
 TEST(PipelineRecord, UtcStampIsTheSampleTimePlusTheRealtimeOffset) {
   Pipeline p({}, {});
   EXPECT_FALSE(p.process(level(kPeriodNs)).utc_ns);
@@ -191,6 +205,8 @@ Snapshot extras_snapshot() {
   s.lin_acc_enu = {1.0, 2.0, 3.0};  // east, north, up
   s.lin_acc_body = {-1.0, -2.0, -3.0};
   s.utc_ns = 1'700'000'000'500'000'000;
+  s.uncertainty.tilt_var_rad2 = 1e-4;
+  s.uncertainty.heading_var_rad2 = 4e-3;
   return s;
 }
 
@@ -202,8 +218,8 @@ TEST(RecordExtras, WatchParsesExtrasAndRefusesUnknownOnes) {
   const auto bad = parse_command(R"({"cmd":"watch","extras":["rates"]})");
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error(),
-            "watch: unknown extra \"rates\" (expected rate, lin_acc, lin_acc_earth, utc or "
-            "latency)");
+            "watch: unknown extra \"rates\" (expected rate, lin_acc, lin_acc_earth, utc, latency "
+            "or cov)");
   EXPECT_EQ(parse_command(R"({"cmd":"watch","extras":"rate"})").error(),
             "watch: 'extras' must be an array of names");
   StreamSettings st;
@@ -227,6 +243,8 @@ TEST(RecordExtras, JsonRecordCarriesEachExtraInTheWatchFrame) {
   EXPECT_EQ(j["utc"], 1'700'000'000.5);
   EXPECT_DOUBLE_EQ(j["latency"].get<double>(), 0.003);
   EXPECT_EQ(j["flags"], json::array({"attitude_valid", "heading_valid", "saturated"}));
+  // ROS orientation_covariance: row-major, diag(tilt, tilt, heading), also in NED.
+  EXPECT_EQ(j["cov"], json::array({1e-4, 0.0, 0.0, 0.0, 1e-4, 0.0, 0.0, 0.0, 4e-3}));
   // Without a host time line there is no UTC instant and no delay.
   Snapshot log_time = extras_snapshot();
   log_time.utc_ns.reset();

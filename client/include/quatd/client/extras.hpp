@@ -19,6 +19,7 @@ enum class Extra : std::uint8_t {
   kLinAccEarth = 2,  ///< gravity-free acceleration, the watch's earth frame, m/s² (3)
   kUtc = 3,          ///< realtime (UTC) instant of the measurement, s since 1970 (1)
   kLatency = 4,      ///< measurement to publication, s (1)
+  kCov = 5,          ///< orientation error covariance about the earth axes, rad², row-major (9)
 };
 
 struct ExtraInfo {
@@ -27,12 +28,13 @@ struct ExtraInfo {
 };
 
 /// Indexed by Extra.
-inline constexpr std::array<ExtraInfo, 5> kExtras{{
+inline constexpr std::array<ExtraInfo, 6> kExtras{{
     {"rate", 3},
     {"lin_acc", 3},
     {"lin_acc_earth", 3},
     {"utc", 1},
     {"latency", 1},
+    {"cov", 9},
 }};
 
 [[nodiscard]] constexpr std::uint32_t extra_bit(Extra e) noexcept {

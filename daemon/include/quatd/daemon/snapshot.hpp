@@ -8,6 +8,7 @@
 
 #include "quatd/drivers/sample.hpp"
 #include "quatd/fusion/quaternion.hpp"
+#include "quatd/fusion/uncertainty.hpp"
 #include "quatd/fusion/vec3.hpp"
 
 namespace quatd::daemon {
@@ -33,6 +34,8 @@ struct Snapshot {
   /// Realtime (CLOCK_REALTIME) instant of the measurement, ns since 1970; nullopt when the
   /// sample's time is not on the host's monotonic clock (a replay with time=log).
   std::optional<std::int64_t> utc_ns;
+  /// How wrong q may be (docs/uncertainty.md).
+  fusion::Uncertainty uncertainty;
 };
 
 }  // namespace quatd::daemon
