@@ -62,11 +62,10 @@ void run_fuse(const FuseOptions& o) {
   const daemon::Calibration calibration = load_calibration(o.calibration);
 
   Header out_header;
-  out_header.comments.push_back(
-      fmt::format("source=quatctl fuse {}{}{}{}{}{}", o.input, o.no_mag ? " --no-mag" : "",
-                  o.uncertainty ? " --uncertainty" : "", o.vehicle ? " --vehicle" : "",
-                  o.no_aid ? " --no-aid" : "",
-                  o.calibration.empty() ? "" : " --calibration " + o.calibration));
+  out_header.comments.push_back(fmt::format(
+      "source=quatctl fuse {}{}{}{}{}{}", o.input, o.no_mag ? " --no-mag" : "",
+      o.uncertainty ? " --uncertainty" : "", o.vehicle ? " --vehicle" : "",
+      o.no_aid ? " --no-aid" : "", o.calibration.empty() ? "" : " --calibration " + o.calibration));
   if (auto rate = reader.header().meta("rate_hz"))
     out_header.comments.push_back("rate_hz=" + *rate);
   out_header.columns = {"t", "qw", "qx", "qy", "qz"};

@@ -151,7 +151,8 @@ TEST(QuatctlWatch, ExtrasAreColumnsAndAnUnknownOneIsAUsageError) {
                                                            "wx_rps", "wy_rps", "wz_rps", "flags"}));
   EXPECT_EQ(fields_of(lines[1]).size(), 10u);
   TempDir dir;
-  const auto bad = quatctl({"watch", "--socket", dir.file("none.sock"), "--extras", "rate,covariance"});
+  const auto bad =
+      quatctl({"watch", "--socket", dir.file("none.sock"), "--extras", "rate,covariance"});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_THAT(bad.err, HasSubstr("--extras: unknown extra 'covariance'"));
 }

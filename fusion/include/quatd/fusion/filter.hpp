@@ -14,8 +14,8 @@
 #include "quatd/fusion/mag_reference.hpp"
 #include "quatd/fusion/quaternion.hpp"
 #include "quatd/fusion/rest_detector.hpp"
-#include "quatd/fusion/uncertainty.hpp"
 #include "quatd/fusion/speed_aiding.hpp"
+#include "quatd/fusion/uncertainty.hpp"
 
 namespace quatd::fusion {
 
@@ -199,10 +199,10 @@ struct Coefficients {
   double mag_floor_var = 0.0;        ///< µT²
   double timestamp_var = 0.0;        ///< s²
   double gyro_scale_var = 0.0;       ///< (gain and axis error)², dimensionless
-  double speed_alpha = 1.0;               ///< per-sample gain of the speed low-pass
-  double vehicle_tan_gate = 0.0;          ///< tan of the vehicle gate's angle
-  double vehicle_gate_growth = 0.0;       ///< rad/s
-  double vehicle_gate_relax = 0.0;        ///< per-sample narrowing of a widened gate
+  double speed_alpha = 1.0;          ///< per-sample gain of the speed low-pass
+  double vehicle_tan_gate = 0.0;     ///< tan of the vehicle gate's angle
+  double vehicle_gate_growth = 0.0;  ///< rad/s
+  double vehicle_gate_relax = 0.0;   ///< per-sample narrowing of a widened gate
 };
 
 /// Coefficients for `params` at sample period `period_s` (s).
@@ -269,10 +269,10 @@ struct State {
   double uncertainty_pending_s = 0.0;  ///< s since the channels were last propagated
   Vec3 last_rate;                      ///< the latest bias-corrected gyro, rad/s, sensor frame
   Vec3 window_rotation;                ///< Σ rate · dt since the last propagation, rad
-  Butterworth3 leak_lp;   ///< the tilt low-pass applied to the accelerometer's deviation, m/s²
-  double leak_var = 0.0;  ///< what of the linear acceleration leaks into the tilt, rad²
-  SpeedAiding speed;                  ///< speed aiding (ImuSample::speed_m_s)
-  VehicleGate vehicle_gate;           ///< Params::vehicle
+  Butterworth3 leak_lp;      ///< the tilt low-pass applied to the accelerometer's deviation, m/s²
+  double leak_var = 0.0;     ///< what of the linear acceleration leaks into the tilt, rad²
+  SpeedAiding speed;         ///< speed aiding (ImuSample::speed_m_s)
+  VehicleGate vehicle_gate;  ///< Params::vehicle
   friend bool operator==(const State&, const State&) = default;
 };
 

@@ -27,7 +27,8 @@ struct Header {
   [[nodiscard]] std::optional<std::string> meta(std::string_view key) const;
 };
 
-/// True for the columns docs/log-format.md defines as numbers (t, g*, a*, m*, q*, temp, movement, speed).
+/// True for the columns docs/log-format.md defines as numbers (t, g*, a*, m*, q*, temp, movement,
+/// speed).
 bool is_numeric_column(std::string_view name);
 
 /// One data row; a view into the reader's buffer, valid until the next call of next().
