@@ -157,11 +157,16 @@ TEST(ServePty, ASignalEndsTheStreamAndRemovesTheLink) {
   }
 }
 
-TEST(ReadSerial, WritesTheSamplesServePtyServesAsALog) {
-  testing::TempDir dir;
-  Child server({QUATCTL_PATH, "serve-pty",
+// serve-pty of the bundled recording as CSV lines, waiting for a reader (--speed 0).
+Child serve_bundled_log_as_csv() {
+  return Child({QUATCTL_PATH, "serve-pty",
                 std::string(QUATD_SOURCE_DIR) + "/data/broad_21_fast_combined_30-60s.csv",
                 "--protocol", "csv", "--speed", "0"});
+}
+
+TEST(ReadSerial, WritesTheSamplesServePtyServesAsALog) {
+  testing::TempDir dir;
+  Child server = serve_bundled_log_as_csv();
   const std::string pty = server.first_line();
   ASSERT_EQ(pty.rfind("/dev/pts/", 0), 0u) << "first line: '" << pty << "'";
   const std::string out = dir.file("read.csv");
@@ -185,9 +190,7 @@ TEST(ReadSerial, WritesTheSamplesServePtyServesAsALog) {
 TEST(ReadSerial, NothingDecodedIsAFailureAndLeavesNoLog) {
   testing::TempDir dir;
   // CSV lines read as IMUF frames: bytes arrive, no sample decodes.
-  Child server({QUATCTL_PATH, "serve-pty",
-                std::string(QUATD_SOURCE_DIR) + "/data/broad_21_fast_combined_30-60s.csv",
-                "--protocol", "csv", "--speed", "0"});
+  Child server = serve_bundled_log_as_csv();
   const std::string pty = server.first_line();
   ASSERT_EQ(pty.rfind("/dev/pts/", 0), 0u) << "first line: '" << pty << "'";
   const std::string out = dir.file("read.csv");
