@@ -130,6 +130,8 @@ Coefficients make_coefficients(const Params& p, double period_s) noexcept {
       1.0 / std::max(p.mag_cal_hard_iron_prior_uT * p.mag_cal_hard_iron_prior_uT, 1e-12);
   c.mag_cal.prior_lag_info = 1.0 / std::max(p.mag_cal_lag_prior_s * p.mag_cal_lag_prior_s, 1e-12);
   c.mag_cal.apply_var = p.mag_cal_apply_sd_uT * p.mag_cal_apply_sd_uT;
+  c.mag_cal.solve_interval_ns =
+      static_cast<std::int64_t>(std::clamp(p.mag_cal_solve_interval_s, 0.0, 3600.0) * 1e9);
   c.mag_cal.prior_soft_info =
       1.0 / std::max(p.mag_cal_soft_iron_prior * p.mag_cal_soft_iron_prior, 1e-12);
   c.bias_rest_alpha = exponential_gain(p.tau_bias_rest_s, period_s);
@@ -478,15 +480,11 @@ void Filter::correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept {
           : 0.0;
   state_.last_mag_t_ns = t_ns;
   const Quaternion q_mag = state_.q_corr * state_.mag_latest_q_gyro;
-  // Only a calibration that can change needs the sample as it was calibrated before.
-  const Vec3 before = coeffs_.mag_cal.enabled
-                          ? state_.mag_cal.apply(state_.mag_latest, state_.mag_latest_rate)
-                          : Vec3{};
-  const bool recalibrated = state_.mag_cal.update(
+  const std::optional<Vec3> before = state_.mag_cal.update(
       coeffs_.mag_cal, state_.mag_latest, state_.mag_latest_rate, state_.mag_latest_q_gyro, t_ns);
   const Vec3 m = rotate(q_mag, state_.mag_cal.apply(state_.mag_latest, state_.mag_latest_rate));
   const FieldShape f = field_shape(m);
-  if (recalibrated) forget_stale_reference(field_shape(rotate(q_mag, before)), f);
+  if (before) forget_stale_reference(field_shape(rotate(q_mag, *before)), f);
   if (!(f.norm > 0.0)) {
     diag_.mag_rejected = true;
     return;

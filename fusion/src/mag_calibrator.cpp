@@ -28,9 +28,19 @@ constexpr double kOffsetStepUt = 0.25;
 constexpr double kSoftStep = 0.0025;
 constexpr double kLagStepS = 0.001;
 
+// Where row r of the packed upper triangle starts, so that packed() is one add in the loops.
+constexpr std::array<int, kN> kRowStart = [] {
+  std::array<int, kN> s{};
+  for (int r = 0; r < kN; ++r)
+    s[static_cast<std::size_t>(r)] = r * kN - r * (r - 1) / 2 - r;
+  return s;
+}();
+
 constexpr int packed(int r, int c) noexcept {  // r <= c
-  return r * kN - r * (r - 1) / 2 + (c - r);
+  return kRowStart[static_cast<std::size_t>(r)] + c;
 }
+static_assert(packed(0, 0) == 0 && packed(0, kN - 1) == kN - 1 && packed(1, 1) == kN &&
+              packed(kN - 1, kN - 1) == kN * (kN + 1) / 2 - 1);
 
 // d(E m)/dθ_E for E = [[a, p, q], [p, b, s], [q, s, −a−b]], θ_E = (a, b, p, q, s).
 using Cols = std::array<Vec3, kSoft>;
@@ -45,10 +55,10 @@ Mat3 soft_matrix(const std::array<double, kN>& t) noexcept {
 
 // Solves the symmetric positive-definite system A x = y for the parameters first..kN−1 with
 // the others held at x's values (a Cholesky factorisation; A packed upper). False when A is
-// not positive definite (then x is left alone). `var` gets the diagonal of A⁻¹ (over the
-// solved parameters).
+// not positive definite (then x is left alone). `var` gets the diagonal of A⁻¹ for the
+// parameters from var_first on (the rest are not needed, and cost most of the inverse).
 bool solve(const std::array<double, kN*(kN + 1) / 2>& a, std::array<double, kN> y, int first,
-           std::array<double, kN>& x, std::array<double, kN>& var) noexcept {
+           int var_first, std::array<double, kN>& x, std::array<double, kN>& var) noexcept {
   for (int r = first; r < kN; ++r)
     for (int c = 0; c < first; ++c)
       y[static_cast<std::size_t>(r)] -=
@@ -70,8 +80,9 @@ bool solve(const std::array<double, kN*(kN + 1) / 2>& a, std::array<double, kN> 
       }
     }
   }
-  // diag(A⁻¹) = diag(L⁻ᵀ L⁻¹): the squared column norms of L⁻¹.
-  for (int j = 0; j < n; ++j) {
+  // diag(A⁻¹) = diag(L⁻ᵀ L⁻¹): the squared column norms of L⁻¹ (L⁻¹ is lower triangular,
+  // so column j needs only rows j.. of it).
+  for (int j = std::max(var_first - first, 0); j < n; ++j) {
     std::array<double, kN> inv{};
     const auto uj = static_cast<std::size_t>(j);
     inv[uj] = 1.0 / l[uj][uj];
@@ -118,9 +129,10 @@ Vec3 MagCalibrator::hard_iron() const noexcept {
           dot(c0, cross(c1, offset)) / det};
 }
 
-bool MagCalibrator::update(const MagCalCoefficients& c, const Vec3& m, const Vec3& rate,
-                           const Quaternion& q_gyro, std::int64_t t_ns) noexcept {
-  if (!c.enabled) return false;
+std::optional<Vec3> MagCalibrator::update(const MagCalCoefficients& c, const Vec3& m,
+                                          const Vec3& rate, const Quaternion& q_gyro,
+                                          std::int64_t t_ns) noexcept {
+  if (!c.enabled) return std::nullopt;
   const auto new_anchor = [&] {
     anchor_valid = true;
     anchor_mag = m;
@@ -130,19 +142,24 @@ bool MagCalibrator::update(const MagCalCoefficients& c, const Vec3& m, const Vec
   };
   if (!anchor_valid) {
     new_anchor();
-    return false;
+    return std::nullopt;
   }
-  // The rotation that takes the anchor's sensor frame to the current one.
-  const Quaternion rel = conjugate(q_gyro) * anchor_q_gyro;
-  const double s2 = (rel.x * rel.x + rel.y * rel.y + rel.z * rel.z) / squared_norm(rel);
+  // The angle θ between the anchor's sensor frame and the current one: the scalar part of
+  // q⁻¹ q_anchor is the 4-vector dot product of the two, cos(θ/2) times their norms, so
+  // sin²(θ/2) needs no quaternion product on the samples that form no pair.
+  const double cos_half = q_gyro.w * anchor_q_gyro.w + q_gyro.x * anchor_q_gyro.x +
+                          q_gyro.y * anchor_q_gyro.y + q_gyro.z * anchor_q_gyro.z;
+  const double s2 =
+      1.0 - cos_half * cos_half / (squared_norm(q_gyro) * squared_norm(anchor_q_gyro));
   const double dt = static_cast<double>(t_ns - anchor_t_ns) * 1e-9;
   if (s2 < c.sin_sq_half_min || dt > c.pair_max_s || !(dt > 0.0)) {
     // Too little rotation to learn from yet; an old anchor carries the gyro's drift, so a
     // slow turn starts over rather than pair across it.
     if (dt > c.pair_max_s || !(dt > 0.0)) new_anchor();
-    return false;
+    return std::nullopt;
   }
-  const Mat3 r = to_matrix(rel);
+  // The rotation that takes the anchor's sensor frame to the current one.
+  const Mat3 r = to_matrix(conjugate(q_gyro) * anchor_q_gyro);
   const Vec3 mj = anchor_mag;
   const Vec3 wj = anchor_rate;
   new_anchor();
@@ -184,11 +201,14 @@ bool MagCalibrator::update(const MagCalCoefficients& c, const Vec3& m, const Vec
   }
   ++pairs;
 
-  const double wv = w * c.inv_residual_var;
-  for (auto& v : info)
-    v *= c.forget;
-  for (auto& v : rhs)
-    v *= c.forget;
+  // Forgetting multiplies the information by `forget` at every pair; instead of scaling all 54
+  // sums each time, each new pair is added with weight 1 / forget^n (info_scale), and the sums
+  // are brought back to scale before they could overflow and whenever they are solved.
+  info_scale /= c.forget;
+  if (info_scale > 1e100) rescale_info();
+  const double wv = w * c.inv_residual_var * info_scale;
+  info_rss += wv * squared_norm(y0);
+  info_rows += 3.0 * w * info_scale;
   for (int i = 0; i < kN; ++i) {
     const Vec3& a = col[static_cast<std::size_t>(i)];
     rhs[static_cast<std::size_t>(i)] -= wv * dot(a, y0);
@@ -196,7 +216,15 @@ bool MagCalibrator::update(const MagCalCoefficients& c, const Vec3& m, const Vec
       info[static_cast<std::size_t>(packed(i, j))] += wv * dot(a, col[static_cast<std::size_t>(j)]);
   }
 
+  // Solving is the expensive part (a 9 × 9 factorisation). Until the estimate is first good
+  // enough to apply it changes fast, and the pairs' residuals and lag columns are taken at it,
+  // so it follows every pair; after that it moves over tens of seconds, and is solved for at
+  // most every solve_interval.
+  if (applied && t_ns - solve_t_ns < c.solve_interval_ns) return std::nullopt;
+  solve_t_ns = t_ns;
+
   // (info + Λ0) θ = rhs + Λ0 θ0.
+  rescale_info();
   auto a = info;
   auto y = rhs;
   for (int i = 0; i < kN; ++i) {
@@ -211,13 +239,29 @@ bool MagCalibrator::update(const MagCalCoefficients& c, const Vec3& m, const Vec
     for (int k = 0; k < kSoft; ++k)
       next[static_cast<std::size_t>(k)] = prior[static_cast<std::size_t>(k)];
   std::array<double, kN> var{};
-  if (!solve(a, y, c.soft_iron ? 0 : kSoft, next, var)) return false;
+  if (!solve(a, y, c.soft_iron ? 0 : kSoft, kSoft, next, var)) return std::nullopt;
   theta = next;
   // The information assumes the modelled residual; what the pairs show is larger (the gyro's
-  // drift over a pair, a field that is not quite one ellipsoid), and widens it.
-  const double scale = std::max(1.0, residual_mean_sq / 3.0);
+  // drift over a pair, a field that is not quite one ellipsoid), and widens it: the variance
+  // of unit weight, the weighted residual sum of squares at the solution over the degrees of
+  // freedom. The sum at θ follows from the normal equations, Σ w |y0 + J θ|² =
+  // Σ w |y0|² − 2 θᵀ rhs + θᵀ info θ, so no residual needs to be evaluated again; taken at the
+  // solution, not at the estimates each pair met, it is not inflated by the misfit of the
+  // first pairs, when the estimate was still far off.
+  const int solved_params = c.soft_iron ? kN : kN - kSoft;
+  double rss = info_rss;
+  for (int i = 0; i < kN; ++i) {
+    const double ti = theta[static_cast<std::size_t>(i)];
+    rss -= 2.0 * ti * rhs[static_cast<std::size_t>(i)];
+    rss += ti * ti * info[static_cast<std::size_t>(packed(i, i))];
+    for (int j = i + 1; j < kN; ++j)
+      rss += 2.0 * ti * theta[static_cast<std::size_t>(j)] *
+             info[static_cast<std::size_t>(packed(i, j))];
+  }
+  const double dof = info_rows - static_cast<double>(solved_params);
+  const double scale = dof > 0.0 ? std::max(1.0, rss / dof) : std::max(1.0, residual_mean_sq / 3.0);
   offset_var = scale * std::max({var[kSoft], var[kSoft + 1], var[kSoft + 2]});
-  if (!(offset_var < c.apply_var)) return false;
+  if (!(offset_var < c.apply_var)) return std::nullopt;
   const Mat3 t = soft_matrix(theta);
   const Vec3 d{theta[kSoft], theta[kSoft + 1], theta[kSoft + 2]};
   // Hysteresis: a change too small to matter to the heading is not applied (every change
@@ -228,12 +272,24 @@ bool MagCalibrator::update(const MagCalCoefficients& c, const Vec3& m, const Vec
       dt_max = std::max(dt_max, std::fabs(t(i, j) - correction(i, j)));
   if (applied && std::sqrt(squared_norm(d - offset)) < kOffsetStepUt && dt_max < kSoftStep &&
       std::fabs(theta[kSoft + 3] - lag_s) < kLagStepS)
-    return false;
+    return std::nullopt;
+  const Vec3 before = apply(m, rate);
   applied = true;
   correction = t;
   offset = d;
   lag_s = theta[kSoft + 3];
-  return true;
+  return before;
+}
+
+void MagCalibrator::rescale_info() noexcept {
+  const double k = 1.0 / info_scale;
+  for (auto& v : info)
+    v *= k;
+  for (auto& v : rhs)
+    v *= k;
+  info_rss *= k;
+  info_rows *= k;
+  info_scale = 1.0;
 }
 
 void MagCalibrator::rotate_body(const Quaternion& r) noexcept {
@@ -248,6 +304,9 @@ void MagCalibrator::rotate_body(const Quaternion& r) noexcept {
   offset = d;
   info = {};
   rhs = {};
+  info_rss = 0.0;
+  info_rows = 0.0;
+  info_scale = 1.0;
   anchor_valid = false;
 }
 

@@ -6,8 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <deque>
+#include <limits>
 #include <numbers>
+#include <vector>
 
 #include "imu_synth.hpp"
 #include "quatd/fusion/error_metrics.hpp"
@@ -56,6 +59,12 @@ double relative_error_to_identity(const Mat3& t, const Mat3& a) {
   return worst;
 }
 
+void expect_near_hard_iron(const Vec3& b, double tolerance_ut) {
+  EXPECT_NEAR(b.x, kHardIron.x, tolerance_ut);
+  EXPECT_NEAR(b.y, kHardIron.y, tolerance_ut);
+  EXPECT_NEAR(b.z, kHardIron.z, tolerance_ut);
+}
+
 MagCalCoefficients coefficients() {
   Params p;
   p.mag_calibration = true;
@@ -72,9 +81,7 @@ TEST(MagCalibrator, RecoversHardIronSoftIronAndLagFromTheMotion) {
   });
   EXPECT_GT(cal.pairs, 100u);
   const Vec3 b = cal.hard_iron();
-  EXPECT_NEAR(b.x, kHardIron.x, 0.2);
-  EXPECT_NEAR(b.y, kHardIron.y, 0.2);
-  EXPECT_NEAR(b.z, kHardIron.z, 0.2);
+  expect_near_hard_iron(b, 0.2);
   EXPECT_LT(relative_error_to_identity(cal.correction, kSoftIron), 0.005);
   // Two samples at 200 Hz.
   EXPECT_NEAR(cal.lag_s, 0.010, 0.001);
@@ -122,18 +129,21 @@ TEST(MagCalibrator, ADisturbanceDoesNotCarryTheEstimateAway) {
     cal.update(c, *s.imu.mag, w, s.truth, s.imu.t_ns);
   });
   const Vec3 b = cal.hard_iron();
-  EXPECT_NEAR(b.x, kHardIron.x, 0.3);
-  EXPECT_NEAR(b.y, kHardIron.y, 0.3);
-  EXPECT_NEAR(b.z, kHardIron.z, 0.3);
+  expect_near_hard_iron(b, 0.3);
+}
+
+// Feeds `cal` `seconds` of tumbling with the distortion kSoftIron, kHardIron and no lag.
+void tumble_into(MagCalibrator& cal, ImuSynth& synth, double seconds) {
+  const MagCalCoefficients c = coefficients();
+  run_tumble(synth, seconds, kSoftIron, kHardIron, 0, [&](const testing::SynthSample& s, Vec3 w) {
+    cal.update(c, *s.imu.mag, w, s.truth, s.imu.t_ns);
+  });
 }
 
 TEST(MagCalibrator, FollowsABodyRotation) {
-  const MagCalCoefficients c = coefficients();
   MagCalibrator cal;
   ImuSynth synth(Quaternion{});
-  run_tumble(synth, 30.0, kSoftIron, kHardIron, 0, [&](const testing::SynthSample& s, Vec3 w) {
-    cal.update(c, *s.imu.mag, w, s.truth, s.imu.t_ns);
-  });
+  tumble_into(cal, synth, 30.0);
   MagCalibrator turned = cal;
   const Quaternion r = from_axis_angle({0.3, -0.5, 0.8}, 1.1);
   turned.rotate_body(r);
@@ -146,6 +156,88 @@ TEST(MagCalibrator, FollowsABodyRotation) {
     EXPECT_NEAR(got.y, expect.y, 1e-9);
     EXPECT_NEAR(got.z, expect.z, 1e-9);
   }
+}
+
+TEST(MagCalibrator, OnceAppliedSolvesAtMostEverySolveInterval) {
+  for (const std::int64_t interval_ns : {std::int64_t{0}, std::int64_t{2'000'000'000}}) {
+    MagCalCoefficients c = coefficients();
+    c.solve_interval_ns = interval_ns;
+    MagCalibrator cal;
+    ImuSynth synth(Quaternion{});
+    std::vector<std::int64_t> changes;  // instants the estimate moved, once applied
+    run_tumble(synth, 60.0, kSoftIron, kHardIron, 0, [&](const testing::SynthSample& s, Vec3 w) {
+      const auto before = cal.theta;
+      const bool was_applied = cal.applied;
+      cal.update(c, *s.imu.mag, w, s.truth, s.imu.t_ns);
+      if (was_applied && cal.theta != before) changes.push_back(s.imu.t_ns);
+    });
+    ASSERT_TRUE(cal.applied) << interval_ns;
+    ASSERT_GT(changes.size(), 5u) << interval_ns;
+    std::int64_t shortest = std::numeric_limits<std::int64_t>::max();
+    for (std::size_t i = 1; i < changes.size(); ++i)
+      shortest = std::min(shortest, changes[i] - changes[i - 1]);
+    if (interval_ns == 0)
+      EXPECT_LT(shortest, 1'000'000'000) << "every pair is solved";
+    else
+      EXPECT_GE(shortest, interval_ns);
+    // Solving less often still finds the calibration.
+    const Vec3 b = cal.hard_iron();
+    SCOPED_TRACE(interval_ns);
+    expect_near_hard_iron(b, 0.3);
+  }
+}
+
+// When the estimate is first applied, with a small and with a large hard iron.
+double seconds_to_first_apply(const Vec3& hard_iron) {
+  const MagCalCoefficients c = coefficients();
+  MagCalibrator cal;
+  ImuSynth synth(Quaternion{});
+  double first = -1.0;
+  run_tumble(synth, 60.0, kSoftIron, hard_iron, 0, [&](const testing::SynthSample& s, Vec3 w) {
+    cal.update(c, *s.imu.mag, w, s.truth, s.imu.t_ns);
+    if (cal.applied && first < 0.0) first = static_cast<double>(s.imu.t_ns) * 1e-9;
+  });
+  return first;
+}
+
+TEST(MagCalibrator, ALargeHardIronIsAppliedAsSoonAsASmallOne) {
+  // The estimate's variance is widened by the residuals at the solution, not by those the first
+  // pairs met while the estimate was still far off: those grow with the hard iron, and would
+  // delay the calibration most where it is needed most.
+  const double small = seconds_to_first_apply(0.1 * kHardIron);
+  const double large = seconds_to_first_apply(2.0 * kHardIron);
+  ASSERT_GT(small, 0.0);
+  ASSERT_GT(large, 0.0);
+  EXPECT_LT(large, 1.25 * small) << "small " << small << " s, large " << large << " s";
+}
+
+TEST(MagCalibrator, ScaledInformationIsTheSameInformation) {
+  // The sums are kept times 1 / forget^n and brought back to scale before they overflow: a
+  // calibrator whose sums are stored at a scale of 1e99 (so that they are rescaled within the
+  // next pairs) must go on exactly as one stored at scale 1.
+  const MagCalCoefficients c = coefficients();
+  MagCalibrator cal;
+  ImuSynth synth(Quaternion{});
+  tumble_into(cal, synth, 20.0);
+  MagCalibrator scaled = cal;
+  cal.rescale_info();
+  scaled.rescale_info();
+  scaled.info_scale = 1e99;
+  for (auto& v : scaled.info)
+    v *= 1e99;
+  for (auto& v : scaled.rhs)
+    v *= 1e99;
+  run_tumble(synth, 20.0, kSoftIron, kHardIron, 0, [&](const testing::SynthSample& s, Vec3 w) {
+    cal.update(c, *s.imu.mag, w, s.truth, s.imu.t_ns);
+    scaled.update(c, *s.imu.mag, w, s.truth, s.imu.t_ns);
+  });
+  EXPECT_LT(scaled.info_scale, 1e99) << "the sums were brought back to scale";
+  cal.rescale_info();
+  scaled.rescale_info();
+  for (std::size_t i = 0; i < cal.info.size(); ++i)
+    EXPECT_NEAR(scaled.info[i], cal.info[i], 1e-9 * std::fabs(cal.info[i]) + 1e-12) << i;
+  for (std::size_t i = 0; i < cal.theta.size(); ++i)
+    EXPECT_NEAR(scaled.theta[i], cal.theta[i], 1e-9) << i;
 }
 
 // Through the filter: the heading of an uncalibrated sensor, at rest after a minute of
@@ -166,9 +258,7 @@ double final_heading_error_deg(bool online) {
   }
   if (online) {
     const Vec3 b = f.state().mag_cal.hard_iron();
-    EXPECT_NEAR(b.x, kHardIron.x, 0.5);
-    EXPECT_NEAR(b.y, kHardIron.y, 0.5);
-    EXPECT_NEAR(b.z, kHardIron.z, 0.5);
+    expect_near_hard_iron(b, 0.5);
   }
   const OrientationError e = orientation_error(f.orientation(), synth.truth());
   return e.heading_rad * 180.0 / std::numbers::pi;

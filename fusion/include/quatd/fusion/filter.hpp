@@ -127,6 +127,11 @@ struct Params {
   /// Online calibration: the estimate is applied once the hard iron is known to within this
   /// (1σ, per axis), µT. Default 1.
   double mag_cal_apply_sd_uT = 1.0;
+  /// Online calibration: the estimate is solved for at most this often, s; every pair still
+  /// adds its information. Default 0.5 (solving costs about as much as the whole rest of a 9D
+  /// update, and a pair forms every few samples when the sensor turns fast, while the estimate
+  /// moves over tens of seconds).
+  double mag_cal_solve_interval_s = 0.5;
 
   /// Vehicle mode (docs/vehicle.md): the sensor is fixed to a vehicle whose attitude changes
   /// slowly, so an accelerometer sample whose horizontal part (in the current estimate) is

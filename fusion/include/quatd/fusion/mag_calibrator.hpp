@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 
 #include "quatd/fusion/mat3.hpp"
 #include "quatd/fusion/quaternion.hpp"
@@ -31,6 +32,7 @@ struct MagCalCoefficients {
   double prior_soft_info = 0.0;    ///< 1 / σ² of the a-priori soft-iron terms
   double prior_lag_info = 0.0;     ///< 1 / σ² of the a-priori lag, 1/s²
   double apply_var = 0.0;          ///< the estimate is applied once its offset variance is below
+  std::int64_t solve_interval_ns = 0;  ///< the estimate is solved for at most this often
 };
 
 /// The estimate and its information (a plain comparable struct, part of the filter's State).
@@ -38,6 +40,9 @@ struct MagCalibrator {
   /// Σ of the weighted normal equations, upper triangle row by row, and the right-hand side.
   std::array<double, kMagCalParams*(kMagCalParams + 1) / 2> info{};
   std::array<double, kMagCalParams> rhs{};
+  double info_rss = 0.0;    ///< Σ w |y0|²: with info and rhs, the residual at any estimate
+  double info_rows = 0.0;   ///< Σ w · 3: the weighted number of residual rows
+  double info_scale = 1.0;  ///< info, rhs, info_rss, info_rows are all times this (see update)
   /// The solution: T = I + E (E symmetric, trace 0), d; and the a-priori estimate it is drawn
   /// toward where the motion says nothing (zero: the calibration applied before the filter).
   std::array<double, kMagCalParams> theta{};
@@ -57,6 +62,7 @@ struct MagCalibrator {
   std::int64_t anchor_t_ns = 0;
   double residual_mean_sq = 0.0;  ///< running mean of the whitened squared residual
   std::uint64_t pairs = 0;        ///< pairs used since the start
+  std::int64_t solve_t_ns = 0;    ///< the instant of the last solve
 
   /// The calibrated field, T m − d = T (m − b), brought forward by the lag at the body rate
   /// `rate` (rad/s, sensor frame): the field turns as −rate × c in the sensor frame.
@@ -68,13 +74,16 @@ struct MagCalibrator {
   [[nodiscard]] Vec3 hard_iron() const noexcept;
 
   /// One magnetometer sample `m` (sensor frame) with the body rate and the gyro orientation
-  /// (sensor → almost-inertial) at its instant; returns whether what apply() does changed.
-  bool update(const MagCalCoefficients& c, const Vec3& m, const Vec3& rate,
-              const Quaternion& q_gyro, std::int64_t t_ns) noexcept;
+  /// (sensor → almost-inertial) at its instant. When what apply() does changed, returns the
+  /// sample as it was calibrated before the change (the caller judges how far it moved).
+  std::optional<Vec3> update(const MagCalCoefficients& c, const Vec3& m, const Vec3& rate,
+                             const Quaternion& q_gyro, std::int64_t t_ns) noexcept;
   /// The gyro orientation is no longer continuous (a new segment): no pair across it.
   void break_chain() noexcept { anchor_valid = false; }
   /// The body frame turns by r (Filter::rotate_body): the learned correction follows.
   void rotate_body(const Quaternion& r) noexcept;
+  /// Divides the sums by info_scale (then 1).
+  void rescale_info() noexcept;
 
   friend bool operator==(const MagCalibrator&, const MagCalibrator&) = default;
 };
