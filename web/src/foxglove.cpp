@@ -168,14 +168,18 @@ std::optional<std::string> Subscriptions::apply(std::string_view text) {
           s.is_object() && s.contains("channelId") ? as_id(s["channelId"]) : std::nullopt;
       if (!id || !ch) {
         problem = "a subscription needs an unsigned 32-bit \"id\" and \"channelId\"";
-      } else if (schema(*ch).empty()) {
-        problem = "no channel " + std::to_string(*ch);
+        continue;
+      }
+      // Plain copies: g++ 12 at -Os takes *ch in the branches below for possibly uninitialised.
+      const std::uint32_t sub = *id, channel = *ch;
+      if (schema(channel).empty()) {
+        problem = "no channel " + std::to_string(channel);
       } else if (subs_.size() >= kMaxSubscriptions) {
         problem = "more than " + std::to_string(kMaxSubscriptions) + " subscriptions";
-      } else if (subs_.contains(*id)) {
-        problem = "subscription id " + std::to_string(*id) + " is in use";
+      } else if (subs_.contains(sub)) {
+        problem = "subscription id " + std::to_string(sub) + " is in use";
       } else {
-        subs_[*id] = *ch;
+        subs_[sub] = channel;
       }
     }
     return problem;
