@@ -93,6 +93,7 @@ void set_uncertainty_coefficients(const Params& p, Coefficients& c) {
   const double st =
       p.timestamp_uncertainty_s >= 0.0 ? p.timestamp_uncertainty_s : c.period_s / std::sqrt(12.0);
   c.timestamp_var = st * st;
+  c.mag_lag_var = p.mag_lag_uncertainty_s * p.mag_lag_uncertainty_s;
   c.gyro_scale_var = p.gyro_scale_error * p.gyro_scale_error;
 }
 
@@ -187,9 +188,13 @@ Uncertainty Filter::uncertainty() const noexcept {
   const auto finite = [](double v) {
     return v >= 0.0 && v < kHeadingVarianceCap ? v : kHeadingVarianceCap;
   };
+  // A magnetometer lag τ is a systematic heading error the correction follows: τ times the
+  // vertical rate as the heading correction has low-passed it.
+  const double lag_var = state_.mag_cal.applied ? state_.mag_cal.lag_var : coeffs_.mag_lag_var;
+  const double lag = lag_var * state_.heading_lag_rate * state_.heading_lag_rate;
   return {finite(tilt.angle_var + leak_var() + coeffs_.tilt_floor_var +
                  0.5 * st_sq * (w.x * w.x + w.y * w.y)),
-          finite(head.angle_var + heading_floor + st_sq * w.z * w.z)};
+          finite(head.angle_var + heading_floor + lag + st_sq * w.z * w.z)};
 }
 
 double Filter::leak_var() const noexcept {
@@ -269,9 +274,11 @@ double Filter::heading_measurement_var(const FieldShape& f) const noexcept {
          disturbance;
 }
 
-void Filter::correct_heading_uncertainty(double k, const FieldShape& f) noexcept {
+void Filter::correct_heading_uncertainty(double k, const FieldShape& f,
+                                         double vertical_rate) noexcept {
   if (!params_.track_uncertainty) return;
   state_.heading_error.correct(k, 0.0, heading_measurement_var(f));
+  state_.heading_lag_rate += k * (vertical_rate - state_.heading_lag_rate);
 }
 
 void Filter::restore(const State& state) noexcept {
@@ -516,7 +523,7 @@ void Filter::correct_heading(std::int64_t t_ns, const Vec3& gyro) noexcept {
     error = m.y > 0.0 ? m.x / (f.norm * f.cos_dip) : std::atan2(m.x, m.y);
   }
   k = std::min(k, 1.0);
-  correct_heading_uncertainty(k, f);
+  correct_heading_uncertainty(k, f, rotate(q_mag, w).z);
   const double half = 0.5 * k * error;
   // (1, 0, 0, half) normalised; 1/√(1 + half²) to second order when half is tiny.
   const double half_sq = half * half;

@@ -278,6 +278,7 @@ std::optional<Vec3> MagCalibrator::update(const MagCalCoefficients& c, const Vec
   correction = t;
   offset = d;
   lag_s = theta[kSoft + 3];
+  lag_var = scale * var[kSoft + 3];
   return before;
 }
 

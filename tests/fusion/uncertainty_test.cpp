@@ -7,10 +7,13 @@
 
 #include <array>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <random>
 #include <string>
+#include <utility>
 
+#include "imu_synth.hpp"
 #include "quatd/fusion/error_metrics.hpp"
 #include "quatd/fusion/filter.hpp"
 #include "quatd/fusion/uncertainty.hpp"
@@ -264,6 +267,46 @@ TEST(FilterUncertainty, ADisturbedFieldLetsTheHeadingBoundGrow) {
   }
   EXPECT_TRUE(f.diagnostics().mag_rejected);
   EXPECT_GT(last, before);
+}
+
+// A steady turn about the vertical with a magnetometer that shows the field of `lag_samples`
+// samples earlier: the heading follows the lagging field, τ ω behind the truth. Returns the
+// final heading error and the filter's 95 % heading bound, rad.
+std::pair<double, double> steady_turn_with_lagged_mag(double lag_uncertainty_s, int lag_samples) {
+  Params p;
+  p.mag_lag_uncertainty_s = lag_uncertainty_s;
+  Filter f(p);
+  testing::ImuSynth synth(Quaternion{});
+  f.update(synth.first().imu);
+  std::deque<Vec3> fields;
+  const Vec3 turn{0.0, 0.0, 1.0};    // rad/s, about the vertical
+  // 30 s at rest (the bias is learned: its prior alone would make the bound far wider than
+  // the lag's error), then 60 s of turning, at 200 Hz.
+  for (int i = 0; i < 18000; ++i) {
+    auto s = synth.step(i < 6000 ? Vec3{} : turn);
+    fields.push_back(*s.imu.mag);
+    if (static_cast<int>(fields.size()) > lag_samples + 1) fields.pop_front();
+    s.imu.mag = fields.front();
+    f.update(s.imu);
+  }
+  const OrientationError e = orientation_error(f.orientation(), synth.truth());
+  return {e.heading_rad, f.uncertainty().head95_rad()};
+}
+
+TEST(FilterUncertainty, AMagnetometerLagInASteadyTurnIsInTheHeadingBound) {
+  // 8 samples at 200 Hz: 40 ms, at 1 rad/s a heading 2.3° behind.
+  const auto [error, bound] = steady_turn_with_lagged_mag(0.04, 8);
+  EXPECT_NEAR(error, 0.04, 0.005);
+  EXPECT_GT(bound, error);
+  // Without the lag in the model the bound is too tight for that error, and the lag's term is
+  // what makes the difference: 1.96 σ_τ ω in quadrature. With no lag in the data the error is
+  // gone.
+  const auto [error_unmodelled, bound_unmodelled] = steady_turn_with_lagged_mag(0.0, 8);
+  EXPECT_NEAR(error_unmodelled, error, 1e-9);
+  EXPECT_LT(bound_unmodelled, error);
+  EXPECT_NEAR(bound * bound - bound_unmodelled * bound_unmodelled, std::pow(1.96 * 0.04, 2),
+              0.05 * std::pow(1.96 * 0.04, 2));
+  EXPECT_LT(steady_turn_with_lagged_mag(0.04, 0).first, 0.002);
 }
 
 TEST(FilterUncertainty, OffComputesNothingAndLeavesTheEstimateAlone) {

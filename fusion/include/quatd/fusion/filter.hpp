@@ -191,6 +191,14 @@ struct Params {
   /// sensitivity tolerance and cross-axis sensitivity of MEMS gyros such as the ICM-20948 are
   /// ±1.5 % and ±2 % before calibration).
   double gyro_scale_error = 0.015;
+  /// How far the magnetometer's sample may lag (or lead) the gyro's (1σ about zero), s: a
+  /// magnetometer's own output filter and a slower, unsynchronised read cycle. Turning about
+  /// the vertical at ω, the field it shows is then τ ω old in heading, an error the heading
+  /// follows (at the heading correction's own pace) rather than averages away. Default 0.01
+  /// (a 100 Hz magnetometer read at any phase is up to 10 ms stale; chosen on BROAD 01–21,
+  /// docs/uncertainty.md). With the online calibration, once it has applied a lag estimate,
+  /// that estimate's own uncertainty replaces this.
+  double mag_lag_uncertainty_s = 0.01;
   /// How well a sample's time stamp gives the instant it was measured (1σ), s; negative: that
   /// of a stamp anywhere within the sample period, period / √12. Turning at ω, the orientation
   /// at the stamp is then wrong by about σ ω. Default −1.
@@ -236,6 +244,7 @@ struct Coefficients {
   double mag_noise_var = 0.0;        ///< µT²
   double mag_floor_var = 0.0;        ///< µT²
   double timestamp_var = 0.0;        ///< s²
+  double mag_lag_var = 0.0;          ///< Params::mag_lag_uncertainty_s², s²
   double gyro_scale_var = 0.0;       ///< (gain and axis error)², dimensionless
   double speed_alpha = 1.0;          ///< per-sample gain of the speed low-pass
   double vehicle_tan_gate = 0.0;     ///< tan of the vehicle gate's angle
@@ -309,8 +318,11 @@ struct State {
   double uncertainty_pending_s = 0.0;  ///< s since the channels were last propagated
   Vec3 last_rate;                      ///< the latest bias-corrected gyro, rad/s, sensor frame
   Vec3 window_rotation;                ///< Σ rate · dt since the last propagation, rad
-  Butterworth3 leak_lp;      ///< the tilt low-pass applied to the accelerometer's deviation, m/s²
-  double leak_var = 0.0;     ///< what of the linear acceleration leaks into the tilt, rad²
+  Butterworth3 leak_lp;   ///< the tilt low-pass applied to the accelerometer's deviation, m/s²
+  double leak_var = 0.0;  ///< what of the linear acceleration leaks into the tilt, rad²
+  /// The vertical rate low-passed as the heading correction low-passes the magnetometer, rad/s:
+  /// the heading error a magnetometer lag τ leaves is τ times this.
+  double heading_lag_rate = 0.0;
   SpeedAiding speed;         ///< speed aiding (ImuSample::speed_m_s)
   VehicleGate vehicle_gate;  ///< Params::vehicle
   friend bool operator==(const State&, const State&) = default;
@@ -371,7 +383,7 @@ class Filter {
   [[nodiscard]] double leak_var() const noexcept;
   [[nodiscard]] double heading_measurement_var(const FieldShape& f) const noexcept;
   void correct_tilt_uncertainty(double k, const Vec3& accel_i, const Vec3& gravity_i) noexcept;
-  void correct_heading_uncertainty(double k, const FieldShape& f) noexcept;
+  void correct_heading_uncertainty(double k, const FieldShape& f, double vertical_rate) noexcept;
   [[nodiscard]] Vec3 aided_accel(const ImuSample& s, double dt_s) noexcept;
   [[nodiscard]] Vec3 gravity_in_inertial() const noexcept;
 

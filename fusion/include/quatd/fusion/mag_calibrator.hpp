@@ -54,6 +54,7 @@ struct MagCalibrator {
   bool applied = false;
   double lag_s = 0.0;       ///< τ: a sample shows the field of τ earlier, s
   double offset_var = 0.0;  ///< the estimate's largest offset variance, µT² (0: none yet)
+  double lag_var = 0.0;     ///< the variance of the lag as applied, s²
   // The anchor sample a pair is formed against.
   bool anchor_valid = false;
   Vec3 anchor_mag;
