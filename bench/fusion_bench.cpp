@@ -105,6 +105,36 @@ void BM_Filter9DOnlineCalibration(benchmark::State& state) {
 }
 BENCHMARK(BM_Filter9DOnlineCalibration);
 
+// (b') The same with the orientation read after every sample, as a publisher or an outside
+// harness does: Filter keeps q = q_corr ⊗ q_gyro current at every update, so reading it is a
+// copy and these match (b).
+void run_filter_reading(benchmark::State& state, bool use_mag) {
+  const auto& s = samples();
+  quatd::fusion::Params p;
+  p.use_mag = use_mag;
+  double sum = 0.0;
+  for (auto _ : state) {
+    quatd::fusion::Filter f(p);
+    for (const ImuSample& x : s) {
+      f.update(x);
+      const quatd::fusion::Quaternion q = f.orientation();
+      sum += q.w + q.x + q.y + q.z;
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  per_sample(state, s.size());
+}
+
+void BM_Filter6DReadingOrientation(benchmark::State& state) {
+  run_filter_reading(state, false);
+}
+BENCHMARK(BM_Filter6DReadingOrientation);
+
+void BM_Filter9DReadingOrientation(benchmark::State& state) {
+  run_filter_reading(state, true);
+}
+BENCHMARK(BM_Filter9DReadingOrientation);
+
 // (d) 9D with Filter::uncertainty() read after every sample, as a publisher would.
 void BM_Filter9DReadingUncertainty(benchmark::State& state) {
   const auto& s = samples();

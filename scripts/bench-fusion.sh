@@ -27,6 +27,12 @@ g = ns["BM_GyroIntegration"]
 for k, label in [("BM_GyroIntegration", "integrate (bare gyro step)"),
                  ("BM_Filter6D", "Filter::update 6D"), ("BM_Filter9D", "Filter::update 9D")]:
     print(f"{label:<28} {ns[k]:7.1f} ns/sample   x{ns[k] / g:5.2f}")
+for k, label in [("BM_Filter6DReadingOrientation", "6D, orientation() read each"),
+                 ("BM_Filter9DReadingOrientation", "9D, orientation() read each")]:
+    print(f"{label:<28} {ns[k]:7.1f} ns/sample   x{ns[k] / g:5.2f}")
+online = ns["BM_Filter9DOnlineCalibration"]
+print(f"9D with the online calibration {online:7.1f} ns/sample, x{online / ns['BM_Filter9D']:5.3f}"
+      " of 9D (docs/calibration.md)")
 # The uncertainty (docs/uncertainty.md): the filter with it against the filter without.
 for k, label in [("BM_Filter6D", "6D"), ("BM_Filter9D", "9D")]:
     off = ns[k + "NoUncertainty"]
