@@ -178,7 +178,11 @@ Uncertainty Filter::uncertainty() const noexcept {
   double heading_floor = 0.0;
   if (state_.heading_initialised && params_.use_mag && state_.mag_ref.known) {
     const double h = state_.mag_ref.norm * state_.mag_ref.cos_dip;
-    if (h > 0.0) heading_floor = coeffs_.mag_floor_var / (h * h);
+    // Learning the hard iron online, what is applied is known only as well as the estimate
+    // and as close as it is to it.
+    const double cal_var =
+        coeffs_.mag_cal.enabled ? state_.mag_cal.applied_offset_var(coeffs_.mag_cal) : 0.0;
+    if (h > 0.0) heading_floor = (coeffs_.mag_floor_var + cal_var) / (h * h);
   }
   // The instant the orientation is for is known only to σ_t: an error of σ_t ω about the
   // rotation axis, split into its horizontal (tilt, per axis) and vertical parts.

@@ -129,6 +129,12 @@ Vec3 MagCalibrator::hard_iron() const noexcept {
           dot(c0, cross(c1, offset)) / det};
 }
 
+double MagCalibrator::applied_offset_var(const MagCalCoefficients& c) const noexcept {
+  if (!(offset_var > 0.0)) return c.prior_offset_info > 0.0 ? 1.0 / c.prior_offset_info : 0.0;
+  const Vec3 estimate{theta[kSoft], theta[kSoft + 1], theta[kSoft + 2]};
+  return offset_var + squared_norm(estimate - offset) / 3.0;
+}
+
 std::optional<Vec3> MagCalibrator::update(const MagCalCoefficients& c, const Vec3& m,
                                           const Vec3& rate, const Quaternion& q_gyro,
                                           std::int64_t t_ns) noexcept {

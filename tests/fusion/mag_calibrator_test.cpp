@@ -26,6 +26,7 @@ using testing::kEarthField;
 const Mat3 kSoftIron =
     Mat3::from_rows({1.08, 0.04, -0.03}, {0.04, 0.93, 0.05}, {-0.03, 0.05, 1.02});
 const Vec3 kHardIron{18.0, -11.0, 25.0};
+constexpr double kCalDeg = std::numbers::pi / 180.0;
 
 Vec3 tumble(double t) {
   return 1.5 * Vec3{std::sin(0.7 * t), std::cos(0.5 * t), std::sin(0.3 * t + 1.0)};
@@ -267,6 +268,39 @@ double final_heading_error_deg(bool online) {
 TEST(FilterMagCalibration, AnUncalibratedMagnetometerGivesTheRightHeading) {
   EXPECT_LT(final_heading_error_deg(true), 1.0);
   EXPECT_GT(final_heading_error_deg(false), 5.0);
+}
+
+TEST(FilterMagCalibration, TheHeadingBoundKnowsWhatIsNotLearnedYet) {
+  Params p;
+  p.mag_calibration = true;
+  Filter f(p);
+  ImuSynth synth(Quaternion{});
+  f.update(synth.first().imu);
+  double early_error = -1.0, early_bound = -1.0;
+  int i = 0;
+  run_tumble(synth, 60.0, kSoftIron, kHardIron, 0, [&](const testing::SynthSample& s, Vec3) {
+    f.update(s.imu);
+    if (++i == 400) {  // 2 s into the motion: the hard iron is not known yet
+      early_error = orientation_error(f.orientation(), s.truth).heading_rad;
+      early_bound = f.uncertainty().head95_rad();
+    }
+  });
+  ASSERT_FALSE(f.state().mag_cal.applied && i < 400);
+  EXPECT_GT(early_error, 5.0 * kCalDeg);
+  EXPECT_GT(early_bound, early_error);
+  // Learned, and 30 s of the calibrated field since: the bound has come down to what the
+  // estimate knows, and still holds.
+  for (int k = 0; k < 6000; ++k) {
+    auto s = synth.step({});
+    s.imu.mag = kSoftIron * *s.imu.mag + kHardIron;
+    f.update(s.imu);
+  }
+  const double error = orientation_error(f.orientation(), synth.truth()).heading_rad;
+  const double bound = f.uncertainty().head95_rad();
+  EXPECT_TRUE(f.state().mag_cal.applied);
+  EXPECT_LT(bound, 0.2 * early_bound);
+  EXPECT_GT(bound, error) << "bound " << bound << ", early " << early_bound;
+  EXPECT_LT(bound, 5.0 * kCalDeg) << "bound " << bound << ", early " << early_bound;
 }
 
 TEST(FilterMagCalibration, OffByDefaultAndIn6D) {

@@ -73,6 +73,9 @@ struct MagCalibrator {
   }
   /// The hard iron b = T⁻¹ d, µT, sensor frame.
   [[nodiscard]] Vec3 hard_iron() const noexcept;
+  /// How wrong the applied offset may be, per axis, µT²: the estimate's variance plus how far
+  /// what is applied lies from the estimate (all of the prior before the first estimate).
+  [[nodiscard]] double applied_offset_var(const MagCalCoefficients& c) const noexcept;
 
   /// One magnetometer sample `m` (sensor frame) with the body rate and the gyro orientation
   /// (sensor → almost-inertial) at its instant. When what apply() does changed, returns the
