@@ -296,6 +296,15 @@ void Filter::set_params(const Params& params) noexcept {
   coeffs_ = make_coefficients(params_, state_.coefficients_period_s);
 }
 
+std::optional<MagCalSnapshot> Filter::mag_calibration() const noexcept {
+  if (!coeffs_.mag_cal.enabled || !state_.mag_cal.applied) return std::nullopt;
+  return state_.mag_cal.snapshot();
+}
+
+void Filter::set_mag_calibration(const MagCalSnapshot& s) noexcept {
+  state_.mag_cal.restart_from(s, true);
+}
+
 void Filter::set_gyro_bias(const Vec3& bias_rad_s) noexcept {
   state_.gyro_bias = bias_rad_s;
   diag_.gyro_bias = bias_rad_s;

@@ -305,10 +305,28 @@ void MagCalibrator::rotate_body(const Quaternion& r) noexcept {
   const Mat3 rm = to_matrix(r);
   const Mat3 t = transpose(rm) * correction * rm;
   const Vec3 d = transpose(rm) * offset;
-  prior = {t(0, 0) - 1.0, t(1, 1) - 1.0, t(0, 1), t(0, 2), t(1, 2), d.x, d.y, d.z, lag_s};
+  restart_from({{t(0, 0) - 1.0, t(1, 1) - 1.0, t(0, 1), t(0, 2), t(1, 2), d.x, d.y, d.z, lag_s},
+                offset_var,
+                lag_var},
+               applied);
+}
+
+MagCalSnapshot MagCalibrator::snapshot() const noexcept {
+  return {{correction(0, 0) - 1.0, correction(1, 1) - 1.0, correction(0, 1), correction(0, 2),
+           correction(1, 2), offset.x, offset.y, offset.z, lag_s},
+          offset_var,
+          lag_var};
+}
+
+void MagCalibrator::restart_from(const MagCalSnapshot& s, bool apply_it) noexcept {
+  prior = s.params;
   theta = prior;
   correction = soft_matrix(theta);
-  offset = d;
+  offset = {theta[kSoft], theta[kSoft + 1], theta[kSoft + 2]};
+  lag_s = theta[kSoft + 3];
+  offset_var = s.offset_var;
+  lag_var = s.lag_var;
+  applied = apply_it;
   info = {};
   rhs = {};
   info_rss = 0.0;

@@ -73,5 +73,45 @@ TEST(BiasStore, RoundTripsAndReportsMalformedFiles) {
   EXPECT_THROW(save_gyro_bias(dir.file("no/such/dir/bias.json"), {}), std::system_error);
 }
 
+TEST(BiasStore, KeepsTheOnlineCalibrationBesideTheBias) {
+  testing::TempDir dir;
+  const std::string path = dir.file("state.json");
+  save_gyro_bias(path, {1e-3, 0.0, 0.0});
+  EXPECT_FALSE(load_mag_calibration(path));  // a bias only: no calibration saved
+  SavedMagCalibration m;
+  m.snapshot.params = {0.01, -0.02, 0.003, -0.004, 0.005, 12.5, -3.25, 40.0, 0.012};
+  m.snapshot.offset_var = 0.09;
+  m.snapshot.lag_var = 1e-6;
+  m.base_hard_iron = {1.0, 2.0, 3.0};
+  m.base_soft_iron = fusion::Mat3::from_rows({1.1, 0.01, 0.0}, {0.01, 0.9, 0.0}, {0.0, 0.0, 1.0});
+  save_state(path, {1e-3, -2e-3, 3.5e-4}, m);
+  EXPECT_EQ(load_gyro_bias(path), (fusion::Vec3{1e-3, -2e-3, 3.5e-4}));
+  EXPECT_EQ(load_mag_calibration(path), m);
+  const std::string good_rest =
+      R"("variances":[0.1,0],"base_hard_iron_uT":[0,0,0],"base_soft_iron":[1,0,0,0,1,0,0,0,1]}})";
+  for (const std::string& bad :
+       {std::string(R"({"gyro_bias_rad_s":[0,0,0],"mag_calibration":[]})"),
+        R"({"gyro_bias_rad_s":[0,0,0],"mag_calibration":{"params":[0,0,0,0,0,0,0,0],)" + good_rest,
+        R"({"gyro_bias_rad_s":[0,0,0],"mag_calibration":{"params":[0.9,0,0,0,0,0,0,0,0],)" +
+            good_rest,
+        R"({"gyro_bias_rad_s":[0,0,0],"mag_calibration":{"params":[0,0,0,0,0,5000,0,0,0],)" +
+            good_rest,
+        R"({"gyro_bias_rad_s":[0,0,0],"mag_calibration":{"params":[0,0,0,0,0,0,0,0,"x"],)" +
+            good_rest,
+        std::string(R"({"gyro_bias_rad_s":[0,0,0],"mag_calibration":{"params":[0,0,0,0,0,0,0,0,0],)"
+                    R"("variances":[-1,0],"base_hard_iron_uT":[0,0,0],)"
+                    R"("base_soft_iron":[1,0,0,0,1,0,0,0,1]}})")}) {
+    const std::string p = dir.write("bad.json", bad);
+    try {
+      (void)load_mag_calibration(p);
+      ADD_FAILURE() << bad;
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("bad.json"), std::string::npos) << what;
+      EXPECT_NE(what.find("mag_calibration"), std::string::npos) << what;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace quatd::daemon

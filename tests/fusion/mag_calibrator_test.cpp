@@ -10,6 +10,7 @@
 #include <deque>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <vector>
 
 #include "imu_synth.hpp"
@@ -301,6 +302,43 @@ TEST(FilterMagCalibration, TheHeadingBoundKnowsWhatIsNotLearnedYet) {
   EXPECT_LT(bound, 0.2 * early_bound);
   EXPECT_GT(bound, error) << "bound " << bound << ", early " << early_bound;
   EXPECT_LT(bound, 5.0 * kCalDeg) << "bound " << bound << ", early " << early_bound;
+}
+
+// The heading error 10 s after a start at rest with the uncalibrated magnetometer, from a
+// saved calibration or from nothing.
+double heading_error_after_restart_deg(const std::optional<MagCalSnapshot>& saved) {
+  Params p;
+  p.mag_calibration = true;
+  Filter f(p);
+  if (saved) f.set_mag_calibration(*saved);
+  ImuSynth synth(from_axis_angle({0.2, 0.1, 1.0}, 2.0));
+  for (int k = 0; k < 2000; ++k) {
+    auto s = k == 0 ? synth.first() : synth.step({});
+    s.imu.mag = kSoftIron * *s.imu.mag + kHardIron;
+    f.update(s.imu);
+  }
+  return orientation_error(f.orientation(), synth.truth()).heading_rad / kCalDeg;
+}
+
+TEST(FilterMagCalibration, ASavedCalibrationIsInForceFromTheStart) {
+  Params p;
+  p.mag_calibration = true;
+  Filter learner(p);
+  EXPECT_FALSE(learner.mag_calibration()) << "nothing applied yet";
+  ImuSynth synth(Quaternion{});
+  learner.update(synth.first().imu);
+  run_tumble(synth, 60.0, kSoftIron, kHardIron, 0,
+             [&](const testing::SynthSample& s, Vec3) { learner.update(s.imu); });
+  const auto saved = learner.mag_calibration();
+  ASSERT_TRUE(saved);
+  EXPECT_GT(saved->offset_var, 0.0);
+  // A new filter given it applies it as it was, and learns on from it.
+  Filter restarted(p);
+  restarted.set_mag_calibration(*saved);
+  EXPECT_EQ(restarted.mag_calibration(), saved);
+  expect_near_hard_iron(restarted.state().mag_cal.hard_iron(), 0.5);
+  EXPECT_LT(heading_error_after_restart_deg(saved), 1.0);
+  EXPECT_GT(heading_error_after_restart_deg(std::nullopt), 5.0);
 }
 
 TEST(FilterMagCalibration, OffByDefaultAndIn6D) {

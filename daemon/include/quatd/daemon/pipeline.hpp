@@ -33,6 +33,9 @@ class Pipeline {
   [[nodiscard]] const fusion::Filter& filter() const noexcept { return filter_; }
   [[nodiscard]] fusion::Vec3 gyro_bias() const noexcept { return filter_.state().gyro_bias; }
   void set_gyro_bias(const fusion::Vec3& b) noexcept { filter_.set_gyro_bias(b); }
+  void set_mag_calibration(const fusion::MagCalSnapshot& s) noexcept {
+    filter_.set_mag_calibration(s);
+  }
   /// Time the sensor has been judged at rest (where the bias is learnt), s, since start.
   [[nodiscard]] double rest_seconds() const noexcept { return rest_s_; }
   [[nodiscard]] const SampleEventCounts& events() const noexcept { return events_; }

@@ -368,6 +368,12 @@ class Filter {
   void set_heading(double yaw_rad) noexcept;
   /// Set the gyro bias estimate, rad/s (e.g. one persisted from an earlier run).
   void set_gyro_bias(const Vec3& bias_rad_s) noexcept;
+  /// The online magnetometer calibration as applied, to persist it; none while it has not
+  /// applied an estimate (or is off).
+  [[nodiscard]] std::optional<MagCalSnapshot> mag_calibration() const noexcept;
+  /// Start the online calibration from one persisted from an earlier run (before the first
+  /// sample): it is applied at once and is the prior of what is learned next.
+  void set_mag_calibration(const MagCalSnapshot& s) noexcept;
   /// Change the parameters without losing the state (SIGHUP reload).
   void set_params(const Params& params) noexcept;
 

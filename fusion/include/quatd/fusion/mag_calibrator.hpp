@@ -35,6 +35,15 @@ struct MagCalCoefficients {
   std::int64_t solve_interval_ns = 0;  ///< the estimate is solved for at most this often
 };
 
+/// What is applied, to be kept across restarts: the parameters in the estimator's order (E's
+/// a, b, p, q, s; d; τ) and their variances.
+struct MagCalSnapshot {
+  std::array<double, kMagCalParams> params{};
+  double offset_var = 0.0;  ///< µT², the largest per axis
+  double lag_var = 0.0;     ///< s²
+  friend bool operator==(const MagCalSnapshot&, const MagCalSnapshot&) = default;
+};
+
 /// The estimate and its information (a plain comparable struct, part of the filter's State).
 struct MagCalibrator {
   /// Σ of the weighted normal equations, upper triangle row by row, and the right-hand side.
@@ -86,6 +95,11 @@ struct MagCalibrator {
   void break_chain() noexcept { anchor_valid = false; }
   /// The body frame turns by r (Filter::rotate_body): the learned correction follows.
   void rotate_body(const Quaternion& r) noexcept;
+  /// What is applied now.
+  [[nodiscard]] MagCalSnapshot snapshot() const noexcept;
+  /// Starts again from `s` (a saved snapshot): it is the prior and the estimate, applied when
+  /// `apply_it`; the information is forgotten.
+  void restart_from(const MagCalSnapshot& s, bool apply_it) noexcept;
   /// Divides the sums by info_scale (then 1).
   void rescale_info() noexcept;
 
