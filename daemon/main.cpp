@@ -110,19 +110,26 @@ int run_daemon(int argc, char** argv) {
   const drivers::MonotonicClock clock;
   const daemon::SourceFactory factory = make_source_factory(sink, config.log_level);
   daemon::DaemonParts parts;
-  try {
-    const auto uri = drivers::SourceUri::parse(config.source_uri);
-    parts.source = factory.make(uri, clock);
-    parts.remake_source = [&factory, uri, &clock] { return factory.make(uri, clock); };
-  } catch (const drivers::UriError& e) {
-    fmt::print(stderr, "quatd: source.uri: {}\n", e.what());
-    return 2;
-  } catch (const recording::FormatError& e) {
-    fmt::print(stderr, "quatd: source.uri: {}\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "quatd: opening the source: {}\n", e.what());
-    return 1;
+  const bool several = config.sources.size() > 1;
+  for (const auto& spec : config.sources) {
+    // One source keeps the messages it always had; with several, each names its source.
+    const std::string key =
+        several ? fmt::format("source.uri ({})", spec.name) : std::string("source.uri");
+    try {
+      const auto uri = drivers::SourceUri::parse(spec.uri);
+      parts.sources.push_back({spec.name, factory.make(uri, clock),
+                               [&factory, uri, &clock] { return factory.make(uri, clock); }});
+    } catch (const drivers::UriError& e) {
+      fmt::print(stderr, "quatd: {}: {}\n", key, e.what());
+      return 2;
+    } catch (const recording::FormatError& e) {
+      fmt::print(stderr, "quatd: {}: {}\n", key, e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "quatd: opening the source{}: {}\n",
+                 several ? fmt::format(" {}", spec.name) : std::string(), e.what());
+      return 1;
+    }
   }
 
   for (const auto& t : config.triggers) {

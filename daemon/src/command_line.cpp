@@ -16,7 +16,10 @@ std::size_t count_in_range(const char* flag, std::size_t v, std::int64_t min, st
 }  // namespace
 
 void CommandLine::add_to(CLI::App& app) {
-  app.add_option("--source", source, "source URI: replay:PATH?speed=1, serial:, i2c:, spi:, sim:");
+  app.add_option(
+      "--source", sources,
+      "[NAME=]URI, repeatable (one per IMU; unnamed: imu0, imu1, ...): replay:PATH?speed=1, "
+      "serial:, i2c:, spi:, iio:, sim:");
   app.add_option("-c,--config", config_path, "TOML configuration file");
   app.add_option("--socket", socket, "Unix socket path (default /run/quatd/quatd.sock)");
   app.add_option("--socket-mode", socket_mode, "Unix socket file mode, octal (default 0660)");
@@ -56,7 +59,21 @@ void CommandLine::add_to(CLI::App& app) {
 }
 
 void CommandLine::apply(Config& c) const {
-  if (source) c.source_uri = *source;
+  if (!sources.empty()) {
+    std::vector<SourceSpec> given;
+    for (const auto& text : sources)
+      given.push_back(parse_source_option(text, "--source"));
+    name_sources(given, "--source");
+    // The file's other keys for a source of the same name (its mounting, files) stay.
+    for (auto& g : given)
+      for (const auto& f : c.sources)
+        if (f.name == g.name) {
+          const std::string uri = g.uri;
+          g = f;
+          g.uri = uri;
+        }
+    c.sources = std::move(given);
+  }
   if (socket) c.socket_path = *socket;
   if (socket_mode) c.socket_mode = parse_octal_mode(*socket_mode, "--socket-mode");
   if (socket_group) c.socket_group = *socket_group;

@@ -208,41 +208,147 @@ bool read_calibration(Section& s, Calibration& c, std::string& quality_json) {
   return any;
 }
 
+/// The keys of one [source] / [[source]] table; a given but empty uri is an error here (an
+/// absent one is reported by validate(), after the flags).
+SourceSpec read_source(Section& s) {
+  SourceSpec src;
+  s.get("name", src.name);
+  if (s.node("name"))
+    if (auto why = bad_source_name(src.name))
+      fail(s.key("name"), fmt::format("source name '{}' {}", src.name, *why));
+  s.get("uri", src.uri);
+  if (auto v = s.numbers("mounting", 4)) {
+    const fusion::Quaternion q{(*v)[0], (*v)[1], (*v)[2], (*v)[3]};
+    const double n = fusion::norm(q);
+    if (std::abs(n - 1.0) > 1e-6)
+      fail(s.key("mounting"), fmt::format("not a unit quaternion (norm {})", n));
+    src.mounting = fusion::normalized(q);
+  }
+  s.get("calibration_file", src.calibration_file);
+  if (s.node("calibration_file") && src.calibration_file.empty())
+    fail(s.key("calibration_file"), "must not be empty");
+  s.get("state_file", src.state_file);
+  if (s.node("state_file") && src.state_file.empty())
+    fail(s.key("state_file"), "must not be empty");
+  s.check_unknown();
+  return src;
+}
+
 }  // namespace
 
-void resolve_calibration_file(Config& c) {
-  if (c.calibration_file.empty()) return;
-  const std::string text = read_regular_file(c.calibration_file, "calibration file");
+namespace {
+
+struct ResolvedCalibration {
+  Calibration calibration;
+  std::string quality;
+};
+
+/// `base` with the [calibration] keys of the file at `path` applied; a sensor key given both
+/// inline (`inline_keys`) and in the file is an error.
+ResolvedCalibration read_calibration_file(const std::string& path, const Calibration& base,
+                                          bool inline_keys) {
+  const std::string text = read_regular_file(path, "calibration file");
   toml::table root;
   try {
-    root = toml::parse(text, c.calibration_file);
+    root = toml::parse(text, path);
   } catch (const toml::parse_error& e) {
     const auto& where = e.source().begin;
-    throw ConfigError(
-        fmt::format("{}:{}:{}: {}", c.calibration_file, where.line, where.column, e.description()));
+    throw ConfigError(fmt::format("{}:{}:{}: {}", path, where.line, where.column, e.description()));
   }
   for (const auto& [k, v] : root)
     if (k.str() != "calibration")
       throw ConfigError(
           fmt::format("{}: {}: unknown table (a calibration file holds "
                       "[calibration] only)",
-                      c.calibration_file, k.str()));
+                      path, k.str()));
   const auto* table = root["calibration"].as_table();
-  if (!table) throw ConfigError(fmt::format("{}: no [calibration] table", c.calibration_file));
+  if (!table) throw ConfigError(fmt::format("{}: no [calibration] table", path));
   try {
     Section s(table, "calibration");
-    Calibration from_file = c.calibration;
-    std::string quality;
-    const bool sensors = read_calibration(s, from_file, quality);
+    ResolvedCalibration r{base, {}};
+    const bool sensors = read_calibration(s, r.calibration, r.quality);
     s.check_unknown();
-    if (sensors && c.calibration_inline)
+    if (sensors && inline_keys)
       throw ConfigError(
           "calibration: sensor keys are given both in [calibration] and in the calibration "
           "file; keep them in one place");
-    c.calibration = from_file;
-    c.calibration_quality = quality;
+    return r;
   } catch (const ConfigError& e) {
-    throw ConfigError(fmt::format("{}: {}", c.calibration_file, e.what()));
+    throw ConfigError(fmt::format("{}: {}", path, e.what()));
+  }
+}
+
+}  // namespace
+
+void resolve_calibration_file(Config& c) {
+  if (!c.calibration_file.empty()) {
+    auto r = read_calibration_file(c.calibration_file, c.calibration, c.calibration_inline);
+    c.calibration = r.calibration;
+    c.calibration_quality = r.quality;
+  }
+  // Each IMU starts from the shared [calibration]; its own file and mounting replace those.
+  for (auto& src : c.sources) {
+    src.calibration = c.calibration;
+    src.calibration_quality = c.calibration_quality;
+    if (!src.calibration_file.empty()) {
+      Calibration inline_only = c.calibration;
+      auto r = read_calibration_file(src.calibration_file, inline_only, c.calibration_inline);
+      src.calibration = r.calibration;
+      src.calibration_quality = r.quality;
+    }
+    if (src.mounting) src.calibration.mounting = *src.mounting;
+  }
+}
+
+std::string state_file_of(const Config& c, std::size_t i) {
+  if (i < c.sources.size() && !c.sources[i].state_file.empty()) return c.sources[i].state_file;
+  return c.sources.size() <= 1 ? c.state_file : std::string();
+}
+
+std::string calibration_file_of(const Config& c, std::size_t i) {
+  if (i < c.sources.size() && !c.sources[i].calibration_file.empty())
+    return c.sources[i].calibration_file;
+  return c.calibration_file;
+}
+
+std::optional<std::string> bad_source_name(std::string_view name) {
+  if (name.empty()) return "is empty";
+  if (name.size() > kMaxSourceNameBytes)
+    return fmt::format("is longer than {} bytes", kMaxSourceNameBytes);
+  if (name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") !=
+      std::string_view::npos)
+    return "has characters not allowed (letters, digits, '_' and '-' only)";
+  return std::nullopt;
+}
+
+SourceSpec parse_source_option(const std::string& text, std::string_view key) {
+  SourceSpec s;
+  const auto eq = text.find('=');
+  if (eq != std::string::npos && text.find_first_of(":?/", 0) > eq) {
+    s.name = text.substr(0, eq);
+    s.uri = text.substr(eq + 1);
+    if (auto why = bad_source_name(s.name))
+      fail(key,
+           fmt::format("source name '{}' {} (expected NAME=URI, e.g. imu0=sim:)", s.name, *why));
+    if (s.uri.empty()) fail(key, fmt::format("source '{}' has no URI", s.name));
+    return s;
+  }
+  s.uri = text;
+  return s;
+}
+
+void name_sources(std::vector<SourceSpec>& sources, std::string_view key) {
+  if (sources.size() > kMaxSources)
+    fail(key, fmt::format("{} sources, at most {}", sources.size(), kMaxSources));
+  for (std::size_t i = 0; i < sources.size(); ++i)
+    if (sources[i].name.empty()) sources[i].name = fmt::format("imu{}", i);
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    if (auto why = bad_source_name(sources[i].name))
+      fail(key, fmt::format("source name '{}' {}", sources[i].name, *why));
+    for (std::size_t j = 0; j < i; ++j)
+      if (sources[i].name == sources[j].name)
+        fail(key, fmt::format("the source name '{}' is given twice (each source needs its own)",
+                              sources[i].name));
   }
 }
 
@@ -347,15 +453,22 @@ Config parse_config(std::string_view text, std::string_view origin) {
   for (const auto& [k, v] : root) {
     const std::string name(k.str());
     if (!known_tables.count(name)) fail(name, "unknown table");
+    if (name == "source" && v.is_array_of_tables()) continue;  // [[source]]
     if (!v.is_table()) fail(name, "expected a table ([" + name + "])");
   }
   auto section = [&](const char* name) { return Section(root[name].as_table(), name); };
 
   Config c;
-  {
+  if (const auto* many = root["source"].as_array()) {
+    for (std::size_t i = 0; i < many->size(); ++i) {
+      Section s((*many)[i].as_table(), fmt::format("source[{}]", i));
+      c.sources.push_back(read_source(s));
+    }
+    name_sources(c.sources, "source.name");
+  } else if (root["source"].as_table()) {
     Section s = section("source");
-    s.get("uri", c.source_uri);
-    s.check_unknown();
+    c.sources.push_back(read_source(s));
+    name_sources(c.sources, "source.name");
   }
   {
     Section s = section("socket");
@@ -447,8 +560,20 @@ Config load_config_file(const std::string& path) {
 }
 
 void validate(const Config& c) {
-  if (c.source_uri.empty())
-    fail("source.uri", "no source given (use --source URI or [source] uri)");
+  if (c.sources.empty()) fail("source.uri", "no source given (use --source URI or [source] uri)");
+  for (const auto& src : c.sources)
+    if (src.uri.empty()) fail("source.uri", fmt::format("source '{}' has no uri", src.name));
+  if (c.sources.size() > 1 && !c.state_file.empty())
+    fail("state.file",
+         fmt::format("one gyro bias file cannot serve {} sources; give each [[source]] its own "
+                     "state_file",
+                     c.sources.size()));
+  for (std::size_t i = 0; i < c.sources.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (!c.sources[i].state_file.empty() && c.sources[i].state_file == c.sources[j].state_file)
+        fail("source.state_file",
+             fmt::format("sources '{}' and '{}' both keep their gyro bias in '{}'",
+                         c.sources[j].name, c.sources[i].name, c.sources[i].state_file));
   if (c.socket_path.empty()) fail("socket.path", "must not be empty");
   if (c.socket_path.size() >= 108)
     fail("socket.path",

@@ -70,25 +70,56 @@ PublisherSettings publisher_settings(const Config& c, const std::string& release
   return s;
 }
 
+std::vector<std::string> source_labels(const std::vector<std::unique_ptr<SourceChannel>>& chs) {
+  std::vector<std::string> labels;
+  // One source: no "source" field, records stay as they always were.
+  if (chs.size() > 1)
+    for (const auto& ch : chs)
+      labels.push_back(ch->name);
+  return labels;
+}
+
+const Calibration& calibration_of(const Config& c, std::size_t i) {
+  return i < c.sources.size() ? c.sources[i].calibration : c.calibration;
+}
+
 }  // namespace
 
+double SourceChannel::input_rate_hz() const {
+  if (rate_window.size() < 2) return 0.0;
+  const auto& [t0, n0] = rate_window.front();
+  const auto& [t1, n1] = rate_window.back();
+  if (t1 <= t0) return 0.0;
+  return static_cast<double>(n1 - n0) / (static_cast<double>(t1 - t0) * 1e-9);
+}
+
 Daemon::Daemon(DaemonParts parts)
-    : parts_(std::move(parts)),
-      config_(parts_.config),
-      log_(parts_.log),
-      pipeline_(config_.calibration, config_.filter) {
-  pipeline_.set_declination_deg(config_.declination_deg);
-  publisher_ =
-      std::make_unique<Publisher>(loop_, *this, publisher_settings(config_, parts_.release),
-                                  parts_.publisher_log ? parts_.publisher_log : log_);
+    : parts_(std::move(parts)), config_(parts_.config), log_(parts_.log) {
+  if (parts_.sources.empty()) throw RuntimeError("no source");
+  for (std::size_t i = 0; i < parts_.sources.size(); ++i) {
+    auto ch = std::make_unique<SourceChannel>(std::move(parts_.sources[i]),
+                                              calibration_of(config_, i), config_.filter);
+    ch->index = i;
+    ch->pipeline.set_declination_deg(config_.declination_deg);
+    ch->description = ch->source->describe();
+    channels_.push_back(std::move(ch));
+  }
+  parts_.sources.clear();
+  PublisherSettings settings = publisher_settings(config_, parts_.release);
+  settings.source_labels = source_labels(channels_);
+  publisher_ = std::make_unique<Publisher>(loop_, *this, std::move(settings),
+                                           parts_.publisher_log ? parts_.publisher_log : log_);
   batch_.reserve(kBatchReserve);
   open_listeners();
 
-  source_timer_ = make_timer();
-  loop_.add(source_timer_.get(), EPOLLIN, [this](std::uint32_t) {
-    drain_fd(source_timer_.get());
-    step_source();
-  });
+  for (auto& chp : channels_) {
+    SourceChannel* ch = chp.get();
+    ch->timer = make_timer();
+    loop_.add(ch->timer.get(), EPOLLIN, [this, ch](std::uint32_t) {
+      drain_fd(ch->timer.get());
+      step_source(*ch);
+    });
+  }
   housekeeping_timer_ = make_timer();
   loop_.add(housekeeping_timer_.get(), EPOLLIN, [this](std::uint32_t) {
     drain_fd(housekeeping_timer_.get());
@@ -114,23 +145,28 @@ Daemon::Daemon(DaemonParts parts)
     if (!signal_fd_.valid()) throw RuntimeError("signalfd failed");
     loop_.add(signal_fd_.get(), EPOLLIN, [this](std::uint32_t) { on_signal(); });
   }
+  for (std::size_t i = 0; i < channels_.size(); ++i)
+    load_bias(*channels_[i], i);
+}
 
-  if (!config_.state_file.empty()) {
-    if (config_.bias_policy == BiasPolicy::kTrust) {
-      try {
-        if (auto b = load_gyro_bias(config_.state_file)) {
-          pipeline_.set_gyro_bias(*b);
-          log_->info("gyro bias from {}: {:+.6f} {:+.6f} {:+.6f} rad/s", config_.state_file, b->x,
-                     b->y, b->z);
-        } else {
-          log_->info("no saved gyro bias at {}; learning from zero", config_.state_file);
-        }
-      } catch (const std::exception& e) {
-        log_->warn("ignoring saved gyro bias: {}", e.what());
-      }
+void Daemon::load_bias(SourceChannel& ch, std::size_t i) {
+  const std::string file = state_file_of(config_, i);
+  if (file.empty()) return;
+  // With several sources every line says whose bias it is.
+  const std::string who = several() ? fmt::format("source {}: ", ch.name) : std::string();
+  if (config_.bias_policy != BiasPolicy::kTrust) {
+    log_->info("{}state.bias_policy = relearn: not loading {}", who, file);
+    return;
+  }
+  try {
+    if (auto b = load_gyro_bias(file)) {
+      ch.pipeline.set_gyro_bias(*b);
+      log_->info("{}gyro bias from {}: {:+.6f} {:+.6f} {:+.6f} rad/s", who, file, b->x, b->y, b->z);
     } else {
-      log_->info("state.bias_policy = relearn: not loading {}", config_.state_file);
+      log_->info("{}no saved gyro bias at {}; learning from zero", who, file);
     }
+  } catch (const std::exception& e) {
+    log_->warn("{}ignoring saved gyro bias: {}", who, e.what());
   }
 }
 
@@ -174,14 +210,20 @@ int Daemon::run() {
   started_ns_ = parts_.clock->now_ns();
   last_status_ns_ = started_ns_;
   set_timer(housekeeping_timer_.get(), started_ns_ + kHousekeepingPeriodNs, kHousekeepingPeriodNs);
-  log_->info("source {}", parts_.source->describe());
+  for (const auto& ch : channels_) {
+    if (several()) {
+      log_->info("source {}: {}", ch->name, ch->description);
+    } else {
+      log_->info("source {}", ch->description);
+    }
+  }
   if (config_.wait_clients > 0) {
     log_->info("waiting for {} client(s) to watch before starting the source",
                config_.wait_clients);
     parts_.notifier->notify(
         fmt::format("STATUS=waiting for {} client(s) to watch", config_.wait_clients));
   } else {
-    start_source();
+    start_sources();
   }
   while (!done_)
     loop_.run_once(-1);
@@ -189,80 +231,116 @@ int Daemon::run() {
   publisher_->close_all();
   if (!own_socket_path_.empty()) ::unlink(own_socket_path_.c_str());
   own_socket_path_.clear();
-  log_->info("stopped after {} samples", pipeline_.samples());
+  if (several()) {
+    for (const auto& ch : channels_)
+      log_->info("source {}: stopped after {} samples", ch->name, ch->pipeline.samples());
+  } else {
+    log_->info("stopped after {} samples", channels_.front()->pipeline.samples());
+  }
   return exit_status_;
 }
 
-void Daemon::start_source() {
+void Daemon::start_sources() {
   if (source_started_) return;
   source_started_ = true;
-  if (config_.wait_clients > 0 && parts_.remake_source) {
-    try {
-      // The first source goes before the second is made: a device that takes one reader (an
-      // IIO node) would refuse the second, and the first's close would undo its set-up.
-      parts_.source.reset();
-      parts_.source = parts_.remake_source();
-    } catch (const std::exception& e) {
-      throw RuntimeError(fmt::format("starting the source: {}", e.what()));
+  for (auto& ch : channels_) {
+    if (config_.wait_clients > 0 && ch->remake) {
+      try {
+        // The first source goes before the second is made: a device that takes one reader (an
+        // IIO node) would refuse the second, and the first's close would undo its set-up.
+        ch->source.reset();
+        ch->source = ch->remake();
+        ch->description = ch->source->describe();
+      } catch (const std::exception& e) {
+        if (!several()) throw RuntimeError(fmt::format("starting the source: {}", e.what()));
+        on_source_end(*ch, fmt::format("starting the source: {}", e.what()));
+        continue;
+      }
     }
+    arm_source_timer(*ch, parts_.clock->now_ns());
   }
-  arm_source_timer(parts_.clock->now_ns());
 }
 
-void Daemon::arm_source_timer(std::int64_t at_ns) {
-  set_timer(source_timer_.get(), at_ns, 0);
+void Daemon::arm_source_timer(SourceChannel& ch, std::int64_t at_ns) {
+  set_timer(ch.timer.get(), at_ns, 0);
 }
 
-void Daemon::update_source_fd() {
-  const int fd = source_ended_ || draining_ ? -1 : parts_.source->poll_fd();
-  if (fd == source_fd_) return;
-  if (source_fd_ >= 0) loop_.remove(source_fd_);
-  source_fd_ = fd;
-  if (fd >= 0) loop_.add(fd, EPOLLIN, [this](std::uint32_t) { step_source(); });
+void Daemon::update_source_fd(SourceChannel& ch) {
+  const int fd = ch.ended || draining_ || !ch.source ? -1 : ch.source->poll_fd();
+  if (fd == ch.fd) return;
+  if (ch.fd >= 0) loop_.remove(ch.fd);
+  ch.fd = fd;
+  SourceChannel* raw = &ch;
+  if (fd >= 0) loop_.add(fd, EPOLLIN, [this, raw](std::uint32_t) { step_source(*raw); });
 }
 
-void Daemon::step_source() {
-  if (!source_started_ || source_ended_ || draining_) return;
+void Daemon::step_source(SourceChannel& ch) {
+  if (!source_started_ || ch.ended || draining_ || !ch.source) return;
   const std::int64_t now = parts_.clock->now_ns();
   batch_.clear();
   std::optional<std::int64_t> next;
   try {
-    next = parts_.source->step(now, batch_);
+    next = ch.source->step(now, batch_);
   } catch (const std::exception& e) {
-    throw RuntimeError(fmt::format("source {}: {}", parts_.source->describe(), e.what()));
+    if (!several()) throw RuntimeError(fmt::format("source {}: {}", ch.description, e.what()));
+    // Beside other sources, a throw is one more way to fail: the others go on.
+    on_source_end(ch, e.what());
+    return;
   }
-  snapshots_.clear();
-  if (!batch_.empty()) track_realtime();
+  auto& snapshots = ch.snapshots;
+  snapshots.clear();
+  if (!batch_.empty()) track_realtime(ch);
   for (const auto& s : batch_) {
-    snapshots_.push_back(pipeline_.process(s));
-    history_.push(snapshots_.back());
-    log_state_changes(snapshots_.back());
+    snapshots.push_back(ch.pipeline.process(s));
+    ch.history.push(snapshots.back());
+    log_state_changes(ch, snapshots.back());
   }
   // One write per client per batch: a backlog goes out in large sendmsg() calls.
   const std::int64_t publish_ns = parts_.clock->now_ns();
-  if (parts_.source->host_time())
+  if (ch.source->host_time())
     for (const auto& s : batch_)
-      latency_.add(publish_ns - s.t_ns);
-  publisher_->publish(snapshots_, publish_ns);
-  if (!batch_.empty() && triggers_.pending() != 0) resolve_triggers();
+      ch.latency.add(publish_ns - s.t_ns);
+  publisher_->publish(snapshots, publish_ns, ch.index);
+  if (!batch_.empty() && ch.index == 0 && triggers_.pending() != 0) resolve_triggers();
   if (!batch_.empty()) {
-    last_sample_ns_ = now;
+    ch.last_sample_ns = now;
+    // A source that delivers has recovered: its next failure is retried after the minimum.
+    ch.failures_in_row = 0;
+    ch.backoff.reset();
+    ch.ready = true;
     if (!ready_sent_) {
       ready_sent_ = true;
       parts_.notifier->notify("READY=1\nSTATUS=streaming");
       log_->info("first sample; ready");
     }
-    if (was_stale_) {
-      was_stale_ = false;
-      log_->info("samples flow again");
+    if (ch.was_stale) {
+      ch.was_stale = false;
+      if (several()) {
+        log_->info("source {}: samples flow again", ch.name);
+      } else {
+        log_->info("samples flow again");
+      }
     }
   }
   if (!next) {
-    source_ended_ = true;
-    update_source_fd();
-    if (const std::string why = parts_.source->failure(); !why.empty()) {
+    on_source_end(ch, ch.source->failure());
+    return;
+  }
+  update_source_fd(ch);
+  arm_source_timer(ch, *next);
+}
+
+void Daemon::on_source_end(SourceChannel& ch, const std::string& failure) {
+  ch.ended = true;
+  update_source_fd(ch);
+  itimerspec off{};
+  ::timerfd_settime(ch.timer.get(), 0, &off, nullptr);
+  ch.failure = failure;
+  if (!several()) {
+    if (!failure.empty()) {
       // Exit 1 so that a service manager's Restart=on-failure sees the failure.
-      log_->error("source {} failed: {}", parts_.source->describe(), why);
+      log_->error("source {} failed: {}", ch.description, failure);
+      ch.given_up = true;
       exit_status_ = 1;
       begin_drain("source failed");
     } else {
@@ -270,27 +348,63 @@ void Daemon::step_source() {
     }
     return;
   }
-  update_source_fd();
-  arm_source_timer(*next);
+  if (!failure.empty()) {
+    if (ch.remake && ch.failures_in_row < kMaxRestarts) {
+      ++ch.failures_in_row;
+      ch.restart_at_ns = ch.backoff.schedule(parts_.clock->now_ns());
+      log_->error("source {} ({}) failed: {}; the others go on, restart {} of {} in {:.2f} s",
+                  ch.name, ch.description, failure, ch.failures_in_row, kMaxRestarts,
+                  static_cast<double>(*ch.restart_at_ns - parts_.clock->now_ns()) * 1e-9);
+      return;
+    }
+    ch.given_up = true;
+    exit_status_ = 1;
+    log_->error("source {} ({}) failed: {}; given up{}", ch.name, ch.description, failure,
+                ch.remake ? fmt::format(" after {} restarts without a sample", kMaxRestarts) : "");
+  } else {
+    log_->info("source {} ({}) ended", ch.name, ch.description);
+  }
+  const bool all_done = std::all_of(channels_.begin(), channels_.end(),
+                                    [](const auto& c) { return c->ended && !c->restart_at_ns; });
+  if (all_done)
+    begin_drain(exit_status_ != 0 ? "every source failed or ended" : "every source ended");
 }
 
-void Daemon::track_realtime() {
+void Daemon::restart_due(SourceChannel& ch, std::int64_t now) {
+  if (!ch.restart_at_ns || now < *ch.restart_at_ns || draining_) return;
+  ch.restart_at_ns.reset();
+  ++ch.restarts;
+  try {
+    ch.source.reset();  // a device that takes one reader is let go before it is opened again
+    ch.source = ch.remake();
+    ch.description = ch.source->describe();
+  } catch (const std::exception& e) {
+    on_source_end(ch, fmt::format("making the source again: {}", e.what()));
+    return;
+  }
+  log_->info("source {}: restarted ({})", ch.name, ch.description);
+  ch.ended = false;
+  ch.failure.clear();
+  arm_source_timer(ch, now);
+}
+
+void Daemon::track_realtime(SourceChannel& ch) {
   // Both clocks back to back: the step's own time may be from before the source's work.
   const std::int64_t mono = parts_.clock->now_ns();
   if (const auto step = realtime_.update(mono, parts_.clock->realtime_ns()))
     log_->warn("the wall clock stepped by {:+.3f} s; UTC stamps follow it from now on",
                static_cast<double>(*step) * 1e-9);
-  pipeline_.set_realtime_offset(parts_.source->host_time() ? realtime_.offset_ns() : std::nullopt);
+  ch.pipeline.set_realtime_offset(ch.source->host_time() ? realtime_.offset_ns() : std::nullopt);
 }
 
-void Daemon::log_state_changes(const Snapshot& snap) {
+void Daemon::log_state_changes(SourceChannel& ch, const Snapshot& snap) {
   using namespace quatd::client;
   constexpr std::uint16_t kState = kFlagAttitudeValid | kFlagHeadingValid | kFlagMagDisturbed |
                                    kFlagMode6d | kFlagHeadingInitializing;
   const std::uint16_t now = snap.flags & kState;
-  if (now == state_flags_) return;
-  const std::uint16_t was = state_flags_;
-  state_flags_ = now;
+  if (now == ch.state_flags) return;
+  const std::uint16_t was = ch.state_flags;
+  ch.state_flags = now;
   if (!log_->should_log(spdlog::level::debug)) return;
   std::vector<std::string> parts;
   for (std::size_t i = 0; i < 16; ++i) {
@@ -299,22 +413,32 @@ void Daemon::log_state_changes(const Snapshot& snap) {
     const auto names = flag_names(bit);
     if (!names.empty()) parts.push_back(fmt::format("{}{}", now & bit ? "+" : "-", names[0]));
   }
-  log_->debug("sample {} (t {:.3f} s): state {}", snap.seq,
+  log_->debug("{}sample {} (t {:.3f} s): state {}",
+              several() ? fmt::format("source {}: ", ch.name) : std::string(), snap.seq,
               static_cast<double>(snap.raw.t_ns) * 1e-9, fmt::join(parts, " "));
 }
 
-bool Daemon::stale() const {
-  if (last_sample_ns_ == 0) return true;
-  const auto quiet = parts_.clock->now_ns() - last_sample_ns_;
+bool Daemon::stale(std::size_t source) const {
+  const auto& ch = *channels_[source];
+  if (ch.last_sample_ns == 0) return true;
+  const auto quiet = parts_.clock->now_ns() - ch.last_sample_ns;
   return static_cast<double>(quiet) * 1e-9 > config_.stale_after_s;
 }
 
-double Daemon::input_rate_hz() const {
-  if (rate_window_.size() < 2) return 0.0;
-  const auto& [t0, n0] = rate_window_.front();
-  const auto& [t1, n1] = rate_window_.back();
-  if (t1 <= t0) return 0.0;
-  return static_cast<double>(n1 - n0) / (static_cast<double>(t1 - t0) * 1e-9);
+bool Daemon::any_flowing() const {
+  for (std::size_t i = 0; i < channels_.size(); ++i)
+    if (!stale(i)) return true;
+  return false;
+}
+
+tl::expected<std::size_t, std::string> Daemon::find_source(std::string_view name) const {
+  std::vector<std::string_view> known;
+  for (std::size_t i = 0; i < channels_.size(); ++i) {
+    if (channels_[i]->name == name) return i;
+    known.push_back(channels_[i]->name);
+  }
+  return tl::unexpected(
+      fmt::format("watch: unknown source '{}' (known: {})", name, fmt::join(known, ", ")));
 }
 
 void Daemon::on_trigger_line(std::size_t i) {
@@ -336,11 +460,12 @@ void Daemon::on_trigger_line(std::size_t i) {
 }
 
 void Daemon::resolve_triggers() {
-  triggers_.resolve(history_, parts_.clock->now_ns(), [this](const TriggerEvent& e) {
-    const std::string& name = parts_.triggers[e.line].name;
-    if (!e.at) log_->debug("trigger {} #{}: {}", name, e.seq, e.at.error());
-    publisher_->publish_trigger(name, e.seq, e.t_ns, e.at);
-  });
+  triggers_.resolve(channels_.front()->history, parts_.clock->now_ns(),
+                    [this](const TriggerEvent& e) {
+                      const std::string& name = parts_.triggers[e.line].name;
+                      if (!e.at) log_->debug("trigger {} #{}: {}", name, e.seq, e.at.error());
+                      publisher_->publish_trigger(name, e.seq, e.t_ns, e.at);
+                    });
 }
 
 nlohmann::json Daemon::triggers_status() const {
@@ -357,16 +482,22 @@ void Daemon::housekeeping() {
   publisher_->tick();
   // Edges whose sample never came (the source stopped) are answered after their wait.
   if (triggers_.pending() != 0) resolve_triggers();
-  rate_window_.emplace_back(now, pipeline_.samples());
-  while (rate_window_.size() > 2 && now - rate_window_[1].first >= kRateWindowNs)
-    rate_window_.pop_front();
-
-  const bool quiet = stale();
-  if (source_started_ && !source_ended_ && quiet && ready_sent_ && !was_stale_) {
-    was_stale_ = true;
-    log_->warn("no sample for more than {} s: records are stale, watchdog pings stop",
-               config_.stale_after_s);
+  for (std::size_t i = 0; i < channels_.size(); ++i) {
+    auto& ch = *channels_[i];
+    restart_due(ch, now);
+    ch.rate_window.emplace_back(now, ch.pipeline.samples());
+    while (ch.rate_window.size() > 2 && now - ch.rate_window[1].first >= kRateWindowNs)
+      ch.rate_window.pop_front();
+    if (source_started_ && !ch.ended && ch.ready && !ch.was_stale && stale(i)) {
+      ch.was_stale = true;
+      log_->warn("{}no sample for more than {} s: records are stale{}",
+                 several() ? fmt::format("source {}: ", ch.name) : std::string(),
+                 config_.stale_after_s, several() ? "" : ", watchdog pings stop");
+    }
   }
+
+  // With several sources, one that flows keeps the daemon alive: the others are restarted here.
+  const bool quiet = !any_flowing();
   if (const auto period = parts_.notifier->watchdog_period_ns()) {
     // Only a flowing source keeps the service manager's watchdog fed.
     if (!quiet && now - last_watchdog_ns_ >= *period / 2) {
@@ -381,8 +512,8 @@ void Daemon::housekeeping() {
                        : !ready_sent_   ? "starting"
                        : quiet          ? "stale"
                                         : "streaming";
-    parts_.notifier->notify(fmt::format("STATUS={} {:.1f} Hz, {} clients", what, input_rate_hz(),
-                                        publisher_->clients()));
+    parts_.notifier->notify(fmt::format("STATUS={} {:.1f} Hz, {} clients", what,
+                                        channels_.front()->input_rate_hz(), publisher_->clients()));
   }
   if (draining_ && (publisher_->flushed() || now >= drain_deadline_ns_)) {
     if (!publisher_->flushed()) log_->warn("drain timeout: some client queues not flushed");
@@ -395,9 +526,11 @@ void Daemon::begin_drain(std::string_view why) {
   draining_ = true;
   log_->info("{}: draining clients (at most {} s)", why, config_.drain_timeout_s);
   parts_.notifier->notify("STOPPING=1");
-  update_source_fd();
-  itimerspec off{};
-  ::timerfd_settime(source_timer_.get(), 0, &off, nullptr);
+  for (auto& ch : channels_) {
+    update_source_fd(*ch);
+    itimerspec off{};
+    ::timerfd_settime(ch->timer.get(), 0, &off, nullptr);
+  }
   publisher_->stop_listening();
   publisher_->end_streams(why);
   drain_deadline_ns_ =
@@ -428,14 +561,41 @@ void Daemon::reload() {
     log_->error("SIGHUP: keeping the running configuration: {}", e.what());
     return;
   }
-  if (fresh.source_uri != config_.source_uri || fresh.socket_path != config_.socket_path ||
-      fresh.listen != config_.listen)
+  bool sources_changed = fresh.sources.size() != config_.sources.size();
+  for (std::size_t i = 0; !sources_changed && i < fresh.sources.size(); ++i)
+    sources_changed = fresh.sources[i].name != config_.sources[i].name ||
+                      fresh.sources[i].uri != config_.sources[i].uri ||
+                      fresh.sources[i].state_file != config_.sources[i].state_file;
+  if (sources_changed || fresh.socket_path != config_.socket_path ||
+      fresh.listen != config_.listen || fresh.state_file != config_.state_file)
     log_->warn("SIGHUP: source and socket changes take effect at the next start");
-  pipeline_.reconfigure(fresh.calibration, fresh.filter);
-  pipeline_.set_declination_deg(fresh.declination_deg);
-  publisher_->set_settings(publisher_settings(fresh, parts_.release));
+  // Each running source takes the calibration of the source of its name in the new file.
+  for (std::size_t i = 0; i < channels_.size(); ++i) {
+    auto& ch = *channels_[i];
+    const Calibration* cal =
+        channels_.size() == 1 && fresh.sources.size() <= 1 ? &calibration_of(fresh, 0) : nullptr;
+    for (const auto& src : fresh.sources)
+      if (src.name == ch.name) cal = &src.calibration;
+    if (cal) ch.pipeline.reconfigure(*cal, fresh.filter);
+    ch.pipeline.set_declination_deg(fresh.declination_deg);
+  }
+  PublisherSettings settings = publisher_settings(fresh, parts_.release);
+  settings.source_labels = source_labels(channels_);
+  publisher_->set_settings(settings);
   log_->set_level(spdlog::level::from_str(fresh.log_level));
-  fresh.source_uri = config_.source_uri;
+  // What only a restart changes stays as it runs (status and the bias files refer to it); the
+  // calibrations of the sources kept are the fresh ones.
+  std::vector<SourceSpec> running = config_.sources;
+  for (auto& r : running)
+    for (const auto& f : fresh.sources)
+      if (f.name == r.name) {
+        r.calibration = f.calibration;
+        r.calibration_quality = f.calibration_quality;
+        r.calibration_file = f.calibration_file;
+        r.mounting = f.mounting;
+      }
+  fresh.sources = std::move(running);
+  fresh.state_file = config_.state_file;
   fresh.socket_path = config_.socket_path;
   fresh.listen = config_.listen;
   config_ = fresh;
@@ -443,22 +603,29 @@ void Daemon::reload() {
 }
 
 void Daemon::save_bias() {
-  if (config_.state_file.empty()) return;
+  for (std::size_t i = 0; i < channels_.size(); ++i)
+    save_bias(*channels_[i], i);
+}
+
+void Daemon::save_bias(SourceChannel& ch, std::size_t i) {
+  const std::string file = state_file_of(config_, i);
+  if (file.empty()) return;
+  const std::string who = several() ? fmt::format("source {}: ", ch.name) : std::string();
   // relearn starts from zero: a run that never rested long enough to learn a bias must not
   // overwrite the one a previous run learnt. Three time constants at rest: within 5 % of it.
   const double settled_s = 3.0 * config_.filter.tau_bias_rest_s;
-  if (config_.bias_policy == BiasPolicy::kRelearn && pipeline_.rest_seconds() < settled_s) {
+  if (config_.bias_policy == BiasPolicy::kRelearn && ch.pipeline.rest_seconds() < settled_s) {
     log_->info(
-        "gyro bias not saved: {:.1f} s at rest this run, {:.1f} s needed to trust it ({} "
+        "{}gyro bias not saved: {:.1f} s at rest this run, {:.1f} s needed to trust it ({} "
         "kept)",
-        pipeline_.rest_seconds(), settled_s, config_.state_file);
+        who, ch.pipeline.rest_seconds(), settled_s, file);
     return;
   }
   try {
-    save_gyro_bias(config_.state_file, pipeline_.gyro_bias());
-    log_->info("gyro bias saved to {}", config_.state_file);
+    save_gyro_bias(file, ch.pipeline.gyro_bias());
+    log_->info("{}gyro bias saved to {}", who, file);
   } catch (const std::exception& e) {
-    log_->error("saving the gyro bias: {}", e.what());
+    log_->error("{}saving the gyro bias: {}", who, e.what());
     exit_status_ = 1;  // the learnt bias is lost: not a clean stop
   }
 }
@@ -467,73 +634,136 @@ void Daemon::on_watch() {
   ++watch_commands_;
   if (!source_started_ && watch_commands_ >= config_.wait_clients) {
     log_->info("{} client(s) watching: starting the source", watch_commands_);
-    start_source();
+    start_sources();
   }
 }
 
-std::optional<std::string> Daemon::control(const Command& command) {
+std::optional<std::string> Daemon::control(const Command& command, std::size_t source) {
+  auto& ch = *channels_[source];
+  auto& pipeline = ch.pipeline;
   if (std::holds_alternative<ResetCommand>(command)) {
-    pipeline_.reset();
+    pipeline.reset();
     // The estimate starts again: no instant before the reset is to be blended with one after.
-    history_.clear();
+    ch.history.clear();
   } else if (const auto* h = std::get_if<SetHeadingCommand>(&command)) {
-    if (!pipeline_.last()) return "set_heading: no sample yet";
-    pipeline_.set_heading_deg(h->deg, h->frame.value_or(config_.default_frame));
+    if (!pipeline.last()) return "set_heading: no sample yet";
+    pipeline.set_heading_deg(h->deg, h->frame.value_or(config_.default_frame));
   } else if (std::holds_alternative<TareCommand>(command)) {
-    if (!pipeline_.last()) return "tare: no sample yet";
-    pipeline_.tare();
+    if (!pipeline.last()) return "tare: no sample yet";
+    pipeline.tare();
   } else if (const auto* a = std::get_if<AidCommand>(&command)) {
-    pipeline_.set_speed(a->speed_m_s);
+    pipeline.set_speed(a->speed_m_s);
   }
   return std::nullopt;
 }
 
-nlohmann::json Daemon::calibration_status() const {
-  nlohmann::json j = {
-      {"identity", config_.calibration.is_identity()},
-      {"file", config_.calibration_file.empty() ? nlohmann::json(nullptr)
-                                                : nlohmann::json(config_.calibration_file)}};
+namespace {
+
+nlohmann::json calibration_json(const Calibration& cal, const std::string& file,
+                                const std::string& quality) {
+  nlohmann::json j = {{"identity", cal.is_identity()},
+                      {"file", file.empty() ? nlohmann::json(nullptr) : nlohmann::json(file)}};
   // The quality table was parsed when the file was read; a parse failure here cannot happen
   // but must not take STATUS down with it.
-  j["quality"] = config_.calibration_quality.empty()
-                     ? nlohmann::json(nullptr)
-                     : nlohmann::json::parse(config_.calibration_quality, nullptr, false);
+  j["quality"] =
+      quality.empty() ? nlohmann::json(nullptr) : nlohmann::json::parse(quality, nullptr, false);
   return j;
+}
+
+nlohmann::json counters_json(const drivers::Source* src, std::uint64_t* bad_frames) {
+  nlohmann::json counters = nlohmann::json::object();
+  if (!src) return counters;
+  for (const auto& c : src->counters()) {
+    counters[std::string(c.name)] = c.value;
+    if (bad_frames && c.name == "bad_frames") *bad_frames = c.value;
+  }
+  return counters;
+}
+
+}  // namespace
+
+nlohmann::json Daemon::calibration_status() const {
+  const std::string quality = config_.sources.empty() ? config_.calibration_quality
+                                                      : config_.sources[0].calibration_quality;
+  return calibration_json(calibration_of(config_, 0), calibration_file_of(config_, 0), quality);
+}
+
+const char* Daemon::state_name(const SourceChannel& ch, bool quiet) const {
+  if (!source_started_) return "waiting_for_clients";
+  if (draining_) return "draining";
+  if (ch.given_up) return "failed";
+  if (ch.restart_at_ns) return "restarting";
+  if (ch.ended) return "ended";
+  if (!ch.ready) return "starting";
+  return quiet ? "stale" : "streaming";
+}
+
+nlohmann::json Daemon::sources_status() const {
+  using nlohmann::json;
+  json list = json::array();
+  for (std::size_t i = 0; i < channels_.size(); ++i) {
+    const auto& ch = *channels_[i];
+    const bool quiet = stale(i);
+    const auto b = ch.pipeline.gyro_bias();
+    std::uint16_t flags =
+        ch.pipeline.last() ? ch.pipeline.last()->flags : std::uint16_t{client::kFlagInitializing};
+    if (quiet) flags |= client::kFlagStale;
+    const std::string quality = i < config_.sources.size() ? config_.sources[i].calibration_quality
+                                                           : config_.calibration_quality;
+    list.push_back({
+        {"name", ch.name},
+        {"uri", i < config_.sources.size() ? json(config_.sources[i].uri) : json(nullptr)},
+        {"description", ch.description},
+        {"state", state_name(ch, quiet)},
+        {"driver_state", ch.source ? json(drivers::to_string(ch.source->state())) : json(nullptr)},
+        {"counters", counters_json(ch.source.get(), nullptr)},
+        {"rate_hz", ch.input_rate_hz()},
+        {"samples", ch.pipeline.samples()},
+        {"stale", quiet},
+        {"gyro_bias", {b.x, b.y, b.z}},
+        {"restarts", ch.restarts},
+        {"failure", ch.failure.empty() ? json(nullptr) : json(ch.failure)},
+        {"calibration",
+         calibration_json(calibration_of(config_, i), calibration_file_of(config_, i), quality)},
+        {"flags", json::parse(flags_json(flags))},
+    });
+  }
+  return list;
 }
 
 nlohmann::json Daemon::status() const {
   using nlohmann::json;
-  const auto& src = *parts_.source;
-  json counters = json::object();
+  // The top-level fields describe the first source, as they did when there was only one.
+  const auto& ch = *channels_.front();
   std::uint64_t bad_frames = 0;
-  for (const auto& c : src.counters()) {
-    counters[std::string(c.name)] = c.value;
-    if (c.name == "bad_frames") bad_frames = c.value;
-  }
-  const auto& d = pipeline_.filter().diagnostics();
-  const auto b = pipeline_.gyro_bias();
+  const json counters = counters_json(ch.source.get(), &bad_frames);
+  const auto& pipeline = ch.pipeline;
+  const auto& d = pipeline.filter().diagnostics();
+  const auto b = pipeline.gyro_bias();
   const std::int64_t now = parts_.clock->now_ns();
-  const bool quiet = stale();
+  const bool quiet = stale(0);
   std::uint16_t flags =
-      pipeline_.last() ? pipeline_.last()->flags : std::uint16_t{client::kFlagInitializing};
+      pipeline.last() ? pipeline.last()->flags : std::uint16_t{client::kFlagInitializing};
   if (quiet) flags |= client::kFlagStale;
+  const char* state = !source_started_ ? "waiting_for_clients"
+                      : draining_      ? "draining"
+                      : !ready_sent_   ? "starting"
+                      : quiet          ? "stale"
+                                       : "streaming";
   return json{
       {"class", "STATUS"},
       {"release", parts_.release},
       {"proto", kProtocolVersion},
       {"uptime_s", static_cast<double>(now - started_ns_) * 1e-9},
-      {"state", !source_started_ ? "waiting_for_clients"
-                : draining_      ? "draining"
-                : !ready_sent_   ? "starting"
-                : quiet          ? "stale"
-                                 : "streaming"},
+      {"state", state},
       {"source",
-       {{"uri", config_.source_uri},
-        {"description", src.describe()},
-        {"state", drivers::to_string(src.state())},
+       {{"uri", config_.sources.empty() ? json(nullptr) : json(config_.sources[0].uri)},
+        {"description", ch.description},
+        {"state", ch.source ? drivers::to_string(ch.source->state()) : "ended"},
         {"counters", counters}}},
-      {"rate_hz", input_rate_hz()},
-      {"samples", pipeline_.samples()},
+      {"sources", sources_status()},
+      {"rate_hz", ch.input_rate_hz()},
+      {"samples", pipeline.samples()},
       {"bad_frames", bad_frames},
       {"stale", quiet},
       {"gyro_bias", {b.x, b.y, b.z}},
@@ -549,7 +779,7 @@ nlohmann::json Daemon::status() const {
         {"saturated_samples", d.saturated_samples},
         {"reinitialisations", d.reinitialisations},
         {"speed_aided", d.speed_aided},
-        {"aid_speed", pipeline_.aid_speed() ? json(*pipeline_.aid_speed()) : json(nullptr)}}},
+        {"aid_speed", pipeline.aid_speed() ? json(*pipeline.aid_speed()) : json(nullptr)}}},
       {"events", events_status()},
       {"validity", validity_status()},
       {"time", time_status()},
@@ -561,19 +791,21 @@ nlohmann::json Daemon::status() const {
 }
 
 nlohmann::json Daemon::heading_status() const {
-  const auto& f = pipeline_.filter();
+  const auto& pipeline = channels_.front()->pipeline;
+  const auto& f = pipeline.filter();
   const bool magnetic = f.params().use_mag && f.state().heading_initialised;
   return {{"reference", !magnetic                        ? "free (6D: no magnetometer in use)"
                         : config_.declination_deg != 0.0 ? "true north"
                                                          : "magnetic north"},
           {"declination_deg", config_.declination_deg},
-          {"offset_deg", pipeline_.heading_offset_rad() * 180.0 / std::numbers::pi},
-          {"tared", pipeline_.tared()}};
+          {"offset_deg", pipeline.heading_offset_rad() * 180.0 / std::numbers::pi},
+          {"tared", pipeline.tared()}};
 }
 
 nlohmann::json Daemon::events_status() const {
-  const auto& e = pipeline_.events();
-  const auto& d = pipeline_.filter().diagnostics();
+  const auto& pipeline = channels_.front()->pipeline;
+  const auto& e = pipeline.events();
+  const auto& d = pipeline.filter().diagnostics();
   return {{"saturated_samples", e.saturated},
           {"after_gap_samples", e.after_gap},
           {"time_estimated_samples", e.time_estimated},
@@ -582,9 +814,9 @@ nlohmann::json Daemon::events_status() const {
 
 nlohmann::json Daemon::validity_status() const {
   using namespace quatd::client;
-  const auto& v = pipeline_.validity();
+  const auto& v = channels_.front()->pipeline.validity();
   const auto& c = v.changes();
-  const std::uint16_t f = stale() ? 0 : v.flags();
+  const std::uint16_t f = stale(0) ? 0 : v.flags();
   return {{"attitude_valid", (f & kFlagAttitudeValid) != 0},
           {"heading_valid", (f & kFlagHeadingValid) != 0},
           {"changes",
@@ -597,15 +829,18 @@ nlohmann::json Daemon::validity_status() const {
 
 nlohmann::json Daemon::time_status() const {
   const auto offset = realtime_.offset_ns();
-  return {{"clock", parts_.source->host_time() ? "monotonic" : "source"},
+  const auto& src = channels_.front()->source;
+  const bool host = !src || src->host_time();
+  return {{"clock", host ? "monotonic" : "source"},
           {"realtime_offset_s",
            offset ? nlohmann::json(static_cast<double>(*offset) * 1e-9) : nlohmann::json(nullptr)},
           {"clock_steps", realtime_.steps()}};
 }
 
 nlohmann::json Daemon::latency_status() const {
-  if (!parts_.source->host_time()) return nullptr;
-  const auto s = latency_.summary();
+  const auto& ch = *channels_.front();
+  if (ch.source && !ch.source->host_time()) return nullptr;
+  const auto s = ch.latency.summary();
   constexpr double kUs = 1e-3;
   return {{"samples", s.samples},
           {"p50_us", static_cast<double>(s.p50_ns) * kUs},

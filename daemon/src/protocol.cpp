@@ -52,9 +52,9 @@ std::optional<std::string> get_string(const json& j, std::string_view cmd, const
 }
 
 tl::expected<Command, std::string> parse_watch(const json& j) {
-  if (auto e = check_keys(
-          j, "watch",
-          {"enable", "format", "encoding", "rate", "frame", "body", "extras", "triggers"}))
+  if (auto e = check_keys(j, "watch",
+                          {"enable", "format", "encoding", "rate", "frame", "body", "extras",
+                           "triggers", "source"}))
     return Unexpected(*e);
   WatchCommand w;
   if (j.contains("enable")) {
@@ -109,6 +109,10 @@ tl::expected<Command, std::string> parse_watch(const json& j) {
     w.body = parse_body_frame(s);
     if (!w.body)
       return Unexpected(fmt::format("watch: unknown body '{}' (expected FLU or FRD)", s));
+  }
+  if (j.contains("source")) {
+    w.source.emplace();
+    if (auto e = get_string(j, "watch", "source", *w.source)) return Unexpected(*e);
   }
   if (j.contains("triggers")) {
     if (!j["triggers"].is_boolean()) return Unexpected("watch: 'triggers' must be true or false");
@@ -288,9 +292,10 @@ std::string error_line(std::string_view message) {
          "\n";
 }
 
-std::string watch_line(bool enable, const StreamSettings& s) {
+std::string watch_line(bool enable, const StreamSettings& s, std::string_view source) {
   json j{{"class", "WATCH"}, {"enable", enable}};
   if (enable) {
+    if (!source.empty()) j["source"] = std::string(source);
     j["format"] = to_string(s.format);
     j["encoding"] = to_string(s.encoding);
     j["rate"] = s.rate_hz;
@@ -422,8 +427,17 @@ std::string encode_record(const Snapshot& snap, const EncodeOptions& o) {
   std::string out;
   out.reserve(192);
   const double t_s = static_cast<double>(r.t_ns) * 1e-9;
+  // Source names are checked at start (letters, digits, '_', '-'): no escaping needed.
+  const auto source_field = [&] {
+    if (o.source.empty()) return;
+    out += R"(,"source":")";
+    out += o.source;
+    out += '"';
+  };
   if (format == Format::kRaw) {
-    fmt::format_to(std::back_inserter(out), R"({{"class":"SAMPLE","seq":{},"t":)", snap.seq);
+    fmt::format_to(std::back_inserter(out), R"({{"class":"SAMPLE","seq":{})", snap.seq);
+    source_field();
+    out += R"(,"t":)";
     append_number(out, t_s);
     out += R"(,"g":)";
     append_array(out, {r.gyro.x, r.gyro.y, r.gyro.z});
@@ -439,11 +453,12 @@ std::string encode_record(const Snapshot& snap, const EncodeOptions& o) {
     }
   } else {
     if (o.json_head.empty()) {
-      fmt::format_to(std::back_inserter(out), R"({{"class":"ORIENTATION","seq":{},"t":)", snap.seq);
+      fmt::format_to(std::back_inserter(out), R"({{"class":"ORIENTATION","seq":{})", snap.seq);
     } else {
       out += o.json_head;
-      out += R"(,"t":)";
     }
+    source_field();
+    out += R"(,"t":)";
     append_number(out, t_s);
     if (format == Format::kQuaternion) {
       out += R"(,"q":)";
@@ -507,6 +522,7 @@ std::string trigger_record(std::string_view name, std::uint64_t seq, std::int64_
                            const EncodeOptions& options) {
   json head{{"class", "TRIGGER"}, {"name", name}, {"seq", seq}};
   if (!at) {
+    if (!options.source.empty()) head["source"] = std::string(options.source);
     head["t"] = static_cast<double>(t_ns) * 1e-9;
     head["error"] = at.error();
     return head.dump() + "\n";

@@ -80,8 +80,10 @@ void Publisher::publish_trigger(std::string_view name, std::uint64_t seq, std::i
     if (!c->watching || !c->settings.triggers) continue;
     // Like a record, a trigger is among the oldest a slow client loses, never a reason to
     // close it.
-    send(*c, trigger_record(name, seq, t_ns, at, encode_options(c->settings, 0, host_.now_ns())),
-         true);
+    // Edges are matched with the first source's orientation.
+    EncodeOptions o = encode_options(c->settings, 0, host_.now_ns());
+    o.source = label(0);
+    send(*c, trigger_record(name, seq, t_ns, at, o), true);
     if (c->dead) gone.push_back(id);
   }
   for (const auto id : gone)
@@ -112,6 +114,18 @@ std::uint64_t Publisher::dropped_total() const noexcept {
   for (const auto& [id, c] : clients_)
     n += c->queue.dropped();
   return n;
+}
+
+std::string_view Publisher::label(std::size_t source) const noexcept {
+  return source < settings_.source_labels.size() ? std::string_view(settings_.source_labels[source])
+                                                 : std::string_view();
+}
+
+EncodeOptions Publisher::options_for(const Client& c, std::uint16_t extra_flags,
+                                     std::int64_t publish_ns) const {
+  EncodeOptions o = encode_options(c.settings, extra_flags, publish_ns);
+  o.source = label(c.source);
+  return o;
 }
 
 void Publisher::set_settings(const PublisherSettings& s) {
@@ -423,7 +437,7 @@ void Publisher::handle_line(Client& c, std::string_view line) {
       send(c, error_line(*why), false);
       return;
     }
-    if (auto err = host_.control(*cmd)) {
+    if (auto err = host_.control(*cmd, c.source)) {
       send(c, error_line(*err), false);
       return;
     }
@@ -439,6 +453,15 @@ void Publisher::handle_line(Client& c, std::string_view line) {
               send(c, watch_line(false, c.settings), false);
               return;
             }
+            std::size_t source = 0;
+            if (w.source) {
+              const auto found = host_.find_source(*w.source);
+              if (!found) {
+                send(c, error_line(found.error()), false);
+                return;
+              }
+              source = *found;
+            }
             StreamSettings s;
             s.format = w.format.value_or(Format::kQuaternion);
             s.encoding = w.encoding.value_or(Encoding::kJson);
@@ -448,8 +471,9 @@ void Publisher::handle_line(Client& c, std::string_view line) {
             s.triggers = w.triggers;
             s.extras = w.extras;
             c.settings = s;
+            c.source = source;
             c.decimator = Decimator(s.rate_hz);
-            std::string answer = watch_line(true, s);
+            std::string answer = watch_line(true, s, label(source));
             log_->debug("client {}: streaming {}", c.id,
                         std::string_view(answer).substr(0, answer.size() - 1));
             send(c, std::move(answer), false);
@@ -458,17 +482,17 @@ void Publisher::handle_line(Client& c, std::string_view line) {
             if (!was) host_.on_watch();
           },
           [&](const PollCommand&) {
-            const auto& cur = host_.current();
+            const auto& cur = host_.current(c.source);
             if (!cur) {
               send(c, error_line("poll: no sample yet"), false);
               return;
             }
-            const auto& st = c.settings;
             send(c,
-                 poll_answer(*cur, encode_options(st,
-                                                  host_.stale() ? std::uint16_t{client::kFlagStale}
-                                                                : std::uint16_t{0},
-                                                  host_.now_ns())),
+                 poll_answer(*cur,
+                             options_for(c,
+                                         host_.stale(c.source) ? std::uint16_t{client::kFlagStale}
+                                                               : std::uint16_t{0},
+                                         host_.now_ns())),
                  false);
           },
           [&](const GetCommand& g) {
@@ -478,12 +502,13 @@ void Publisher::handle_line(Client& c, std::string_view line) {
                    false);
               return;
             }
-            const auto snap = g.utc ? host_.history().at_utc(g.at_ns) : host_.history().at(g.at_ns);
+            const History& h = host_.history(c.source);
+            const auto snap = g.utc ? h.at_utc(g.at_ns) : h.at(g.at_ns);
             if (!snap) {
               send(c, error_line(snap.error()), false);
               return;
             }
-            send(c, get_answer(*snap, encode_options(st, 0, host_.now_ns())), false);
+            send(c, get_answer(*snap, options_for(c, 0, host_.now_ns())), false);
           },
           [&](const StatusCommand&) {
             nlohmann::json j = host_.status();
@@ -538,17 +563,21 @@ void Publisher::publish(std::span<const Snapshot> batch) {
 }
 
 SharedRecord Publisher::encoded_with_extras(std::size_t sample, const Snapshot& snap,
-                                            const StreamSettings& s, std::int64_t publish_ns) {
+                                            const StreamSettings& s, std::int64_t publish_ns,
+                                            std::string_view source_label) {
   // Few clients ask for extras, in few combinations: a short list searched in order.
   for (const auto& e : encoded_extras_)
     if (e.sample == sample && e.settings == s) return e.record;
-  auto r =
-      std::make_shared<const std::string>(encode_record(snap, encode_options(s, 0, publish_ns)));
+  EncodeOptions o = encode_options(s, 0, publish_ns);
+  o.source = source_label;
+  auto r = std::make_shared<const std::string>(encode_record(snap, o));
   encoded_extras_.push_back({sample, s, r});
   return r;
 }
 
-void Publisher::publish(std::span<const Snapshot> batch, std::int64_t publish_ns) {
+void Publisher::publish(std::span<const Snapshot> batch, std::int64_t publish_ns,
+                        std::size_t source) {
+  const std::string_view source_label = label(source);
   // [sample][format][encoding][frame][body], encoded on first use.
   constexpr std::size_t kFormats = 4, kEncodings = 2, kFrames = 3, kBodies = 2;
   constexpr std::size_t kVariants = kFormats * kEncodings * kFrames * kBodies;
@@ -564,7 +593,7 @@ void Publisher::publish(std::span<const Snapshot> batch, std::int64_t publish_ns
   // at, so the first clients do not wait for every queue to be filled.
   for (auto& [id, cp] : clients_) {
     Client& c = *cp;
-    if (!c.watching) continue;
+    if (!c.watching || c.source != source) continue;
     const auto& s = c.settings;
     const std::size_t k =
         ((static_cast<std::size_t>(s.format) * kEncodings + static_cast<std::size_t>(s.encoding)) *
@@ -580,11 +609,15 @@ void Publisher::publish(std::span<const Snapshot> batch, std::int64_t publish_ns
       if (!c.decimator.accept(batch[i].raw.t_ns)) continue;
       if (newest) c.queue.push(std::move(newest), true);
       if (s.extras != 0) {
-        newest = encoded_with_extras(i, batch[i], s, publish_ns);
+        newest = encoded_with_extras(i, batch[i], s, publish_ns, source_label);
         continue;
       }
       SharedRecord& r = encoded_[i * kVariants + k];
-      if (!r) r = std::make_shared<const std::string>(encode_record(batch[i], encode_options(s)));
+      if (!r) {
+        EncodeOptions o = encode_options(s);
+        o.source = source_label;
+        r = std::make_shared<const std::string>(encode_record(batch[i], o));
+      }
       newest = r;
     }
     if (!newest) continue;

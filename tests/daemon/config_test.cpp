@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include "../recording/temp_file.hpp"
@@ -85,7 +86,9 @@ log_level = "debug"
 log_target = "stderr"
 )",
                                 "test");
-  EXPECT_EQ(c.source_uri, "replay:x.csv?speed=0");
+  ASSERT_EQ(c.sources.size(), 1u);
+  EXPECT_EQ(c.sources[0].uri, "replay:x.csv?speed=0");
+  EXPECT_EQ(c.sources[0].name, "imu0");
   EXPECT_EQ(c.socket_path, "/tmp/q.sock");
   EXPECT_EQ(c.socket_mode, 0600u);
   EXPECT_EQ(c.socket_group, "quatd");
@@ -137,7 +140,7 @@ TEST(Config, OctalModeAsTomlInteger) {
 std::string error_of(const std::string& toml) {
   try {
     Config c = parse_config(toml, "test.toml");
-    if (c.source_uri.empty()) c.source_uri = "replay:x";
+    if (c.sources.empty()) c.sources.push_back({"imu0", "replay:x", {}, {}, {}, {}, {}});
     validate(c);
   } catch (const ConfigError& e) {
     return e.what();
@@ -378,7 +381,8 @@ tau_acc_s = 7
                   "--trigger",
                   "imu2=gpiochip0:6"});
   const Config c = cli.build();
-  EXPECT_EQ(c.source_uri, "replay:b.csv");
+  ASSERT_EQ(c.sources.size(), 1u);
+  EXPECT_EQ(c.sources[0].uri, "replay:b.csv");
   EXPECT_EQ(c.socket_path, "/tmp/b.sock");
   EXPECT_EQ(c.listen, "127.0.0.1:5000");
   EXPECT_EQ(c.default_frame, EarthFrame::kNwu);
@@ -473,6 +477,109 @@ TEST(CommandLine, MissingConfigFileIsAConfigError) {
   CommandLine cli;
   parse_cli(cli, {"--config", "/nonexistent/quatd.toml", "--source", "replay:x"});
   EXPECT_THROW((void)cli.build(), ConfigError);
+}
+
+TEST(Config, SourceTablesGiveEachImuItsNameUriMountingAndFiles) {
+  testing::TempDir dir;
+  const auto cal = dir.write("imu1.toml", "[calibration]\nmag_hard_iron = [1, 2, 3]\n");
+  Config c = parse_config(fmt::format(R"([[source]]
+name = "front"
+uri = "sim:?chip=mpu6500"
+mounting = [0.0, 0.0, 0.0, 1.0]
+state_file = "/var/lib/quatd/front.json"
+
+[[source]]
+uri = "sim:?chip=bmi160"
+calibration_file = "{}"
+
+[calibration]
+mounting = [0.7071067811865476, 0.0, 0.0, 0.7071067811865476]
+)",
+                                      cal),
+                          "test");
+  resolve_calibration_file(c);
+  validate(c);
+  ASSERT_EQ(c.sources.size(), 2u);
+  EXPECT_EQ(c.sources[0].name, "front");
+  EXPECT_EQ(c.sources[1].name, "imu1") << "unnamed: imu + its position";
+  EXPECT_EQ(c.sources[0].uri, "sim:?chip=mpu6500");
+  EXPECT_EQ(c.sources[0].calibration.mounting, (fusion::Quaternion{0, 0, 0, 1}));
+  EXPECT_EQ(c.sources[1].calibration.mounting, c.calibration.mounting)
+      << "without its own mounting a source takes calibration.mounting";
+  EXPECT_EQ(c.sources[1].calibration.mag_hard_iron, (fusion::Vec3{1, 2, 3}));
+  EXPECT_EQ(c.sources[0].calibration.mag_hard_iron, (fusion::Vec3{0, 0, 0}));
+  EXPECT_EQ(state_file_of(c, 0), "/var/lib/quatd/front.json");
+  EXPECT_EQ(state_file_of(c, 1), "");
+  EXPECT_EQ(calibration_file_of(c, 1), cal);
+}
+
+TEST(Config, BadSourceNamesAndSharedFilesAreRefusedNamingThem) {
+  EXPECT_EQ(error_of("[[source]]\nname = \"a\"\nuri = \"x:\"\n[[source]]\nname = \"a\"\nuri = "
+                     "\"y:\"\n"),
+            "source.name: the source name 'a' is given twice (each source needs its own)");
+  EXPECT_EQ(error_of("[[source]]\nname = \"\"\nuri = \"x:\"\n"),
+            "source[0].name: source name '' is empty");
+  EXPECT_EQ(error_of("[[source]]\nname = \"left imu\"\nuri = \"x:\"\n"),
+            "source[0].name: source name 'left imu' has characters not allowed (letters, digits, "
+            "'_' and '-' only)");
+  EXPECT_EQ(error_of("[[source]]\nuri = \"x:\"\n[[source]]\nuri = \"y:\"\n[state]\nfile = "
+                     "\"/tmp/b.json\"\n"),
+            "state.file: one gyro bias file cannot serve 2 sources; give each [[source]] its own "
+            "state_file");
+  EXPECT_EQ(error_of("[[source]]\nuri = \"x:\"\nstate_file = \"/tmp/b\"\n[[source]]\nuri = "
+                     "\"y:\"\nstate_file = \"/tmp/b\"\n"),
+            "source.state_file: sources 'imu0' and 'imu1' both keep their gyro bias in '/tmp/b'");
+  EXPECT_EQ(error_of("[[source]]\nname = \"b\"\n"), "source.uri: source 'b' has no uri");
+  EXPECT_EQ(error_of("[[source]]\nuri = \"x:\"\nmount = 1\n"), "source[0].mount: unknown key");
+}
+
+TEST(CommandLine, RepeatedSourceFlagsAreNamedOrNumbered) {
+  CommandLine cli;
+  parse_cli(cli, {"--source", "replay:a.csv?speed=0", "--source", "right=sim:?chip=bmi160&rate=400",
+                  "--source", "sim:"});
+  const Config c = cli.build();
+  ASSERT_EQ(c.sources.size(), 3u);
+  EXPECT_EQ(c.sources[0].name, "imu0");
+  EXPECT_EQ(c.sources[0].uri, "replay:a.csv?speed=0") << "a URI's own '=' is no name";
+  EXPECT_EQ(c.sources[1].name, "right");
+  EXPECT_EQ(c.sources[1].uri, "sim:?chip=bmi160&rate=400");
+  EXPECT_EQ(c.sources[2].name, "imu2");
+}
+
+TEST(CommandLine, SourceFlagsKeepTheFileSettingsOfTheirName) {
+  testing::TempDir dir;
+  const auto conf = dir.write("q.toml",
+                              "[[source]]\nname = \"left\"\nuri = \"sim:\"\nstate_file = "
+                              "\"/tmp/left.json\"\n[[source]]\nname = \"right\"\nuri = \"sim:\"\n");
+  CommandLine cli;
+  parse_cli(cli, {"--config", conf, "--source", "left=replay:x.csv"});
+  const Config c = cli.build();
+  ASSERT_EQ(c.sources.size(), 1u) << "the flags replace the file's list";
+  EXPECT_EQ(c.sources[0].uri, "replay:x.csv");
+  EXPECT_EQ(c.sources[0].state_file, "/tmp/left.json");
+}
+
+TEST(CommandLine, BadSourceFlagsNameTheSource) {
+  const auto error = [](std::vector<std::string> args) {
+    CommandLine cli;
+    parse_cli(cli, std::move(args));
+    try {
+      (void)cli.build();
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error({"--source", "a=sim:", "--source", "a=replay:x"}),
+            "--source: the source name 'a' is given twice (each source needs its own)");
+  EXPECT_EQ(error({"--source", "sim:", "--source", "imu0=replay:x"}),
+            "--source: the source name 'imu0' is given twice (each source needs its own)");
+  EXPECT_EQ(error({"--source", "=sim:"}),
+            "--source: source name '' is empty (expected NAME=URI, e.g. imu0=sim:)");
+  EXPECT_EQ(error({"--source", "front.left=sim:"}),
+            "--source: source name 'front.left' has characters not allowed (letters, digits, '_' "
+            "and '-' only) (expected NAME=URI, e.g. imu0=sim:)");
+  EXPECT_EQ(error({"--source", "front="}), "--source: source 'front' has no URI");
 }
 
 }  // namespace

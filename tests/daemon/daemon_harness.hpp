@@ -126,7 +126,7 @@ inline int free_tcp_port() {
 
 inline daemon::Config test_config(const TempDir& dir) {
   daemon::Config c;
-  c.source_uri = "scripted:";
+  c.sources.push_back({"imu0", "scripted:", {}, {}, {}, {}, {}});
   c.socket_path = dir.file("quatd.sock");
   c.queue.max_records = 0;
   c.queue.max_bytes = 64u << 20;
@@ -139,11 +139,17 @@ class RunningDaemon {
   RunningDaemon(daemon::Config config, std::unique_ptr<drivers::Source> source,
                 std::optional<std::int64_t> watchdog_ns = std::nullopt,
                 std::vector<daemon::TriggerLine> triggers = {})
+      : RunningDaemon(std::move(config), one_source(std::move(source)), watchdog_ns,
+                      std::move(triggers)) {}
+  /// Several sources, named and numbered as given (config.sources should match them).
+  RunningDaemon(daemon::Config config, std::vector<daemon::SourceParts> sources,
+                std::optional<std::int64_t> watchdog_ns = std::nullopt,
+                std::vector<daemon::TriggerLine> triggers = {})
       : notifier_(watchdog_ns), socket_path_(config.socket_path) {
     auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(log_);
     daemon::DaemonParts parts;
     parts.config = std::move(config);
-    parts.source = std::move(source);
+    parts.sources = std::move(sources);
     parts.triggers = std::move(triggers);
     parts.clock = &clock_;
     parts.notifier = &notifier_;
@@ -181,6 +187,12 @@ class RunningDaemon {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     return -1;
+  }
+
+  static std::vector<daemon::SourceParts> one_source(std::unique_ptr<drivers::Source> source) {
+    std::vector<daemon::SourceParts> v;
+    v.push_back({"imu0", std::move(source), {}});
+    return v;
   }
 
   client::Connection connect() { return client::Connection::connect_unix(socket_path_); }

@@ -609,7 +609,7 @@ TEST(DaemonLoop, RefusesToStartWhereAnotherDaemonListens) {
   drivers::MonotonicClock clock;
   DaemonParts parts;
   parts.config = cfg;
-  parts.source = scripted(testing::turning_samples(10));
+  parts.sources.push_back({"imu0", scripted(testing::turning_samples(10)), {}});
   parts.clock = &clock;
   parts.notifier = &n;
   parts.log = spdlog::null_logger_mt("second");

@@ -366,5 +366,41 @@ TEST(RecordFormatting, AnFrdBodyTurnsTheOrientationAndTheBodyVectors) {
   EXPECT_EQ(raw_frd, json::parse(encode_record(s, o)));
 }
 
+TEST(CommandParsing, WatchNamesItsSource) {
+  const auto c = parse_command(R"({"cmd":"watch","source":"imu1"})");
+  ASSERT_TRUE(c.has_value()) << c.error();
+  EXPECT_EQ(std::get<WatchCommand>(*c).source, "imu1");
+  EXPECT_FALSE(std::get<WatchCommand>(parse_command(R"({"cmd":"watch"})").value()).source);
+  const auto bad = parse_command(R"({"cmd":"watch","source":1})");
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_EQ(bad.error(), "watch: 'source' must be a string");
+}
+
+TEST(RecordFormatting, ASourceNameFollowsTheSeqAndIsLeftOutWithoutOne) {
+  const Snapshot s = sample_snapshot();
+  EncodeOptions o;
+  const std::string plain = encode_record(s, o);
+  o.source = "imu1";
+  const std::string named = encode_record(s, o);
+  EXPECT_EQ(named.rfind(
+                fmt::format(R"({{"class":"ORIENTATION","seq":{},"source":"imu1","t":)", s.seq), 0),
+            0u)
+      << named;
+  // Without the field the record is byte for byte what it was.
+  std::string without = named;
+  without.erase(without.find(R"(,"source":"imu1")"),
+                std::string_view(R"(,"source":"imu1")").size());
+  EXPECT_EQ(without, plain);
+  o.format = Format::kRaw;
+  EXPECT_EQ(json::parse(encode_record(s, o))["source"], "imu1");
+  o.encoding = Encoding::kBinary;
+  o.source = {};
+  const std::string binary = encode_record(s, o);
+  o.source = "imu1";
+  EXPECT_EQ(encode_record(s, o), binary) << "binary frames carry no name: the client chose it";
+  EXPECT_EQ(json::parse(watch_line(true, StreamSettings{}, "imu1"))["source"], "imu1");
+  EXPECT_FALSE(json::parse(watch_line(true, StreamSettings{})).contains("source"));
+}
+
 }  // namespace
 }  // namespace quatd::daemon

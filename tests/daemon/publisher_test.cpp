@@ -27,10 +27,15 @@ namespace {
 class QuietHost final : public PublisherHost {
  public:
   [[nodiscard]] nlohmann::json status() const override { return {{"class", "STATUS"}}; }
-  [[nodiscard]] const std::optional<Snapshot>& current() const override { return none_; }
-  [[nodiscard]] const History& history() const override { return history_; }
-  [[nodiscard]] bool stale() const override { return false; }
-  std::optional<std::string> control(const Command&) override { return "not here"; }
+  [[nodiscard]] const std::optional<Snapshot>& current(std::size_t) const override { return none_; }
+  [[nodiscard]] const History& history(std::size_t) const override { return history_; }
+  [[nodiscard]] bool stale(std::size_t) const override { return false; }
+  [[nodiscard]] tl::expected<std::size_t, std::string> find_source(
+      std::string_view name) const override {
+    if (name == "imu0") return 0;
+    return tl::unexpected(std::string("unknown source"));
+  }
+  std::optional<std::string> control(const Command&, std::size_t) override { return "not here"; }
   void on_watch() override {}
   [[nodiscard]] std::int64_t now_ns() const override { return now; }
 

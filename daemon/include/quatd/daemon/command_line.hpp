@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The daemon's command line (CLI11): `quatd --source URI [--config FILE] [--socket PATH]
+// The daemon's command line (CLI11): `quatd --source [NAME=]URI… [--config FILE] [--socket PATH]
 // [--listen HOST:PORT] …`. Flags override the config file's keys, also after a SIGHUP reload.
 #pragma once
 
@@ -15,8 +15,11 @@ namespace quatd::daemon {
 /// What was given on the command line; unset options leave the config file's value.
 struct CommandLine {
   std::string config_path;  ///< --config FILE; "" = defaults only
-  std::optional<std::string> source, socket, socket_mode, socket_group, listen, frame, body,
-      state_file, calibration, bias_policy, log_level, log_target;
+  /// --source [NAME=]URI, repeatable: replace the file's sources (a file's source of the same
+  /// name lends its other keys).
+  std::vector<std::string> sources;
+  std::optional<std::string> socket, socket_mode, socket_group, listen, frame, body, state_file,
+      calibration, bias_policy, log_level, log_target;
   std::optional<std::size_t> max_clients, max_tcp_clients, reserved_local_clients,
       max_clients_per_peer, queue_bytes, queue_records;
   std::optional<unsigned> wait_clients;

@@ -49,9 +49,31 @@ struct TriggerSpec {
 /// Trigger lines at most (each one a descriptor and a kernel line request).
 inline constexpr std::size_t kMaxTriggerLines = 16;
 
+/// One IMU: a [[source]] table, the [source] table or a --source [NAME=]URI flag. Each has its
+/// own driver, filter, validity, bias store and history (docs/drivers.md "Several IMUs").
+struct SourceSpec {
+  /// 1 to kMaxSourceNameBytes letters, digits, '_' or '-'; unnamed: "imu" + its position.
+  std::string name;
+  std::string uri;  ///< required
+  /// source.mounting: sensor → body for this IMU, in place of calibration.mounting.
+  std::optional<fusion::Quaternion> mounting;
+  /// source.calibration_file: this IMU's `quatctl calibrate` file, in place of calibration.file.
+  std::string calibration_file;
+  /// source.state_file: this IMU's gyro bias file; "" = state.file (one source only) or none.
+  std::string state_file;
+
+  // Resolved by resolve_calibration_file(): what this IMU's pipeline applies.
+  Calibration calibration;
+  std::string calibration_quality;  ///< its file's [calibration.quality] as JSON; "" none
+};
+/// Sources at most (each an fd, a timer, a filter and a history).
+inline constexpr std::size_t kMaxSources = 16;
+inline constexpr std::size_t kMaxSourceNameBytes = 32;
+
 struct Config {
-  // [source]
-  std::string source_uri;  ///< source.uri / --source; required
+  // [source] / [[source]]
+  /// --source [NAME=]URI (repeatable), [source] uri or [[source]] tables; at least one.
+  std::vector<SourceSpec> sources;
 
   // [socket]
   std::string socket_path = "/run/quatd/quatd.sock";  ///< socket.path / --socket
@@ -118,8 +140,23 @@ Config load_config_file(const std::string& path);
 /// matrix that is not symmetric positive definite and non-finite values are errors naming the
 /// file and key); a sensor key given in both places is an error. Throws ConfigError.
 void resolve_calibration_file(Config& config);
-/// Checks cross-key rules (source.uri present, queue limits not both 0, …).
+/// Checks cross-key rules (a source given, names unique, queue limits not both 0, …).
 void validate(const Config& config);
+
+/// The gyro bias file of source `i`: its own state_file, else state.file for a lone source.
+[[nodiscard]] std::string state_file_of(const Config& config, std::size_t i);
+/// The calibration file in force for source `i` ("" none).
+[[nodiscard]] std::string calibration_file_of(const Config& config, std::size_t i);
+
+/// "NAME=URI" or a plain "URI" (then `name` stays empty): a NAME is what comes before the
+/// first '=' when that holds none of ':', '?', '/' (a URI's scheme always has a ':'). A bad
+/// NAME is a ConfigError naming `key` and the name.
+SourceSpec parse_source_option(const std::string& text, std::string_view key);
+/// Names the unnamed sources ("imu" + position) and checks the names: ConfigError naming `key`
+/// and the name for an empty one, one with characters not allowed, or one given twice.
+void name_sources(std::vector<SourceSpec>& sources, std::string_view key);
+/// The error text for a name with characters not allowed, empty or too long; nullopt if good.
+[[nodiscard]] std::optional<std::string> bad_source_name(std::string_view name);
 
 /// Parses "HOST:PORT" (IPv4 dotted quad, port 1–65535); a port alone ("2947" or ":2947")
 /// means 127.0.0.1. Throws ConfigError naming `key`.

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
-// Daemon: one epoll loop that owns the source, the pipeline and the publisher. The source is
-// stepped when its fd is readable or its deadline (a timerfd) has come; signals arrive through
-// a signalfd; a housekeeping timer measures the input rate, detects a quiet source (stale),
-// pings the watchdog while samples flow and drives the drain at exit.
+// Daemon: one epoll loop that owns the sources, their pipelines and the publisher. Each source
+// is stepped when its fd is readable or its deadline (its own timerfd) has come; signals arrive
+// through a signalfd; a housekeeping timer measures the input rates, detects a quiet source
+// (stale), restarts failed sources (several only), pings the watchdog while samples flow and
+// drives the drain at exit.
 #pragma once
 
 #include <cstdint>
@@ -25,6 +26,7 @@
 #include "quatd/daemon/triggers.hpp"
 #include "quatd/drivers/clock.hpp"
 #include "quatd/drivers/data_ready_line.hpp"
+#include "quatd/drivers/retry_backoff.hpp"
 #include "quatd/drivers/source.hpp"
 
 namespace quatd::daemon {
@@ -35,14 +37,65 @@ struct TriggerLine {
   std::unique_ptr<drivers::DataReadyLine> line;  ///< its rising edges, CLOCK_MONOTONIC
 };
 
+/// One source, opened: config.sources[i] (when present) describes DaemonParts::sources[i].
+struct SourceParts {
+  std::string name;  ///< as config.sources[i].name; clients choose by it
+  std::unique_ptr<drivers::Source> source;
+  /// Makes the source again: when it is started late (--wait-clients), so that its pacing
+  /// starts when the clients are there, and when it failed beside others; empty: keep `source`
+  /// (and a failed one stays failed).
+  std::function<std::unique_ptr<drivers::Source>()> remake;
+};
+
+/// With several sources, a failed one is made again after kRestartMin, doubling to kRestartMax,
+/// and given up after kMaxRestarts attempts in a row that deliver no sample.
+inline constexpr std::int64_t kRestartMinNs = 250'000'000;
+inline constexpr std::int64_t kRestartMaxNs = 4'000'000'000;
+inline constexpr unsigned kMaxRestarts = 4;
+
+/// One source's part of the loop: its driver, filter, validity, history and counters.
+struct SourceChannel {
+  SourceChannel(SourceParts parts, const Calibration& calibration, const fusion::Params& params)
+      : name(std::move(parts.name)),
+        source(std::move(parts.source)),
+        remake(std::move(parts.remake)),
+        pipeline(calibration, params) {}
+
+  std::string name;
+  std::size_t index = 0;                    ///< its number: DaemonParts::sources' order
+  std::unique_ptr<drivers::Source> source;  ///< null while a restart waits
+  std::function<std::unique_ptr<drivers::Source>()> remake;
+  Pipeline pipeline;
+  History history;          ///< the last seconds of its snapshots, for `get`
+  Fd timer;                 ///< the source's deadline
+  int fd = -1;              ///< the source's poll_fd() in the loop, -1 none
+  std::string description;  ///< describe() of the source last made
+
+  bool ended = false;     ///< no more steps: ended, failed, or waiting for its restart
+  bool given_up = false;  ///< failed for good (one source: at its first failure)
+  std::string failure;    ///< why it last failed; "" none
+  std::uint64_t restarts = 0;
+  unsigned failures_in_row = 0;  ///< restarts since the last sample
+  drivers::RetryBackoff backoff{kRestartMinNs, kRestartMaxNs};
+  std::optional<std::int64_t> restart_at_ns;
+
+  bool ready = false;                                              ///< has delivered a sample
+  bool was_stale = false;                                          ///< the stale warning was logged
+  std::int64_t last_sample_ns = 0;                                 ///< host time of its last sample
+  std::deque<std::pair<std::int64_t, std::uint64_t>> rate_window;  ///< (host ns, samples)
+  std::vector<Snapshot> snapshots;                                 ///< a batch after the pipeline
+  LatencyWindow latency;
+  std::uint16_t state_flags = 0;  ///< the state bits of its previous snapshot
+
+  [[nodiscard]] double input_rate_hz() const;
+};
+
 struct DaemonParts {
   Config config;
-  std::unique_ptr<drivers::Source> source;
+  /// Every source, in config.sources' order; the first is the clients' default.
+  std::vector<SourceParts> sources;
   /// External trigger lines (trigger.lines), opened by the caller so that tests pass fakes.
   std::vector<TriggerLine> triggers;
-  /// Makes the source again when it is started late (--wait-clients), so that its pacing
-  /// starts when the clients are there; empty: keep `source`.
-  std::function<std::unique_ptr<drivers::Source>()> remake_source;
   const drivers::Clock* clock = nullptr;  ///< CLOCK_MONOTONIC time line (timerfds use it too)
   Notifier* notifier = nullptr;
   ActivatedSockets sockets;  ///< from systemd; empty when the daemon makes its own
@@ -61,9 +114,10 @@ class Daemon final : public PublisherHost {
   explicit Daemon(DaemonParts parts);
   ~Daemon() override;
 
-  /// Runs until the source has ended and clients are drained, or a stop is requested.
-  /// Returns the exit status: 0, or 1 when the source failed (Source::failure()) or the gyro
-  /// bias could not be saved; throws RuntimeError for a failure that stops the daemon.
+  /// Runs until every source has ended and clients are drained, or a stop is requested.
+  /// Returns the exit status: 0, or 1 when a source failed for good (Source::failure(); with
+  /// several sources, after kMaxRestarts restarts) or a gyro bias could not be saved; throws
+  /// RuntimeError for a failure that stops the daemon.
   int run();
   /// Asks run() to drain and return, as SIGTERM does; safe from any thread.
   void request_stop() noexcept;
@@ -81,28 +135,44 @@ class Daemon final : public PublisherHost {
   [[nodiscard]] nlohmann::json validity_status() const;
   [[nodiscard]] nlohmann::json time_status() const;
   [[nodiscard]] nlohmann::json latency_status() const;
-  [[nodiscard]] const std::optional<Snapshot>& current() const override { return pipeline_.last(); }
-  [[nodiscard]] const History& history() const override { return history_; }
-  [[nodiscard]] bool stale() const override;
-  std::optional<std::string> control(const Command& command) override;
+  [[nodiscard]] const std::optional<Snapshot>& current(std::size_t source) const override {
+    return channels_[source]->pipeline.last();
+  }
+  [[nodiscard]] const History& history(std::size_t source) const override {
+    return channels_[source]->history;
+  }
+  [[nodiscard]] bool stale(std::size_t source) const override;
+  [[nodiscard]] tl::expected<std::size_t, std::string> find_source(
+      std::string_view name) const override;
+  std::optional<std::string> control(const Command& command, std::size_t source) override;
   void on_watch() override;
   [[nodiscard]] std::int64_t now_ns() const override { return parts_.clock->now_ns(); }
 
  private:
   void open_listeners();
-  void start_source();
-  void step_source();
-  void arm_source_timer(std::int64_t at_ns);
-  void update_source_fd();
+  void load_bias(SourceChannel& ch, std::size_t i);
+  void start_sources();
+  void step_source(SourceChannel& ch);
+  /// The source of `ch` stopped (nullopt from step(), or a throw): ended, restarted later or
+  /// given up, and the drain begun when no source is left.
+  void on_source_end(SourceChannel& ch, const std::string& failure);
+  /// Makes a failed source again once its backoff has passed (housekeeping).
+  void restart_due(SourceChannel& ch, std::int64_t now);
+  void arm_source_timer(SourceChannel& ch, std::int64_t at_ns);
+  void update_source_fd(SourceChannel& ch);
   void housekeeping();
   void begin_drain(std::string_view why);
   void on_signal();
   void save_bias();
-  [[nodiscard]] double input_rate_hz() const;
+  void save_bias(SourceChannel& ch, std::size_t i);
+  [[nodiscard]] bool several() const noexcept { return channels_.size() > 1; }
+  [[nodiscard]] bool any_flowing() const;
   /// Reads both clocks before a batch: the UTC stamp of its samples, a wall-clock step logged.
-  void track_realtime();
+  void track_realtime(SourceChannel& ch);
   /// Debug lines for the state flags that changed with `snap`.
-  void log_state_changes(const Snapshot& snap);
+  void log_state_changes(SourceChannel& ch, const Snapshot& snap);
+  [[nodiscard]] nlohmann::json sources_status() const;
+  [[nodiscard]] const char* state_name(const SourceChannel& ch, bool quiet) const;
   /// Reads the edges of trigger line `i`.
   void on_trigger_line(std::size_t i);
   /// Publishes the TRIGGER records that the history can answer now.
@@ -113,38 +183,28 @@ class Daemon final : public PublisherHost {
   Config& config_;
   std::shared_ptr<spdlog::logger> log_;
   EventLoop loop_;
-  Pipeline pipeline_;
+  std::vector<std::unique_ptr<SourceChannel>> channels_;  // in config order; never empty
   std::unique_ptr<Publisher> publisher_;
-  Fd source_timer_;
   Fd housekeeping_timer_;
   Fd signal_fd_;
   Fd stop_event_;
-  int source_fd_ = -1;
   std::string own_socket_path_;  // removed at exit when this daemon created it
 
   std::int64_t started_ns_ = 0;
   bool source_started_ = false;
-  bool source_ended_ = false;
   bool draining_ = false;
   bool done_ = false;
-  int exit_status_ = 0;  // 1 after a source failure or a lost gyro bias
+  int exit_status_ = 0;  // 1 after a source failed for good or a lost gyro bias
   bool ready_sent_ = false;
-  bool was_stale_ = false;
   std::int64_t drain_deadline_ns_ = 0;
-  std::int64_t last_sample_ns_ = 0;  // host time of the last sample
   std::int64_t last_watchdog_ns_ = 0;
   std::int64_t last_status_ns_ = 0;
   std::uint64_t watch_commands_ = 0;
-  std::deque<std::pair<std::int64_t, std::uint64_t>> rate_window_;  // (host ns, samples)
   std::vector<drivers::Sample> batch_;
-  std::vector<Snapshot> snapshots_;   // batch_ after the pipeline
-  History history_;                   // the last seconds of snapshots_, for `get`
-  TriggerQueue triggers_;             // edges waiting for their orientation
+  TriggerQueue triggers_;             // edges waiting for the first source's orientation
   std::vector<std::int64_t> edges_;   // read_edges() buffer
   std::vector<bool> trigger_failed_;  // lines dropped after a read error
   RealtimeOffset realtime_;
-  LatencyWindow latency_;
-  std::uint16_t state_flags_ = 0;  // the state bits of the previous snapshot
 };
 
 }  // namespace quatd::daemon

@@ -54,6 +54,8 @@ struct WatchCommand {
   std::uint32_t extras = 0;  ///< client::Extra bits; absent: none
   std::optional<BodyFrame> body;
   bool triggers = false;
+  /// `"source":"NAME"`: which IMU to stream (and poll, get and control); absent: the first.
+  std::optional<std::string> source;
 };
 struct PollCommand {};
 struct StatusCommand {};
@@ -94,8 +96,8 @@ std::string version_line(std::string_view release);
 /// `{"class":"ERROR","message":"..."}\n`.
 std::string error_line(std::string_view message);
 /// `{"class":"WATCH","enable":true,"format":...,"encoding":...,"rate":...,"frame":...,
-/// "body":...}\n`.
-std::string watch_line(bool enable, const StreamSettings& s);
+/// "body":...}\n`, with `"source":...` when `source` is not empty (several sources).
+std::string watch_line(bool enable, const StreamSettings& s, std::string_view source = {});
 
 /// How one record is encoded for a client.
 struct EncodeOptions {
@@ -109,6 +111,8 @@ struct EncodeOptions {
   /// A JSON orientation record's head in place of `{"class":"ORIENTATION","seq":N` (what
   /// follows is `,"t":…`): a TRIGGER record's own class, name and count.
   std::string_view json_head{};
+  /// `,"source":"NAME"` after the head of a JSON record when not empty (several sources).
+  std::string_view source{};
 };
 /// The options a client's stream settings ask for.
 inline EncodeOptions encode_options(const StreamSettings& s, std::uint16_t extra_flags = 0,

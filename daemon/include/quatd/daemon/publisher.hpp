@@ -35,14 +35,20 @@ class PublisherHost {
   virtual ~PublisherHost() = default;
   /// The STATUS record's daemon-wide fields (the publisher adds the per-client ones).
   [[nodiscard]] virtual nlohmann::json status() const = 0;
-  /// The latest snapshot, for `poll`; nullopt before the first sample.
-  [[nodiscard]] virtual const std::optional<Snapshot>& current() const = 0;
-  /// The recent snapshots, for `get`.
-  [[nodiscard]] virtual const History& history() const = 0;
-  /// True when no sample has arrived for longer than output.stale_after_s.
-  [[nodiscard]] virtual bool stale() const = 0;
-  /// Carries out an allowed control command; returns an error message when it cannot.
-  virtual std::optional<std::string> control(const Command& command) = 0;
+  /// Source `source`'s latest snapshot, for `poll`; nullopt before its first sample. Sources
+  /// are numbered in configuration order; 0 is the default.
+  [[nodiscard]] virtual const std::optional<Snapshot>& current(std::size_t source) const = 0;
+  /// Source `source`'s recent snapshots, for `get`.
+  [[nodiscard]] virtual const History& history(std::size_t source) const = 0;
+  /// True when source `source` has sent no sample for longer than output.stale_after_s.
+  [[nodiscard]] virtual bool stale(std::size_t source) const = 0;
+  /// The number of the source called `name`, or the error reply's text (naming it and the
+  /// known ones).
+  [[nodiscard]] virtual tl::expected<std::size_t, std::string> find_source(
+      std::string_view name) const = 0;
+  /// Carries out an allowed control command on source `source`'s pipeline; returns an error
+  /// message when it cannot.
+  virtual std::optional<std::string> control(const Command& command, std::size_t source) = 0;
   /// A client sent an enabled watch command (for --wait-clients).
   virtual void on_watch() = 0;
   /// The host's monotonic clock, ns: command rates, line timeouts, accept back-off.
@@ -62,6 +68,9 @@ struct PublisherSettings {
   std::int64_t line_timeout_ns = 10'000'000'000;
   ControlPolicy control;
   std::string release = "0.0.0";  ///< VERSION greeting
+  /// Per source (by number), the "source" field of its JSON records and WATCH answers; empty
+  /// (or "" each) with one source, whose records stay as they always were.
+  std::vector<std::string> source_labels;
 };
 
 class Publisher {
@@ -96,8 +105,9 @@ class Publisher {
   /// Queues the batch's snapshots (in order) for every watching client whose decimator lets
   /// them through, and writes each such client's queue as far as its socket takes it.
   void publish(std::span<const Snapshot> batch);
-  /// As above, with the host time of publication (the records' "latency" is taken from it).
-  void publish(std::span<const Snapshot> batch, std::int64_t publish_ns);
+  /// As above, with the host time of publication (the records' "latency" is taken from it),
+  /// for the clients watching source `source` only.
+  void publish(std::span<const Snapshot> batch, std::int64_t publish_ns, std::size_t source = 0);
 
   /// A TRIGGER record (protocol.hpp trigger_record) for every client watching with
   /// "triggers":true.
@@ -131,6 +141,7 @@ class Publisher {
     std::string inbuf;
     OutputQueue queue;
     bool watching = false;
+    std::size_t source = 0;  ///< the source its watch chose; poll, get and controls use it too
     StreamSettings settings;
     Decimator decimator;
     bool read_closed = false;
@@ -195,7 +206,13 @@ class Publisher {
   };
   std::vector<EncodedExtras> encoded_extras_;  // the same for clients that asked for extras
   SharedRecord encoded_with_extras(std::size_t sample, const Snapshot& snap,
-                                   const StreamSettings& s, std::int64_t publish_ns);
+                                   const StreamSettings& s, std::int64_t publish_ns,
+                                   std::string_view label);
+  /// The "source" field of source `source`'s records ("" none).
+  [[nodiscard]] std::string_view label(std::size_t source) const noexcept;
+  /// The client's encoding options for source `c.source`.
+  [[nodiscard]] EncodeOptions options_for(const Client& c, std::uint16_t extra_flags,
+                                          std::int64_t publish_ns) const;
   // Repeated warnings that peers or the system can cause, one line per interval each.
   LogLimiter accept_log_, refused_log_, overlong_log_, unread_log_, timeout_log_;
   std::uint64_t lines_turn_ = 0;  // the loop turn that lines_this_turn_ counts
