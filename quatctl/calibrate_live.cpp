@@ -61,7 +61,8 @@ bool good_enough(const calibration::CalibrationResult& r, const calibration::Sen
 
 void run_live_calibration(const LiveOptions& o) {
   auto conn = connect_to_daemon(o.address);
-  conn.request(R"({"cmd":"watch","format":"raw","encoding":"binary"})", "WATCH", kAnswerTimeoutMs);
+  conn.request(watch_text({{"cmd", "watch"}, {"format", "raw"}, {"encoding", "binary"}}, o.address),
+               "WATCH", kAnswerTimeoutMs);
   if (!o.quiet)
     fmt::print(stderr,
                "hold the sensor still for 3 s, then turn it slowly so that each face points up "

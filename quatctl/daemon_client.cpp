@@ -50,6 +50,13 @@ void add_address_options(CLI::App& cmd, DaemonAddress& a) {
   auto* t = cmd.add_option("--tcp", a.tcp,
                            "connect over TCP to HOST:PORT (IPv4) instead of the Unix socket");
   s->excludes(t);
+  cmd.add_option("--source", a.source,
+                 "which of the daemon's sources (IMUs) to read, by name (default: its first)");
+}
+
+std::string watch_text(nlohmann::json watch, const DaemonAddress& a) {
+  if (!a.source.empty()) watch["source"] = a.source;
+  return watch.dump();
 }
 
 client::Connection connect_to_daemon(const DaemonAddress& a, std::string* greeting) {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "quatd/client/connection.hpp"
 #include "quatd/client/record.hpp"
@@ -20,10 +21,13 @@ inline constexpr int kAnswerTimeoutMs = 5000;
 struct DaemonAddress {
   std::string socket = kDefaultSocket;  ///< Unix socket path
   std::string tcp;                      ///< "HOST:PORT" (IPv4); used instead of socket when set
+  std::string source;                   ///< --source NAME: which IMU of the daemon; "" its first
 };
 
-/// Adds --socket PATH and --tcp HOST:PORT (mutually exclusive) to `cmd`.
+/// Adds --socket PATH and --tcp HOST:PORT (mutually exclusive) and --source NAME to `cmd`.
 void add_address_options(CLI::App& cmd, DaemonAddress& address);
+/// A watch command's JSON text with the address's source added (when one was chosen).
+std::string watch_text(nlohmann::json watch, const DaemonAddress& address);
 
 /// Connects and checks the greeting. Throws std::runtime_error naming the address, the
 /// reason and what to check ("is quatd running?", permissions).

@@ -46,6 +46,7 @@ void run_get(const GetOptions& o) {
   if (!o.body.empty()) w.body = body_option(o.body);
   w.binary = true;
   w.rate_hz = kGetWatchRateHz;
+  w.source = o.address.source;
   auto conn = connect_to_daemon(o.address);
   conn.watch(w, kAnswerTimeoutMs);
   if (o.utc && !o.at) throw UsageError("--utc needs --at");
@@ -123,6 +124,16 @@ void print_status(const json& s) {
   fmt::print("input     {} Hz, {} samples, {} bad frames{}\n", num(s, "rate_hz"), num(s, "samples"),
              num(s, "bad_frames"), s.value("stale", false) ? ", STALE" : "");
   fmt::print("flags     {}\n", flags_text(s.value("flags", json::array())));
+  // With several IMUs, a line each (the lines above are the first one's).
+  const json sources = s.value("sources", json::array());
+  if (sources.is_array() && sources.size() > 1)
+    for (const auto& src : sources)
+      fmt::print("source {:<10} {}, {} Hz, {} samples, {} restarts{}\n",
+                 src.value("name", std::string("?")), src.value("state", std::string("?")),
+                 num(src, "rate_hz"), num(src, "samples"), num(src, "restarts"),
+                 src.value("failure", json()).is_string()
+                     ? fmt::format(" (last failure: {})", src["failure"].get<std::string>())
+                     : std::string());
   std::vector<std::string> state;
   for (const char* k : {"initializing", "rest", "accel_rejected", "mag_rejected", "mag_used"})
     if (filter.value(k, false)) state.emplace_back(k);

@@ -98,8 +98,12 @@ void run_record(const RecordOptions& o) {
                     "utc"};
   recording::Writer writer(o.output, header);
 
-  conn.request(R"({"cmd":"watch","format":"raw","encoding":"binary","extras":["utc"]})", "WATCH",
-               kTimeoutMs);
+  conn.request(watch_text({{"cmd", "watch"},
+                           {"format", "raw"},
+                           {"encoding", "binary"},
+                           {"extras", nlohmann::json::array({"utc"})}},
+                          o.address),
+               "WATCH", kTimeoutMs);
   std::uint64_t rows = 0;
   std::optional<std::int64_t> first_t;
   std::uint64_t gaps = 0;

@@ -40,6 +40,7 @@ void run_watch(const WatchCliOptions& o) {
   if (!o.frame.empty()) w.frame = frame_option(o.frame);
   if (!o.body.empty()) w.body = body_option(o.body);
   if (!o.extras.empty()) w.extras = extras_option(o.extras);
+  w.source = o.address.source;
   auto conn = connect_to_daemon(o.address);
   conn.watch(w, kAnswerTimeoutMs);
 

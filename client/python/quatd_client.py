@@ -260,18 +260,21 @@ class Client:
         return self.request({"cmd": "status"}, "STATUS")
 
     def watch(self, format="quaternion", rate=0, frame=None, count=None, encoding="json",
-              extras=None, body=None):
+              extras=None, body=None, source=None):
         """Subscribes now and returns an iterator over the records (dicts for encoding "json",
         Frame tuples for "binary"); `count` stops after that many. `frame` None takes the
         daemon's output.frame, `body` ("FLU" or "FRD") None its output.body. `extras` names values every record carries besides (EXTRAS:
         "rate", "lin_acc", "lin_acc_earth", "utc", "latency"). The WATCH answer is kept in
         `self.watch_settings`; refused settings raise QuatdError here, not on the first
-        record."""
+        record. `source` names one of the daemon's IMUs (None: its first); JSON records then
+        carry "source" when the daemon has several."""
         cmd = {"cmd": "watch", "format": format, "encoding": encoding}
         if frame is not None:
             cmd["frame"] = frame
         if body is not None:
             cmd["body"] = body
+        if source is not None:
+            cmd["source"] = source
         if extras:
             cmd["extras"] = list(extras)
         if rate:

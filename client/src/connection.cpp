@@ -283,6 +283,7 @@ std::string Connection::watch(const WatchOptions& o, int timeout_ms) {
                         {"rate", o.rate_hz}};
   if (!o.frame.empty()) cmd["frame"] = o.frame;
   if (!o.body.empty()) cmd["body"] = o.body;
+  if (!o.source.empty()) cmd["source"] = o.source;
   if (o.extras != 0) {
     nlohmann::json names = nlohmann::json::array();
     for (std::size_t i = 0; i < kExtras.size(); ++i)

@@ -31,3 +31,9 @@ quatd_test(daemon_spi_test
   LIBS quatd::client nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(daemon_spi_test PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>")
 add_dependencies(daemon_spi_test quatd)
+quatd_test(daemon_multi_test
+  SOURCES daemon_multi_test.cpp
+  LIBS quatd::client quatd_test_support nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(daemon_multi_test PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>"
+                                                     QUATCTL_PATH="$<TARGET_FILE:quatctl>")
+add_dependencies(daemon_multi_test quatd quatctl)

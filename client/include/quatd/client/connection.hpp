@@ -23,6 +23,7 @@ struct WatchOptions {
   std::string frame;         ///< "ENU", "NED" or "NWU"; empty: the daemon's output.frame
   std::string body;          ///< "FLU" or "FRD"; empty: the daemon's output.body
   std::uint32_t extras = 0;  ///< Extra bits (extras.hpp) every record should carry
+  std::string source;        ///< the daemon's source (IMU) by name; empty: its first
 };
 
 /// One unit the server sent: a JSON line (without its '\n') or a whole binary frame.
