@@ -215,6 +215,17 @@ class LiveDaemon(unittest.TestCase):
             self.assertEqual(c.stop_watching()["enable"], False)
             self.assertEqual(c.poll()["class"], "ORIENTATION")
 
+    def test_a_watch_chooses_its_source_by_name(self):
+        second = f"imu1=replay:{LOG}?speed=0"
+        with Daemon(0, ["--source", second, "--wait-clients", "1", "--queue-records", "0",
+                        "--queue-bytes", "100000000"]) as d, Client(d.socket, timeout=10) as c:
+            with self.assertRaisesRegex(QuatdError, r"unknown source 'imu7' \(known: imu0, imu1\)"):
+                c.watch(source="imu7")
+            records = list(c.watch(source="imu1", count=50))
+            self.assertEqual(c.watch_settings["source"], "imu1")
+            self.assertEqual([r["seq"] for r in records], list(range(50)))
+            self.assertTrue(all(r["source"] == "imu1" for r in records))
+
     def test_an_error_record_raises_with_the_daemons_message(self):
         with Daemon(1) as d, Client(d.socket, timeout=10) as c:
             with self.assertRaisesRegex(QuatdError, "unknown format 'quat'"):
