@@ -165,17 +165,22 @@ std::string read_regular_file(const std::string& path, const char* what) {
   return text;
 }
 
+/// A `mounting` key: a unit quaternion [w, x, y, z], sensor → body.
+std::optional<fusion::Quaternion> read_mounting(Section& s) {
+  auto v = s.numbers("mounting", 4);
+  if (!v) return std::nullopt;
+  const fusion::Quaternion q{(*v)[0], (*v)[1], (*v)[2], (*v)[3]};
+  const double n = fusion::norm(q);
+  if (std::abs(n - 1.0) > 1e-6)
+    fail(s.key("mounting"), fmt::format("not a unit quaternion (norm {})", n));
+  return fusion::normalized(q);
+}
+
 /// The keys of a [calibration] table; returns whether any sensor key was given. The soft
 /// iron must be symmetric positive definite: it is the inverse square root of the ellipsoid's
 /// shape, which a non-symmetric matrix would also rotate.
 bool read_calibration(Section& s, Calibration& c, std::string& quality_json) {
-  if (auto v = s.numbers("mounting", 4)) {
-    const fusion::Quaternion q{(*v)[0], (*v)[1], (*v)[2], (*v)[3]};
-    const double n = fusion::norm(q);
-    if (std::abs(n - 1.0) > 1e-6)
-      fail(s.key("mounting"), fmt::format("not a unit quaternion (norm {})", n));
-    c.mounting = fusion::normalized(q);
-  }
+  if (auto m = read_mounting(s)) c.mounting = *m;
   s.get("gyro_bias", c.gyro_bias);
   s.get("accel_offset", c.accel_offset);
   s.get("accel_matrix", c.accel_matrix);
@@ -217,13 +222,7 @@ SourceSpec read_source(Section& s) {
     if (auto why = bad_source_name(src.name))
       fail(s.key("name"), fmt::format("source name '{}' {}", src.name, *why));
   s.get("uri", src.uri);
-  if (auto v = s.numbers("mounting", 4)) {
-    const fusion::Quaternion q{(*v)[0], (*v)[1], (*v)[2], (*v)[3]};
-    const double n = fusion::norm(q);
-    if (std::abs(n - 1.0) > 1e-6)
-      fail(s.key("mounting"), fmt::format("not a unit quaternion (norm {})", n));
-    src.mounting = fusion::normalized(q);
-  }
+  src.mounting = read_mounting(s);
   s.get("calibration_file", src.calibration_file);
   if (s.node("calibration_file") && src.calibration_file.empty())
     fail(s.key("calibration_file"), "must not be empty");

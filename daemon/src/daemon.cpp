@@ -152,8 +152,7 @@ Daemon::Daemon(DaemonParts parts)
 void Daemon::load_bias(SourceChannel& ch, std::size_t i) {
   const std::string file = state_file_of(config_, i);
   if (file.empty()) return;
-  // With several sources every line says whose bias it is.
-  const std::string who = several() ? fmt::format("source {}: ", ch.name) : std::string();
+  const std::string who = log_prefix(ch);
   if (config_.bias_policy != BiasPolicy::kTrust) {
     log_->info("{}state.bias_policy = relearn: not loading {}", who, file);
     return;
@@ -315,11 +314,7 @@ void Daemon::step_source(SourceChannel& ch) {
     }
     if (ch.was_stale) {
       ch.was_stale = false;
-      if (several()) {
-        log_->info("source {}: samples flow again", ch.name);
-      } else {
-        log_->info("samples flow again");
-      }
+      log_->info("{}samples flow again", log_prefix(ch));
     }
   }
   if (!next) {
@@ -413,8 +408,7 @@ void Daemon::log_state_changes(SourceChannel& ch, const Snapshot& snap) {
     const auto names = flag_names(bit);
     if (!names.empty()) parts.push_back(fmt::format("{}{}", now & bit ? "+" : "-", names[0]));
   }
-  log_->debug("{}sample {} (t {:.3f} s): state {}",
-              several() ? fmt::format("source {}: ", ch.name) : std::string(), snap.seq,
+  log_->debug("{}sample {} (t {:.3f} s): state {}", log_prefix(ch), snap.seq,
               static_cast<double>(snap.raw.t_ns) * 1e-9, fmt::join(parts, " "));
 }
 
@@ -423,6 +417,11 @@ bool Daemon::stale(std::size_t source) const {
   if (ch.last_sample_ns == 0) return true;
   const auto quiet = parts_.clock->now_ns() - ch.last_sample_ns;
   return static_cast<double>(quiet) * 1e-9 > config_.stale_after_s;
+}
+
+std::string Daemon::log_prefix(const SourceChannel& ch) const {
+  // With several sources every line about one says which; with one, lines stay as they were.
+  return several() ? fmt::format("source {}: ", ch.name) : std::string();
 }
 
 bool Daemon::any_flowing() const {
@@ -490,8 +489,7 @@ void Daemon::housekeeping() {
       ch.rate_window.pop_front();
     if (source_started_ && !ch.ended && ch.ready && !ch.was_stale && stale(i)) {
       ch.was_stale = true;
-      log_->warn("{}no sample for more than {} s: records are stale{}",
-                 several() ? fmt::format("source {}: ", ch.name) : std::string(),
+      log_->warn("{}no sample for more than {} s: records are stale{}", log_prefix(ch),
                  config_.stale_after_s, several() ? "" : ", watchdog pings stop");
     }
   }
@@ -610,7 +608,7 @@ void Daemon::save_bias() {
 void Daemon::save_bias(SourceChannel& ch, std::size_t i) {
   const std::string file = state_file_of(config_, i);
   if (file.empty()) return;
-  const std::string who = several() ? fmt::format("source {}: ", ch.name) : std::string();
+  const std::string who = log_prefix(ch);
   // relearn starts from zero: a run that never rested long enough to learn a bias must not
   // overwrite the one a previous run learnt. Three time constants at rest: within 5 % of it.
   const double settled_s = 3.0 * config_.filter.tau_bias_rest_s;

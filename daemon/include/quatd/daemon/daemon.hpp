@@ -167,6 +167,8 @@ class Daemon final : public PublisherHost {
   void save_bias(SourceChannel& ch, std::size_t i);
   [[nodiscard]] bool several() const noexcept { return channels_.size() > 1; }
   [[nodiscard]] bool any_flowing() const;
+  /// "source NAME: " before a log line about one source when there are several, else "".
+  [[nodiscard]] std::string log_prefix(const SourceChannel& ch) const;
   /// Reads both clocks before a batch: the UTC stamp of its samples, a wall-clock step logged.
   void track_realtime(SourceChannel& ch);
   /// Debug lines for the state flags that changed with `snap`.
