@@ -356,8 +356,10 @@ void Daemon::on_source_end(SourceChannel& ch, const std::string& failure) {
     exit_status_ = 1;
     log_->error("source {} ({}) failed: {}; given up{}", ch.name, ch.description, failure,
                 ch.remake ? fmt::format(" after {} restarts without a sample", kMaxRestarts) : "");
+    publisher_->end_streams_of(ch.index, fmt::format("source {} failed", ch.name));
   } else {
     log_->info("source {} ({}) ended", ch.name, ch.description);
+    publisher_->end_streams_of(ch.index, fmt::format("source {} ended", ch.name));
   }
   const bool all_done = std::all_of(channels_.begin(), channels_.end(),
                                     [](const auto& c) { return c->ended && !c->restart_at_ns; });

@@ -61,16 +61,35 @@ void Publisher::stop_listening() noexcept {
 }
 
 void Publisher::end_streams(std::string_view reason) {
+  end_streams_where(
+      reason, [](const Client&) { return true; }, false);
+}
+
+void Publisher::end_streams_of(std::size_t source, std::string_view reason) {
+  end_streams_where(
+      reason, [source](const Client& c) { return c.source == source; }, true);
+}
+
+void Publisher::end_streams_where(std::string_view reason,
+                                  const std::function<bool(const Client&)>& which,
+                                  bool stop_watching) {
   const std::string line =
       nlohmann::json{{"class", "END"}, {"reason", std::string(reason)}}.dump() + "\n";
-  std::vector<std::uint64_t> gone;
+  std::vector<std::uint64_t> gone, done;
   for (auto& [id, c] : clients_) {
-    if (!c->watching) continue;
+    if (!c->watching || !which(*c)) continue;
     send(*c, line, false);
-    if (c->dead) gone.push_back(id);
+    if (stop_watching) c->watching = false;
+    if (c->dead) {
+      gone.push_back(id);
+    } else if (finished(*c)) {
+      done.push_back(id);  // half-closed, its END written: nothing more for it
+    }
   }
   for (const auto id : gone)
     close_client(id, "peer gone");
+  for (const auto id : done)
+    close_client(id, "finished");
 }
 
 void Publisher::publish_trigger(std::string_view name, std::uint64_t seq, std::int64_t t_ns,

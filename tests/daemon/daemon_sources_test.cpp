@@ -136,7 +136,9 @@ TEST(DaemonSources, EachSourceIsStreamedApartAndNamedInItsRecords) {
     ASSERT_EQ(r["seq"], i) << r.dump();
     ASSERT_EQ(r["source"], "imu1") << r.dump();
   }
-  // imu1 has ended; imu0 goes on, and the daemon with it.
+  // imu1 has ended: its watcher is told so, and stays connected; imu0 goes on, and the
+  // daemon with it.
+  EXPECT_EQ(sources_read_json(second), (json{{"class", "END"}, {"reason", "source imu1 ended"}}));
   second.send_line(R"({"cmd":"poll"})");
   const json polled = sources_read_json(second);
   EXPECT_EQ(polled["source"], "imu1") << polled.dump();

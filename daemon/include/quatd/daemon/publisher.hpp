@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -131,6 +132,9 @@ class Publisher {
   /// a client can tell the daemon's orderly end (a replay that ended, a stop request) from a
   /// connection lost when the daemon dies.
   void end_streams(std::string_view reason);
+  /// The same for the clients watching source `source` only (it ended or failed for good
+  /// beside others): they stop watching and stay connected, free to watch another source.
+  void end_streams_of(std::size_t source, std::string_view reason);
 
  private:
   struct Client {
@@ -163,6 +167,9 @@ class Publisher {
     std::optional<std::int64_t> paused_until_ns;  ///< out of the loop until then (fd limit)
   };
 
+  /// END to the watching clients `which` picks; with `stop_watching` they stop watching.
+  void end_streams_where(std::string_view reason, const std::function<bool(const Client&)>& which,
+                         bool stop_watching);
   void accept_on(Listener& l);
   /// Why a new connection of `transport` from `peer_key` is refused; nullopt: accepted.
   [[nodiscard]] std::optional<std::string> admission(Transport transport,
