@@ -97,6 +97,8 @@ Daemon::Daemon(DaemonParts parts)
     : parts_(std::move(parts)), config_(parts_.config), log_(parts_.log) {
   if (parts_.sources.empty()) throw RuntimeError("no source");
   for (std::size_t i = 0; i < parts_.sources.size(); ++i) {
+    if (!parts_.sources[i].source)
+      throw RuntimeError(fmt::format("source {}: not opened", parts_.sources[i].name));
     auto ch = std::make_unique<SourceChannel>(std::move(parts_.sources[i]),
                                               calibration_of(config_, i), config_.filter);
     ch->index = i;
@@ -380,8 +382,7 @@ void Daemon::restart_due(SourceChannel& ch, std::int64_t now) {
     return;
   }
   log_->info("source {}: restarted ({})", ch.name, ch.description);
-  ch.ended = false;
-  ch.failure.clear();
+  ch.ended = false;  // `failure` stays: status shows why it was restarted
   arm_source_timer(ch, now);
 }
 

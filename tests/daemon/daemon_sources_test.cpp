@@ -183,6 +183,8 @@ TEST(DaemonSources, AFailingSourceIsRestartedWhileTheOtherStreamsWithoutAGap) {
   ASSERT_GE(st["sources"][1]["restarts"].get<int>(), 3) << st.dump() << d.log();
   EXPECT_GE(made.load(), 4);
   EXPECT_EQ(st["sources"][0]["state"], "streaming") << st.dump();
+  EXPECT_EQ(st["sources"][1]["failure"], "emulated read error") << st.dump();
+  EXPECT_TRUE(st["sources"][0]["failure"].is_null()) << st.dump();
 
   // Every imu0 sample up to the status above reached its watcher, in order, none missing.
   const auto published = st["sources"][0]["samples"].get<std::uint64_t>();
