@@ -6,7 +6,7 @@ quatd_test(daemon_unit_test
           publisher_test.cpp listeners_test.cpp heading_test.cpp record_state_test.cpp
   LIBS quatd::daemon quatd::client nlohmann_json::nlohmann_json)
 quatd_test(daemon_loop_test
-  SOURCES daemon_loop_test.cpp
+  SOURCES daemon_loop_test.cpp daemon_sources_test.cpp
   LIBS quatd::daemon quatd::client quatd::sim_chips nlohmann_json::nlohmann_json Threads::Threads)
 quatd_test(daemon_e2e_test
   SOURCES daemon_e2e_test.cpp daemon_files_test.cpp
@@ -31,3 +31,9 @@ quatd_test(daemon_spi_test
   LIBS quatd::client nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(daemon_spi_test PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>")
 add_dependencies(daemon_spi_test quatd)
+quatd_test(daemon_multi_test
+  SOURCES daemon_multi_test.cpp
+  LIBS quatd::client quatd_test_support nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(daemon_multi_test PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>"
+                                                     QUATCTL_PATH="$<TARGET_FILE:quatctl>")
+add_dependencies(daemon_multi_test quatd quatctl)
