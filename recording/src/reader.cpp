@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
 // The log reader reads the file in large blocks with read(2) and parses each line in place:
-// no per-row allocation, std::from_chars for numbers (exact, locale-free and fast in
-// libstdc++ 12). A line that does not fit the buffer grows it up to kMaxLine.
+// no per-row allocation. A number of the usual form is read in the same pass that finds its
+// comma (fast_decimal.hpp); any other cell is cut at its comma, trimmed and read with
+// std::from_chars (exact and locale-free), which also reports what is wrong with it. A line
+// that does not fit the buffer grows it up to kMaxLine.
 #include "quatd/recording/reader.hpp"
 
 #include <fcntl.h>
@@ -15,6 +17,8 @@
 #include <system_error>
 
 #include <fmt/format.h>
+
+#include "fast_decimal.hpp"
 
 namespace quatd::recording {
 namespace {
@@ -225,39 +229,74 @@ const Row* Reader::next() {
   }
 }
 
+const char* Reader::read_short_number(const char* p, const char* line_end, bool last,
+                                      std::size_t c) {
+  while (p != line_end && (*p == ' ' || *p == '\t'))
+    ++p;
+  const char* first = p != line_end && *p == '+' ? p + 1 : p;
+  double v = 0.0;
+  const char* number_end = detail::parse_short_decimal(first, line_end, v);
+  if (!number_end) return nullptr;
+  const char* s = number_end;
+  while (s != line_end && (*s == ' ' || *s == '\t' || *s == '\r'))
+    ++s;
+  // Anything else after the number, or a cell count that does not fit, is read_cell's to
+  // report.
+  if (last ? s != line_end : (s == line_end || *s != ',')) return nullptr;
+  const char* base = buf_.get();
+  row_.begin_[c] = static_cast<std::uint32_t>(p - base);
+  row_.end_[c] = static_cast<std::uint32_t>(number_end - base);
+  row_.present_[c] = 1;
+  row_.values_[c] = v;
+  return s;
+}
+
+void Reader::read_cell(std::string_view line, std::size_t& pos, std::size_t c) {
+  const char* base = buf_.get();
+  const std::size_t ncols = header_.columns.size();
+  std::size_t comma = line.find(',', pos);
+  if (comma == std::string_view::npos) {
+    if (c + 1 < ncols) {
+      fail(0, fmt::format("{} cells, the header names {} columns", c + 1, ncols));
+    }
+    comma = line.size();
+  } else if (c + 1 == ncols) {
+    fail(0, fmt::format("more cells than the {} columns of the header", ncols));
+  }
+  const std::string_view cell = trim(line.substr(pos, comma - pos));
+  row_.begin_[c] = static_cast<std::uint32_t>(cell.data() - base);
+  row_.end_[c] = static_cast<std::uint32_t>(cell.data() + cell.size() - base);
+  row_.present_[c] = cell.empty() ? 0 : 1;
+  double v = std::nan("");
+  if (numeric_[c] && !cell.empty()) {
+    const char* first = cell.data();
+    const char* last = first + cell.size();
+    if (*first == '+') ++first;
+    const auto [ptr, ec] = std::from_chars(first, last, v);
+    if (ec != std::errc() || ptr != last) {
+      fail(c + 1, fmt::format("({}) not a number: '{}'", header_.columns[c], printable(cell)));
+    }
+  }
+  row_.values_[c] = v;
+  pos = comma + 1;
+}
+
 void Reader::parse_row(std::string_view line) {
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
   const char* base = buf_.get();
   const std::size_t ncols = header_.columns.size();
   row_.data_ = base;
   row_.line_ = line_no_;
+  const char* const line_end = line.data() + line.size();
   std::size_t pos = 0;
   for (std::size_t c = 0; c < ncols; ++c) {
-    std::size_t comma = line.find(',', pos);
-    if (comma == std::string_view::npos) {
-      if (c + 1 < ncols) {
-        fail(0, fmt::format("{} cells, the header names {} columns", c + 1, ncols));
-      }
-      comma = line.size();
-    } else if (c + 1 == ncols) {
-      fail(0, fmt::format("more cells than the {} columns of the header", ncols));
-    }
-    const std::string_view cell = trim(line.substr(pos, comma - pos));
-    row_.begin_[c] = static_cast<std::uint32_t>(cell.data() - base);
-    row_.end_[c] = static_cast<std::uint32_t>(cell.data() + cell.size() - base);
-    row_.present_[c] = cell.empty() ? 0 : 1;
-    double v = std::nan("");
-    if (numeric_[c] && !cell.empty()) {
-      const char* first = cell.data();
-      const char* last = first + cell.size();
-      if (*first == '+') ++first;
-      const auto [ptr, ec] = std::from_chars(first, last, v);
-      if (ec != std::errc() || ptr != last) {
-        fail(c + 1, fmt::format("({}) not a number: '{}'", header_.columns[c], printable(cell)));
+    if (numeric_[c]) {
+      if (const char* end = read_short_number(line.data() + pos, line_end, c + 1 == ncols, c)) {
+        pos = static_cast<std::size_t>(end - line.data()) + 1;
+        continue;
       }
     }
-    row_.values_[c] = v;
-    pos = comma + 1;
+    read_cell(line, pos, c);
   }
   if (t_col_) {
     const std::size_t tc = *t_col_;

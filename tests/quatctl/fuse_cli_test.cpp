@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -172,6 +173,51 @@ TEST(QuatctlFuse, AnErrorLeavesNoPartialOutputAndTheOldOneWhole) {
   for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir.path()))
     ++files;
   EXPECT_EQ(files, 2u);  // bad.csv, out.csv: no temporary file left
+}
+
+// The output as the writer of fmt's "{}" wrote it (tests/data/README.md): every value must read
+// back to the same double, whatever formats it now. Values, not text, are compared.
+TEST(QuatctlFuse, OutputValuesMatchTheRecordedOutputOfTheExcerpt) {
+  TempDir dir;
+  std::ifstream in(kExcerpt);
+  std::string text, line;
+  int data_rows = 0;
+  while (std::getline(in, line)) {
+    const bool data = !line.empty() && line[0] != '#' && line[0] != 't';
+    if (data) ++data_rows;
+    if (!data || (data_rows > 1500 && data_rows <= 3500)) text += line + "\n";
+  }
+  const std::string log = dir.write("rows.csv", text);
+  const std::string out = dir.file("out.csv");
+  const auto r = quatctl({"fuse", log, "-o", out, "--uncertainty", "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  recording::ReaderOptions opt;
+  opt.require_imu_columns = false;
+  recording::Reader expected(QUATD_TEST_DATA "/fuse_broad21_rows1501-3500_uncertainty.csv", opt);
+  recording::Reader got(out, opt);
+  ASSERT_EQ(got.header().columns, expected.header().columns);
+  // std::from_chars: the columns past qz are no known numeric column of the reader.
+  const auto number = [](std::string_view cell) {
+    double v = 0.0;
+    const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
+    EXPECT_TRUE(ec == std::errc() && end == cell.data() + cell.size()) << "'" << cell << "'";
+    return v;
+  };
+  std::size_t rows = 0;
+  while (const auto* e = expected.next()) {
+    const auto* g = got.next();
+    ASSERT_NE(g, nullptr) << "output ends early, expected line " << e->line();
+    ASSERT_EQ(g->text(0), e->text(0)) << "line " << g->line();
+    for (std::size_t c = 1; c < e->size(); ++c) {
+      ASSERT_EQ(number(g->text(c)), number(e->text(c)))
+          << "line " << g->line() << ", column " << c + 1 << ": '" << g->text(c) << "', recorded '"
+          << e->text(c) << "'";
+    }
+    ++rows;
+  }
+  EXPECT_EQ(got.next(), nullptr);
+  EXPECT_EQ(rows, 2000u);
 }
 
 TEST(QuatctlFuse, MissingInputExitsOne) {

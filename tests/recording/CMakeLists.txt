@@ -1,3 +1,5 @@
 # SPDX-License-Identifier: MIT
 quatd_test(recording_test SOURCES reader_test.cpp writer_test.cpp output_file_test.cpp
-           LIBS quatd::recording)
+           fast_decimal_test.cpp LIBS quatd::recording)
+# The one-pass number reader is private to the library (recording/src).
+target_include_directories(recording_test PRIVATE ${CMAKE_SOURCE_DIR}/recording/src)

@@ -3,7 +3,15 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cmath>
+#include <limits>
 #include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
 
 #include "quatd/recording/reader.hpp"
 #include "temp_file.hpp"
@@ -62,6 +70,94 @@ TEST(LogWriter, DoublesRoundTripExactly) {
       EXPECT_EQ(row->value(c), values[k++]);
   }
   EXPECT_EQ(k, values.size());
+}
+
+// The text is fmt's "{}" (what the writer used before std::to_chars), so logs read the same as
+// before: fixed from 1e-4 to below 1e16, exponent form outside, across every binary exponent.
+TEST(LogWriter, DoublesAreWrittenAsFmtWritesThem) {
+  TempDir dir;
+  Header h;
+  h.columns = {"v"};
+  std::vector<double> values = {0.0,
+                                -0.0,
+                                1.0,
+                                -1.0,
+                                0.5,
+                                1e-4,
+                                1e16,
+                                1e-5,
+                                9.999e15,
+                                1e17,
+                                0.1,
+                                1e308,
+                                5e-324,
+                                2.2250738585072014e-308,
+                                1e22,
+                                1e23,
+                                123456.0,
+                                1e5,
+                                -7e-7,
+                                0.99984411,
+                                std::numeric_limits<double>::infinity(),
+                                -std::numeric_limits<double>::infinity(),
+                                std::nextafter(1e-4, 0.0),
+                                std::nextafter(1e16, 0.0)};
+  std::mt19937_64 rng(3);
+  for (int i = 0; i < 20000; ++i) {
+    const double v = std::bit_cast<double>(rng());
+    if (std::isfinite(v)) values.push_back(v);
+  }
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int i = 0; i < 20000; ++i)
+    values.push_back(unit(rng));
+  const std::string path = dir.file("f.csv");
+  {
+    Writer w(path, h);
+    for (const double v : values) {
+      w.cell(v);
+      w.end_row();
+    }
+    w.close();
+  }
+  std::istringstream text(read_file(path));
+  std::string line;
+  ASSERT_TRUE(std::getline(text, line));
+  ASSERT_EQ(line, "v");
+  for (const double v : values) {
+    ASSERT_TRUE(std::getline(text, line));
+    ASSERT_EQ(line, fmt::format("{}", v));
+  }
+  EXPECT_FALSE(std::getline(text, line));
+}
+
+TEST(LogWriter, TextCellsLongerThanTheBufferStayInOrder) {
+  TempDir dir;
+  Header h;
+  h.columns = {"t", "note"};
+  const std::string long_text(1 << 20, 'x');
+  const std::string path = dir.file("long.csv");
+  {
+    Writer w(path, h);
+    w.cell(1.0);
+    w.cell(long_text);
+    w.end_row();
+    w.cell(2.0);
+    w.cell("short");
+    w.end_row();
+    w.close();
+  }
+  EXPECT_EQ(read_file(path), "t,note\n1," + long_text + "\n2,short\n");
+}
+
+TEST(LogWriter, CellAfterCloseIsALogicError) {
+  TempDir dir;
+  Header h;
+  h.columns = {"t"};
+  Writer w(dir.file("c.csv"), h);
+  w.cell(1.0);
+  w.end_row();
+  w.close();
+  EXPECT_THROW(w.cell(2.0), std::logic_error);
 }
 
 TEST(LogWriter, CopyKeepsExtraColumnsVerbatim) {

@@ -103,6 +103,12 @@ class Reader {
   [[nodiscard]] bool readable() const;
   void parse_header();
   void parse_row(std::string_view line);
+  /// Cell `c` when it is a number of the common form (detail::parse_short_decimal) followed by
+  /// its comma (or the end of the line for the last cell): one pass over its text. Returns
+  /// where the comma (or the end) is, or nullptr having changed nothing.
+  const char* read_short_number(const char* p, const char* line_end, bool last, std::size_t c);
+  /// Cell `c` of any form from `pos`, every error reported; moves `pos` past its comma.
+  void read_cell(std::string_view line, std::size_t& pos, std::size_t c);
   [[noreturn]] void fail(std::size_t column, const std::string& what) const;
 
   std::string path_;

@@ -2,10 +2,11 @@
 // Writer: writes a log (docs/log-format.md) through a large buffer, one row at a time.
 #pragma once
 
+#include <cstddef>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
-#include <vector>
 
 #include "quatd/recording/output_file.hpp"
 #include "quatd/recording/reader.hpp"
@@ -13,7 +14,8 @@
 namespace quatd::recording {
 
 /// Writes comments, metadata and the header line at construction, then rows cell by cell.
-/// Numbers are written in the shortest form that reads back to the same double. Write errors
+/// Numbers are written in the shortest form that reads back to the same double, fixed from 1e-4
+/// to below 1e16 and in exponent form outside (the text of fmt's "{}"). Write errors
 /// (a full disk, a closed pipe) throw std::system_error naming the file.
 ///
 /// The file is an OutputFile: it appears at `path`, complete, at close(); a Writer destroyed
@@ -39,12 +41,17 @@ class Writer {
 
  private:
   void separator();
+  /// Room for `n` more bytes in the buffer, flushing it first when they do not fit.
+  char* reserve(std::size_t n);
+  void append(std::string_view text);
 
   OutputFile out_;
   bool closed_ = false;
   std::size_t columns_ = 0;
   std::size_t cells_in_row_ = 0;
-  std::vector<char> buf_;
+  // One buffer for the whole run: rows are formatted straight into it and written in blocks.
+  std::unique_ptr<char[]> buf_;
+  std::size_t size_ = 0;
 };
 
 }  // namespace quatd::recording

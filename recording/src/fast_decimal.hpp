@@ -1,0 +1,101 @@
+// SPDX-License-Identifier: MIT
+// parse_short_decimal: the common case of a log's numbers ("-0.003195698", "9.87871",
+// "30.002000", "1e-3"), read in one pass, exactly as std::from_chars reads them.
+#pragma once
+
+#include <array>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+namespace quatd::recording::detail {
+
+constexpr bool is_digit(char c) noexcept {
+  return static_cast<unsigned>(c - '0') < 10u;
+}
+
+// Eight ASCII digits at once, read as a little-endian word (the SWAR technique of simdjson and
+// fast_float: Lemire, "Number parsing at a gigabyte per second", 2021).
+constexpr bool is_eight_digits(std::uint64_t v) noexcept {
+  return ((v & 0xF0F0F0F0F0F0F0F0) | (((v + 0x0606060606060606) & 0xF0F0F0F0F0F0F0F0) >> 4)) ==
+         0x3333333333333333;
+}
+
+constexpr std::uint32_t eight_digits_value(std::uint64_t v) noexcept {
+  constexpr std::uint64_t kMask = 0x000000FF000000FF;
+  constexpr std::uint64_t kMul1 = 100 + (std::uint64_t{1000000} << 32);
+  constexpr std::uint64_t kMul2 = 1 + (std::uint64_t{10000} << 32);
+  v -= 0x3030303030303030;
+  v = v * 10 + (v >> 8);  // pairs of digits
+  return static_cast<std::uint32_t>((((v & kMask) * kMul1) + (((v >> 16) & kMask) * kMul2)) >> 32);
+}
+
+/// Reads a plain decimal number at [p, end): an optional '-', digits with at most one '.', and
+/// an optional exponent; at most 19 digits. Returns one past its last character
+/// and sets `out`, or nullptr when the text is of any other form or the value is outside the
+/// exact case below: the caller then reads it with std::from_chars, which also gives the
+/// error message. So every value it returns is the one from_chars returns.
+///
+/// Exact because both the significand (at most 2^53) and the power of ten (at most 10^22)
+/// are doubles without rounding, and one IEEE multiplication or division of two exact values
+/// is correctly rounded (Clinger, "How to read floating point numbers accurately", PLDI 1990;
+/// the fast path of every correct strtod).
+inline const char* parse_short_decimal(const char* p, const char* end, double& out) noexcept {
+  static constexpr std::array<double, 23> kPow10 = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                                    1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                                    1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  constexpr std::uint64_t kMaxExact = std::uint64_t{1} << 53;
+  const bool negative = p != end && *p == '-';
+  if (negative) ++p;
+  // Up to 19 digits fit in 64 bits; past that the sum may wrap, but such a number is
+  // refused below, so the wrapped value is never used.
+  std::uint64_t significand = 0;
+  const char* const int_begin = p;
+  for (; p != end && is_digit(*p); ++p)
+    significand = significand * 10 + static_cast<unsigned>(*p - '0');
+  std::ptrdiff_t digits = p - int_begin;
+  int exponent = 0;
+  if (p != end && *p == '.') {
+    const char* const frac_begin = ++p;
+    if constexpr (std::endian::native == std::endian::little) {
+      std::uint64_t chunk = 0;
+      while (end - p >= 8 && (std::memcpy(&chunk, p, 8), is_eight_digits(chunk))) {
+        significand = significand * 100000000 + eight_digits_value(chunk);
+        p += 8;
+      }
+    }
+    for (; p != end && is_digit(*p); ++p)
+      significand = significand * 10 + static_cast<unsigned>(*p - '0');
+    digits += p - frac_begin;
+    exponent = -static_cast<int>(p - frac_begin);
+  }
+  if (digits == 0 || digits > 19) return nullptr;
+  if (p != end && (*p == 'e' || *p == 'E')) {
+    ++p;
+    const bool negative_exponent = p != end && *p == '-';
+    if (p != end && (*p == '-' || *p == '+')) ++p;
+    if (p == end || !is_digit(*p)) return nullptr;
+    int e = 0;
+    for (; p != end && is_digit(*p); ++p) {
+      if (e > 9999) return nullptr;  // far outside the exact range anyway
+      e = e * 10 + (*p - '0');
+    }
+    exponent += negative_exponent ? -e : e;
+  }
+  if (significand > kMaxExact) return nullptr;
+  double v = static_cast<double>(significand);
+  if (significand != 0) {
+    if (exponent >= 0 && exponent <= 22) {
+      v *= kPow10[static_cast<std::size_t>(exponent)];
+    } else if (exponent < 0 && exponent >= -22) {
+      v /= kPow10[static_cast<std::size_t>(-exponent)];
+    } else {
+      return nullptr;
+    }
+  }
+  out = negative ? -v : v;
+  return p;
+}
+
+}  // namespace quatd::recording::detail
