@@ -15,6 +15,7 @@
 #include "commands.hpp"
 #include "quatd/daemon/calibration.hpp"
 #include "quatd/daemon/config.hpp"
+#include "quatd/drivers/sample.hpp"
 #include "quatd/fusion/error_metrics.hpp"
 #include "quatd/fusion/filter.hpp"
 #include "quatd/recording/imu_columns.hpp"
@@ -63,6 +64,8 @@ void run_fuse(const FuseOptions& o) {
   const bool aid = cols.has_speed() && !o.no_aid;
   fusion::Filter filter(params);
   const daemon::Calibration calibration = load_calibration(o.calibration);
+  // Asked once, not per sample: without a calibration each sample goes to the filter as read.
+  const bool calibrated = !calibration.is_identity();
 
   Header out_header;
   out_header.comments.push_back(fmt::format(
@@ -86,8 +89,8 @@ void run_fuse(const FuseOptions& o) {
   double first_t = 0.0, last_t = 0.0;
   while (const Row* row = reader.next()) {
     const ImuRecord r = cols.record(*row);
-    fusion::ImuSample sample =
-        calibration.apply({seconds_to_ns(r.t_s), r.gyro, r.accel, r.mag, {}, 0}).imu();
+    const drivers::Sample raw{seconds_to_ns(r.t_s), r.gyro, r.accel, r.mag, {}, 0};
+    fusion::ImuSample sample = (calibrated ? calibration.apply(raw) : raw).imu();
     if (aid) sample.speed_m_s = r.speed_m_s;
     filter.update(sample);
     const fusion::Quaternion q = filter.orientation();
@@ -102,9 +105,9 @@ void run_fuse(const FuseOptions& o) {
       writer.cell(u.head95_rad() * kDeg);
     }
     writer.end_row();
-    if (r.truth) {
-      const auto e = fusion::orientation_error(q, *r.truth);
-      if (r.movement.value_or(true)) moving.add(e);
+    // Only what the summary reports is computed: the error of the scored rows.
+    if (r.truth && r.movement.value_or(true) && !o.quiet) {
+      moving.add(fusion::orientation_error(q, *r.truth));
     }
     if (r.mag) ++mag_rows;
     if (rows++ == 0) first_t = r.t_s;

@@ -22,6 +22,15 @@ constexpr bool is_eight_digits(std::uint64_t v) noexcept {
          0x3333333333333333;
 }
 
+// How many of the word's eight bytes, from the first, are ASCII digits before another byte.
+inline unsigned leading_digits(std::uint64_t v) noexcept {
+  const std::uint64_t x = v ^ 0x3030303030303030;  // a digit byte becomes 0..9
+  // High bit of each byte that is not 0..9 (the mask keeps the sum inside the byte).
+  const std::uint64_t other =
+      (((x & 0x7F7F7F7F7F7F7F7F) + 0x7676767676767676) | x) & 0x8080808080808080;
+  return other == 0 ? 8u : static_cast<unsigned>(std::countr_zero(other)) / 8;
+}
+
 constexpr std::uint32_t eight_digits_value(std::uint64_t v) noexcept {
   constexpr std::uint64_t kMask = 0x000000FF000000FF;
   constexpr std::uint64_t kMul1 = 100 + (std::uint64_t{1000000} << 32);
@@ -46,6 +55,8 @@ inline const char* parse_short_decimal(const char* p, const char* end, double& o
                                                     1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                                     1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
   constexpr std::uint64_t kMaxExact = std::uint64_t{1} << 53;
+  static constexpr std::array<std::uint64_t, 8> kPow10Int = {1,     10,     100,     1000,
+                                                             10000, 100000, 1000000, 10000000};
   const bool negative = p != end && *p == '-';
   if (negative) ++p;
   // Up to 19 digits fit in 64 bits; past that the sum may wrap, but such a number is
@@ -59,10 +70,23 @@ inline const char* parse_short_decimal(const char* p, const char* end, double& o
   if (p != end && *p == '.') {
     const char* const frac_begin = ++p;
     if constexpr (std::endian::native == std::endian::little) {
-      std::uint64_t chunk = 0;
-      while (end - p >= 8 && (std::memcpy(&chunk, p, 8), is_eight_digits(chunk))) {
-        significand = significand * 100000000 + eight_digits_value(chunk);
-        p += 8;
+      while (end - p >= 8) {
+        std::uint64_t chunk = 0;
+        std::memcpy(&chunk, p, 8);
+        const unsigned n = leading_digits(chunk);
+        if (n == 8) {
+          significand = significand * 100000000 + eight_digits_value(chunk);
+          p += 8;
+          continue;
+        }
+        // The n < 8 digits before the first other byte, without a branch per digit: moved
+        // to the top of the word, with '0's below them as leading zeros.
+        if (n > 0) {
+          chunk = (chunk << (64 - 8 * n)) | (0x3030303030303030 >> (8 * n));
+          significand = significand * kPow10Int[n] + eight_digits_value(chunk);
+          p += n;
+        }
+        break;
       }
     }
     for (; p != end && is_digit(*p); ++p)
