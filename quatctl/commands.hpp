@@ -3,6 +3,7 @@
 // of these functions; main.cpp only lists them.
 #pragma once
 
+#include <numbers>
 #include <stdexcept>
 
 #include <CLI/CLI.hpp>
@@ -22,6 +23,9 @@ class WatchConnectionLost : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 inline constexpr int kExitConnectionLost = 3;
+
+/// Degrees per radian, for what the commands print and write in degrees.
+inline constexpr double kDeg = 180.0 / std::numbers::pi;
 
 void add_fuse_command(CLI::App& app);
 void add_eval_command(CLI::App& app);

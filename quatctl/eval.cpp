@@ -22,8 +22,6 @@
 namespace quatd::quatctl {
 namespace {
 
-constexpr double kDeg = 180.0 / std::numbers::pi;
-
 struct EvalOptions {
   std::string output;
   std::string truth;

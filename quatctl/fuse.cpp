@@ -25,8 +25,6 @@
 namespace quatd::quatctl {
 namespace {
 
-constexpr double kDeg = 180.0 / std::numbers::pi;
-
 struct FuseOptions {
   std::string input;
   std::string output;

@@ -23,8 +23,6 @@
 namespace quatd::quatctl {
 namespace {
 
-constexpr double kDeg = 180.0 / std::numbers::pi;
-
 struct PlotOptions {
   std::string input;
   std::string output;

@@ -155,7 +155,6 @@ void print_status(const json& s) {
   const json bias = s.value("gyro_bias", json::array());
   if (bias.is_array() && bias.size() == 3 && bias[0].is_number() && bias[1].is_number() &&
       bias[2].is_number()) {
-    constexpr double kDeg = 180.0 / std::numbers::pi;
     fmt::print("gyro bias {:.5f} {:.5f} {:.5f} rad/s ({:.3f} {:.3f} {:.3f} deg/s)\n",
                bias[0].get<double>(), bias[1].get<double>(), bias[2].get<double>(),
                bias[0].get<double>() * kDeg, bias[1].get<double>() * kDeg,

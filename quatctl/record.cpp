@@ -37,21 +37,21 @@ struct RecordOptions {
 };
 
 /// Blocks SIGINT/SIGTERM for the recording and reads them from a descriptor instead.
-class StopSignals {
+class RecordStopSignals {
  public:
-  StopSignals() {
+  RecordStopSignals() {
     sigemptyset(&set_);
     sigaddset(&set_, SIGINT);
     sigaddset(&set_, SIGTERM);
     sigprocmask(SIG_BLOCK, &set_, &old_);
     fd_ = ::signalfd(-1, &set_, SFD_NONBLOCK | SFD_CLOEXEC);
   }
-  ~StopSignals() {
+  ~RecordStopSignals() {
     if (fd_ >= 0) ::close(fd_);
     sigprocmask(SIG_SETMASK, &old_, nullptr);
   }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
+  RecordStopSignals(const RecordStopSignals&) = delete;
+  RecordStopSignals& operator=(const RecordStopSignals&) = delete;
   bool raised() {
     signalfd_siginfo si{};
     return fd_ >= 0 && ::read(fd_, &si, sizeof(si)) == static_cast<ssize_t>(sizeof(si));
@@ -66,7 +66,7 @@ class StopSignals {
 void run_record(const RecordOptions& o) {
   if (o.count && o.duration_s) throw UsageError("--count and --duration exclude each other");
   if (o.duration_s && !(*o.duration_s > 0.0)) throw UsageError("--duration must be > 0 s");
-  StopSignals stop;
+  RecordStopSignals stop;
   std::string greeting_line;
   auto conn = connect_to_daemon(o.address, &greeting_line);
   const auto greeting = nlohmann::json::parse(greeting_line);

@@ -73,23 +73,23 @@ std::int64_t monotonic_ns() {
 // the counts printed, exit 0) instead of killing the process with the link left dangling.
 // They are blocked and taken with sigtimedwait(), which also serves as the pacing sleep, so a
 // signal is seen at once even during a long wait between rows.
-class StopSignals {
+class PtyStopSignals {
  public:
-  StopSignals() {
+  PtyStopSignals() {
     sigemptyset(&set_);
     for (const int sig : {SIGINT, SIGTERM, SIGHUP})
       sigaddset(&set_, sig);
     pthread_sigmask(SIG_BLOCK, &set_, &old_);
   }
-  ~StopSignals() {
+  ~PtyStopSignals() {
     // A signal that came after the last check is taken too: unblocked, it would kill.
     const timespec zero{};
     while (sigtimedwait(&set_, nullptr, &zero) > 0) {
     }
     pthread_sigmask(SIG_SETMASK, &old_, nullptr);
   }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
+  PtyStopSignals(const PtyStopSignals&) = delete;
+  PtyStopSignals& operator=(const PtyStopSignals&) = delete;
 
   bool stopped() {
     const timespec zero{};
@@ -136,7 +136,8 @@ struct Counts {
 };
 
 // Writes one message whole or not at all, so a full buffer never leaves half a frame.
-void send(int master, const std::vector<std::uint8_t>& b, bool wait, Counts& c, StopSignals& stop) {
+void send(int master, const std::vector<std::uint8_t>& b, bool wait, Counts& c,
+          PtyStopSignals& stop) {
   if (b.empty()) return;
   for (;;) {
     if (stop.stopped()) return;
@@ -211,7 +212,7 @@ void run_serve_pty(const ServeOptions& o) {
     if (tcsetattr(slave.get(), TCSANOW, &t) != 0) fail("tcsetattr " + slave_path);
   }
   // Before the path is published: whoever reads it may signal at once.
-  StopSignals stop;
+  PtyStopSignals stop;
   std::optional<RemoveOnExit> link;
   if (!o.link.empty()) {
     const std::string tmp = o.link + ".tmp";
