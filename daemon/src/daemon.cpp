@@ -169,6 +169,34 @@ void Daemon::load_bias(SourceChannel& ch, std::size_t i) {
   } catch (const std::exception& e) {
     log_->warn("{}ignoring saved gyro bias: {}", who, e.what());
   }
+  if (!config_.filter.mag_calibration) return;
+  try {
+    const auto m = load_mag_calibration(file);
+    const Calibration& base = ch.pipeline.calibration();
+    if (!m) {
+      log_->info("{}no saved online calibration at {}; learning it from the motion", who, file);
+    } else if (m->base_hard_iron != base.mag_hard_iron || m->base_soft_iron != base.mag_soft_iron) {
+      // Learned on top of another file calibration: it corrects what that one left.
+      log_->warn(
+          "{}saved online calibration ignored: it was learned over another magnetometer "
+          "calibration than the one in force",
+          who);
+    } else {
+      ch.pipeline.set_mag_calibration(m->snapshot);
+      const fusion::Vec3 b = ch.pipeline.filter().state().mag_cal.hard_iron();
+      log_->info("{}online calibration from {}: hard iron {:+.2f} {:+.2f} {:+.2f} µT", who, file,
+                 b.x, b.y, b.z);
+    }
+  } catch (const std::exception& e) {
+    log_->warn("{}ignoring saved online calibration: {}", who, e.what());
+  }
+}
+
+std::optional<SavedMagCalibration> Daemon::mag_calibration_to_save(const SourceChannel& ch) const {
+  const auto snapshot = ch.pipeline.filter().mag_calibration();
+  if (!snapshot) return std::nullopt;
+  const Calibration& base = ch.pipeline.calibration();
+  return SavedMagCalibration{*snapshot, base.mag_hard_iron, base.mag_soft_iron};
 }
 
 Daemon::~Daemon() {
@@ -623,8 +651,9 @@ void Daemon::save_bias(SourceChannel& ch, std::size_t i) {
     return;
   }
   try {
-    save_gyro_bias(file, ch.pipeline.gyro_bias());
-    log_->info("{}gyro bias saved to {}", who, file);
+    const auto mag = mag_calibration_to_save(ch);
+    save_state(file, ch.pipeline.gyro_bias(), mag);
+    log_->info("{}gyro bias{} saved to {}", who, mag ? " and online calibration" : "", file);
   } catch (const std::exception& e) {
     log_->error("{}saving the gyro bias: {}", who, e.what());
     exit_status_ = 1;  // the learnt bias is lost: not a clean stop

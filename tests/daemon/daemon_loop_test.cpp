@@ -693,5 +693,60 @@ TEST(DaemonLoop, GyroBiasIsLoadedWhenTrustedAndSavedAtStop) {
   EXPECT_NEAR(learnt->y, -0.003, 2e-4);
 }
 
+// A minute of tumbling at 200 Hz, the magnetometer with a hard iron `b` (µT).
+std::vector<drivers::Sample> tumbling_with_hard_iron(const fusion::Vec3& b) {
+  std::vector<drivers::Sample> v;
+  fusion::Quaternion q;
+  const fusion::Vec3 field{0.0, 19.0, -45.0};
+  for (int i = 0; i < 12000; ++i) {
+    const double t = static_cast<double>(i) * 0.005;
+    const fusion::Vec3 w =
+        i < 400 ? fusion::Vec3{}
+                : 1.5 * fusion::Vec3{std::sin(0.7 * t), std::cos(0.5 * t), std::sin(0.3 * t + 1.0)};
+    q = fusion::integrate(q, w, 0.005);
+    drivers::Sample s;
+    s.t_ns = 1'000'000'000 + i * 5'000'000LL;
+    s.gyro = w;
+    s.accel = fusion::rotate(fusion::conjugate(q), fusion::Vec3{0.0, 0.0, 9.81});
+    s.mag = fusion::rotate(fusion::conjugate(q), field) + b;
+    v.push_back(s);
+  }
+  return v;
+}
+
+TEST(DaemonLoop, TheOnlineCalibrationIsSavedBesideTheBiasAndLoadedOverTheSameFile) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.state_file = dir.file("state.json");
+  cfg.filter.mag_calibration = true;
+  const fusion::Vec3 hard_iron{15.0, -10.0, 20.0};
+  {
+    RunningDaemon d(cfg, scripted(tumbling_with_hard_iron(hard_iron), true));
+    EXPECT_EQ(d.wait(60), 0);
+  }
+  const auto saved = load_mag_calibration(cfg.state_file);
+  ASSERT_TRUE(saved);
+  EXPECT_NEAR(saved->snapshot.params[5], hard_iron.x, 1.0);
+  EXPECT_NEAR(saved->snapshot.params[6], hard_iron.y, 1.0);
+  EXPECT_NEAR(saved->snapshot.params[7], hard_iron.z, 1.0);
+  // Loaded at the next start and, with nothing new learnt, saved again as it was.
+  {
+    RunningDaemon d(cfg, scripted({}, false));
+    Connection c = d.connect();
+    read_json(c);
+    EXPECT_EQ(d.stop(), 0);
+  }
+  EXPECT_EQ(load_mag_calibration(cfg.state_file), saved);
+  // Over another file calibration it means nothing: ignored, and not carried on.
+  cfg.sources[0].calibration.mag_hard_iron = {1.0, 0.0, 0.0};
+  {
+    RunningDaemon d(cfg, scripted({}, false));
+    Connection c = d.connect();
+    read_json(c);
+    EXPECT_EQ(d.stop(), 0);
+  }
+  EXPECT_FALSE(load_mag_calibration(cfg.state_file));
+}
+
 }  // namespace
 }  // namespace quatd::daemon

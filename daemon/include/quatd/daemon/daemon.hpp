@@ -17,6 +17,7 @@
 
 #include <spdlog/logger.h>
 
+#include "quatd/daemon/bias_store.hpp"
 #include "quatd/daemon/config.hpp"
 #include "quatd/daemon/event_loop.hpp"
 #include "quatd/daemon/notifier.hpp"
@@ -165,6 +166,9 @@ class Daemon final : public PublisherHost {
   void on_signal();
   void save_bias();
   void save_bias(SourceChannel& ch, std::size_t i);
+  /// The source's online calibration as applied, with the file calibration under it.
+  [[nodiscard]] std::optional<SavedMagCalibration> mag_calibration_to_save(
+      const SourceChannel& ch) const;
   [[nodiscard]] bool several() const noexcept { return channels_.size() > 1; }
   [[nodiscard]] bool any_flowing() const;
   /// "source NAME: " before a log line about one source when there are several, else "".

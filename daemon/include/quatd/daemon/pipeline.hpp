@@ -33,6 +33,8 @@ class Pipeline {
   [[nodiscard]] const fusion::Filter& filter() const noexcept { return filter_; }
   [[nodiscard]] fusion::Vec3 gyro_bias() const noexcept { return filter_.state().gyro_bias; }
   void set_gyro_bias(const fusion::Vec3& b) noexcept { filter_.set_gyro_bias(b); }
+  /// The calibration applied before the filter.
+  [[nodiscard]] const Calibration& calibration() const noexcept { return calibration_; }
   void set_mag_calibration(const fusion::MagCalSnapshot& s) noexcept {
     filter_.set_mag_calibration(s);
   }
