@@ -12,11 +12,13 @@
 # and fails.
 #   QUATD_FUZZ_TARGETS="a b"  only these targets (default: all, fuzz/CMakeLists.txt)
 #   QUATD_FUZZ_JOBS=N         targets fuzzed at a time (default 1)
+#   QUATD_FUZZ_UNIT_TIMEOUT=S  one input may take this long (default 5 s; see starved())
 set -euo pipefail
 cd "$(dirname "$0")/.."
 budget=${QUATD_FUZZ_CPU_SECONDS:-3600}
 chunk=${QUATD_FUZZ_CHUNK_SECONDS:-900}
 jobs=${QUATD_FUZZ_JOBS:-1}
+unit_timeout=${QUATD_FUZZ_UNIT_TIMEOUT:-5}
 build="build-fuzz"
 targets=${QUATD_FUZZ_TARGETS:-$(sed -n 's/^quatd_fuzzer(\([a-z0-9_]*\).*/\1/p' fuzz/CMakeLists.txt)}
 # scripts/fuzz.sh configures build-fuzz/ and builds the targets with the flags of its own runs.
@@ -35,15 +37,35 @@ fuzz_target() {
     # A chunk's wall-clock limit is at least the CPU still owed: it cannot use more CPU than
     # wall-clock time, and on a busy machine it uses less.
     local wall=$((left < chunk ? left : chunk))
+    local status=0
     /usr/bin/time -f '%U %S' -o "$build/long/$t.time" \
-      nice -n 19 "$build/fuzz/$t" -max_total_time="$wall" -timeout=5 -rss_limit_mb=2048 \
-      -artifact_prefix="$build/crashes/$t-" -print_final_stats=1 \
-      "$build/corpus/${t%_fuzz}" "fuzz/corpus/${t%_fuzz}" >>"$log" 2>&1 || {
-      echo "!! $t failed; see $log and $build/crashes/"
-      return 1
-    }
-    awk -v u="$used" '{ printf "%d\n", u + $1 + $2 }' "$build/long/$t.time" >"$build/long/$t.cpu"
+      nice -n 19 "$build/fuzz/$t" -max_total_time="$wall" -timeout="$unit_timeout" \
+      -rss_limit_mb=2048 -artifact_prefix="$build/crashes/$t-" -print_final_stats=1 \
+      "$build/corpus/${t%_fuzz}" "fuzz/corpus/${t%_fuzz}" >>"$log" 2>&1 || status=$?
+    # GNU time writes the chunk's CPU time whatever the fuzzer's exit status.
+    awk -v u="$used" 'NF == 2 { printf "%d\n", u + $1 + $2 }' "$build/long/$t.time" \
+      >"$build/long/$t.cpu.new" && [ -s "$build/long/$t.cpu.new" ] &&
+      mv "$build/long/$t.cpu.new" "$build/long/$t.cpu"
+    ((status == 0)) && continue
+    starved "$t" && continue
+    echo "!! $t failed; see $log and $build/crashes/"
+    return 1
   done
+}
+
+# libFuzzer's -timeout is wall-clock time: at nice 19 on a loaded machine a unit can wait for
+# the CPU longer than that. A timeout whose input, run again at normal priority, finishes well
+# within the limit was the machine's: its input is moved to long/starved/ and the run goes on.
+# A real hang (or a slow input) still fails.
+starved() {
+  local t=$1 input
+  tail -n 30 "$build/long/$t.log" | grep -q 'SUMMARY: libFuzzer: timeout' || return 1
+  input=$(ls -t "$build/crashes/$t-timeout-"* 2>/dev/null | head -n 1)
+  [ -n "$input" ] || return 1
+  timeout "$unit_timeout" "$build/fuzz/$t" "$input" >/dev/null 2>&1 || return 1
+  mkdir -p "$build/long/starved"
+  mv "$input" "$build/long/starved/"
+  echo "   $t: a timeout under load, not in the target ($(basename "$input") runs within ${unit_timeout} s alone)"
 }
 
 report() {
