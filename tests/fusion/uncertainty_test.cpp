@@ -279,7 +279,7 @@ std::pair<double, double> steady_turn_with_lagged_mag(double lag_uncertainty_s, 
   testing::ImuSynth synth(Quaternion{});
   f.update(synth.first().imu);
   std::deque<Vec3> fields;
-  const Vec3 turn{0.0, 0.0, 1.0};    // rad/s, about the vertical
+  const Vec3 turn{0.0, 0.0, 1.0};  // rad/s, about the vertical
   // 30 s at rest (the bias is learned: its prior alone would make the bound far wider than
   // the lag's error), then 60 s of turning, at 200 Hz.
   for (int i = 0; i < 18000; ++i) {
