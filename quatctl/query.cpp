@@ -107,6 +107,21 @@ void print_calibration(const json& c) {
   fmt::print("          {}\n", fmt::format("{}", fmt::join(parts, "; ")));
 }
 
+// The online magnetometer calibration (STATUS "online_calibration"): nothing when it is off.
+void print_online_calibration(const json& o) {
+  if (!o.is_object()) return;
+  if (!o.value("applied", false)) {
+    fmt::print("online    learning ({} pairs; turn the sensor)\n", num(o, "pairs"));
+    return;
+  }
+  const json b = o.value("hard_iron_uT", json::array());
+  if (!b.is_array() || b.size() != 3 || !b[0].is_number() || !b[1].is_number() || !b[2].is_number())
+    return;
+  fmt::print("online    hard iron {:+.2f} {:+.2f} {:+.2f} µT (±{}), lag {}; {} pairs\n",
+             b[0].get<double>(), b[1].get<double>(), b[2].get<double>(),
+             num(o, "hard_iron_sd_uT", " µT"), num(o, "lag_ms", " ms"), num(o, "pairs"));
+}
+
 void print_status(const json& s) {
   const json source = s.value("source", json::object());
   const json filter = s.value("filter", json::object());
@@ -172,6 +187,7 @@ void print_status(const json& s) {
                bias[2].get<double>() * kDeg);
   }
   print_calibration(s.value("calibration", json::object()));
+  print_online_calibration(s.value("online_calibration", json()));
   fmt::print("clients   {} connected, {} watching; dropped {} for this client, {} for all\n",
              num(s, "clients"), num(s, "watching"), num(s, "dropped"),
              num(s, "dropped_all_clients"));

@@ -710,6 +710,22 @@ nlohmann::json counters_json(const drivers::Source* src, std::uint64_t* bad_fram
   return counters;
 }
 
+// STATUS "online_calibration": what the filter has learned of the magnetometer (null when off).
+nlohmann::json online_calibration_json(const fusion::Filter& f) {
+  using nlohmann::json;
+  if (!f.params().mag_calibration || !f.params().use_mag) return nullptr;
+  const fusion::MagCalibrator& m = f.state().mag_cal;
+  const fusion::Vec3 b = m.hard_iron();
+  const fusion::Mat3& t = m.correction;
+  return {{"applied", m.applied},
+          {"pairs", m.pairs},
+          {"hard_iron_uT", {b.x, b.y, b.z}},
+          {"hard_iron_sd_uT", m.offset_var > 0.0 ? json(std::sqrt(m.offset_var)) : json(nullptr)},
+          {"soft_iron",
+           {{t(0, 0), t(0, 1), t(0, 2)}, {t(1, 0), t(1, 1), t(1, 2)}, {t(2, 0), t(2, 1), t(2, 2)}}},
+          {"lag_ms", m.lag_s * 1e3}};
+}
+
 }  // namespace
 
 nlohmann::json Daemon::calibration_status() const {
@@ -755,6 +771,7 @@ nlohmann::json Daemon::sources_status() const {
         {"failure", ch.failure.empty() ? json(nullptr) : json(ch.failure)},
         {"calibration",
          calibration_json(calibration_of(config_, i), calibration_file_of(config_, i), quality)},
+        {"online_calibration", online_calibration_json(ch.pipeline.filter())},
         {"flags", json::parse(flags_json(flags))},
     });
   }
@@ -798,6 +815,7 @@ nlohmann::json Daemon::status() const {
       {"stale", quiet},
       {"gyro_bias", {b.x, b.y, b.z}},
       {"calibration", calibration_status()},
+      {"online_calibration", online_calibration_json(pipeline.filter())},
       {"filter",
        {{"initializing", d.initialising},
         {"rest", d.rest},

@@ -729,11 +729,18 @@ TEST(DaemonLoop, TheOnlineCalibrationIsSavedBesideTheBiasAndLoadedOverTheSameFil
   EXPECT_NEAR(saved->snapshot.params[5], hard_iron.x, 1.0);
   EXPECT_NEAR(saved->snapshot.params[6], hard_iron.y, 1.0);
   EXPECT_NEAR(saved->snapshot.params[7], hard_iron.z, 1.0);
-  // Loaded at the next start and, with nothing new learnt, saved again as it was.
+  // Loaded at the next start (STATUS shows it in force) and, with nothing new learnt, saved
+  // again as it was.
   {
     RunningDaemon d(cfg, scripted({}, false));
     Connection c = d.connect();
     read_json(c);
+    c.send_line(R"({"cmd":"status"})");
+    const json online = read_json(c)["online_calibration"];
+    EXPECT_EQ(online["applied"], true) << online.dump();
+    EXPECT_NEAR(online["hard_iron_uT"][0].get<double>(), hard_iron.x, 1.0) << online.dump();
+    EXPECT_NEAR(online["hard_iron_uT"][2].get<double>(), hard_iron.z, 1.0) << online.dump();
+    EXPECT_GT(online["hard_iron_sd_uT"].get<double>(), 0.0) << online.dump();
     EXPECT_EQ(d.stop(), 0);
   }
   EXPECT_EQ(load_mag_calibration(cfg.state_file), saved);
@@ -743,6 +750,8 @@ TEST(DaemonLoop, TheOnlineCalibrationIsSavedBesideTheBiasAndLoadedOverTheSameFil
     RunningDaemon d(cfg, scripted({}, false));
     Connection c = d.connect();
     read_json(c);
+    c.send_line(R"({"cmd":"status"})");
+    EXPECT_EQ(read_json(c)["online_calibration"]["applied"], false);
     EXPECT_EQ(d.stop(), 0);
   }
   EXPECT_FALSE(load_mag_calibration(cfg.state_file));
