@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "daemon_harness.hpp"
+#include "json_lines.hpp"
 #include "quatd/client/binary_frame.hpp"
 #include "quatd/daemon/bias_store.hpp"
 #include "quatd/daemon/frames.hpp"
@@ -31,17 +32,12 @@ namespace {
 using client::Connection;
 using client::Message;
 using nlohmann::json;
+using testing::read_json;
 using testing::RunningDaemon;
 using testing::ScriptedSource;
 using testing::TempDir;
 
 constexpr int kTimeoutMs = 5000;
-
-json read_json(Connection& c) {
-  const Message m = c.read_line(kTimeoutMs);
-  if (m.kind != Message::Kind::kLine) return json{{"class", "NOTHING"}};
-  return json::parse(m.data);
-}
 
 /// Connects, checks the greeting, sends `watch` and checks the WATCH answer.
 Connection watcher(RunningDaemon& d, const std::string& watch) {

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "daemon_harness.hpp"
+#include "json_lines.hpp"
 
 namespace quatd::daemon {
 namespace {
@@ -21,22 +22,17 @@ namespace {
 using client::Connection;
 using client::Message;
 using nlohmann::json;
+using testing::read_json;
 using testing::RunningDaemon;
 using testing::ScriptedSource;
 using testing::TempDir;
 
 constexpr int kSourcesTimeoutMs = 5000;
 
-json sources_read_json(Connection& c) {
-  const Message m = c.read_line(kSourcesTimeoutMs);
-  if (m.kind != Message::Kind::kLine) return json{{"class", "NOTHING"}};
-  return json::parse(m.data);
-}
-
 /// The next ORIENTATION record (other classes skipped), or NOTHING.
 json next_orientation(Connection& c) {
   for (;;) {
-    json j = sources_read_json(c);
+    json j = read_json(c);
     if (j["class"] == "ORIENTATION" || j["class"] == "NOTHING") return j;
   }
 }
@@ -113,18 +109,18 @@ TEST(DaemonSources, EachSourceIsStreamedApartAndNamedInItsRecords) {
   RunningDaemon d(cfg, std::move(sources));
 
   Connection first = d.connect();
-  ASSERT_EQ(sources_read_json(first)["class"], "VERSION");
+  ASSERT_EQ(read_json(first)["class"], "VERSION");
   first.send_line(R"({"cmd":"watch"})");
-  const json w0 = sources_read_json(first);
+  const json w0 = read_json(first);
   EXPECT_EQ(w0["source"], "imu0") << w0.dump();
   Connection second = d.connect();
-  ASSERT_EQ(sources_read_json(second)["class"], "VERSION");
+  ASSERT_EQ(read_json(second)["class"], "VERSION");
   second.send_line(R"({"cmd":"watch","source":"nope"})");
-  const json refused = sources_read_json(second);
+  const json refused = read_json(second);
   EXPECT_EQ(refused["class"], "ERROR");
   EXPECT_EQ(refused["message"], "watch: unknown source 'nope' (known: imu0, imu1)");
   second.send_line(R"({"cmd":"watch","source":"imu1"})");
-  EXPECT_EQ(sources_read_json(second)["source"], "imu1");
+  EXPECT_EQ(read_json(second)["source"], "imu1");
 
   for (std::uint64_t i = 0; i < 300; ++i) {
     const json r = next_orientation(first);
@@ -138,9 +134,9 @@ TEST(DaemonSources, EachSourceIsStreamedApartAndNamedInItsRecords) {
   }
   // imu1 has ended: its watcher is told so, and stays connected; imu0 goes on, and the
   // daemon with it.
-  EXPECT_EQ(sources_read_json(second), (json{{"class", "END"}, {"reason", "source imu1 ended"}}));
+  EXPECT_EQ(read_json(second), (json{{"class", "END"}, {"reason", "source imu1 ended"}}));
   second.send_line(R"({"cmd":"poll"})");
-  const json polled = sources_read_json(second);
+  const json polled = read_json(second);
   EXPECT_EQ(polled["source"], "imu1") << polled.dump();
   EXPECT_EQ(polled["seq"], 199) << polled.dump();
   const json st = sources_status(second);
@@ -168,12 +164,12 @@ TEST(DaemonSources, AFailingSourceIsRestartedWhileTheOtherStreamsWithoutAGap) {
                      }});
   RunningDaemon d(cfg, std::move(sources));
   Connection w = d.connect();
-  ASSERT_EQ(sources_read_json(w)["class"], "VERSION");
+  ASSERT_EQ(read_json(w)["class"], "VERSION");
   w.send_line(R"({"cmd":"watch","source":"imu0"})");
-  ASSERT_EQ(sources_read_json(w)["class"], "WATCH");
+  ASSERT_EQ(read_json(w)["class"], "WATCH");
 
   Connection probe = d.connect();
-  ASSERT_EQ(sources_read_json(probe)["class"], "VERSION");
+  ASSERT_EQ(read_json(probe)["class"], "VERSION");
   json st;
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   do {

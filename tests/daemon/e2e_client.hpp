@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "json_lines.hpp"
 #include "quatd/client/connection.hpp"
 
 namespace quatd::testing {
@@ -42,13 +43,6 @@ inline client::Connection connect_when_ready(const std::string& path, bool tcp =
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
   }
-}
-
-/// The next JSON line, or {"class":"NOTHING"} on a timeout or a closed connection.
-inline nlohmann::json read_json(client::Connection& c) {
-  const client::Message m = c.read_line(kE2eTimeoutMs);
-  if (m.kind != client::Message::Kind::kLine) return nlohmann::json{{"class", "NOTHING"}};
-  return nlohmann::json::parse(m.data);
 }
 
 /// The orderly end of a stream (docs/protocol.md): the END record with `reason` as the last
