@@ -58,30 +58,44 @@ void BM_GyroIntegration(benchmark::State& state) {
 }
 BENCHMARK(BM_GyroIntegration);
 
-void run_filter(benchmark::State& state, bool use_mag, bool uncertainty = true,
-                bool online_calibration = false) {
+/// What a filter run measures.
+struct FilterRun {
+  bool use_mag = false;
+  bool uncertainty = true;          ///< Params::track_uncertainty
+  bool online_calibration = false;  ///< Params::mag_calibration
+  bool read_each = false;           ///< the orientation read after every sample, not once
+};
+
+void run_filter(benchmark::State& state, FilterRun run) {
   const auto& s = samples();
   quatd::fusion::Params p;
-  p.use_mag = use_mag;
-  p.track_uncertainty = uncertainty;
-  p.mag_calibration = online_calibration;
+  p.use_mag = run.use_mag;
+  p.track_uncertainty = run.uncertainty;
+  p.mag_calibration = run.online_calibration;
+  double sum = 0.0;
   for (auto _ : state) {
     quatd::fusion::Filter f(p);
-    for (const ImuSample& x : s)
+    for (const ImuSample& x : s) {
       f.update(x);
+      if (run.read_each) {
+        const quatd::fusion::Quaternion q = f.orientation();
+        sum += q.w + q.x + q.y + q.z;
+      }
+    }
     benchmark::DoNotOptimize(f.orientation());
+    benchmark::DoNotOptimize(sum);
   }
   per_sample(state, s.size());
 }
 
 // (b) Filter::update, 6D (magnetometer ignored) and 9D.
 void BM_Filter6D(benchmark::State& state) {
-  run_filter(state, false);
+  run_filter(state, {.use_mag = false});
 }
 BENCHMARK(BM_Filter6D);
 
 void BM_Filter9D(benchmark::State& state) {
-  run_filter(state, true);
+  run_filter(state, {.use_mag = true});
 }
 BENCHMARK(BM_Filter9D);
 
@@ -89,49 +103,32 @@ BENCHMARK(BM_Filter9D);
 // difference. Reading it once per sample (what quatctl fuse --uncertainty does) is counted in
 // (d).
 void BM_Filter6DNoUncertainty(benchmark::State& state) {
-  run_filter(state, false, false);
+  run_filter(state, {.use_mag = false, .uncertainty = false});
 }
 BENCHMARK(BM_Filter6DNoUncertainty);
 
 void BM_Filter9DNoUncertainty(benchmark::State& state) {
-  run_filter(state, true, false);
+  run_filter(state, {.use_mag = true, .uncertainty = false});
 }
 BENCHMARK(BM_Filter9DNoUncertainty);
 
 // (c') 9D with the online magnetometer calibration (Params::mag_calibration): its cost is the
 // difference to BM_Filter9D.
 void BM_Filter9DOnlineCalibration(benchmark::State& state) {
-  run_filter(state, true, true, true);
+  run_filter(state, {.use_mag = true, .online_calibration = true});
 }
 BENCHMARK(BM_Filter9DOnlineCalibration);
 
 // (b') The same with the orientation read after every sample, as a publisher or an outside
 // harness does: Filter keeps q = q_corr ⊗ q_gyro current at every update, so reading it is a
 // copy and these match (b).
-void run_filter_reading(benchmark::State& state, bool use_mag) {
-  const auto& s = samples();
-  quatd::fusion::Params p;
-  p.use_mag = use_mag;
-  double sum = 0.0;
-  for (auto _ : state) {
-    quatd::fusion::Filter f(p);
-    for (const ImuSample& x : s) {
-      f.update(x);
-      const quatd::fusion::Quaternion q = f.orientation();
-      sum += q.w + q.x + q.y + q.z;
-    }
-    benchmark::DoNotOptimize(sum);
-  }
-  per_sample(state, s.size());
-}
-
 void BM_Filter6DReadingOrientation(benchmark::State& state) {
-  run_filter_reading(state, false);
+  run_filter(state, {.use_mag = false, .read_each = true});
 }
 BENCHMARK(BM_Filter6DReadingOrientation);
 
 void BM_Filter9DReadingOrientation(benchmark::State& state) {
-  run_filter_reading(state, true);
+  run_filter(state, {.use_mag = true, .read_each = true});
 }
 BENCHMARK(BM_Filter9DReadingOrientation);
 
