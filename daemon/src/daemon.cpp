@@ -151,10 +151,16 @@ Daemon::Daemon(DaemonParts parts)
     load_bias(*channels_[i], i);
 }
 
+std::optional<Daemon::StateFile> Daemon::state_file(const SourceChannel& ch, std::size_t i) const {
+  std::string file = state_file_of(config_, i);
+  if (file.empty()) return std::nullopt;
+  return StateFile{std::move(file), log_prefix(ch)};
+}
+
 void Daemon::load_bias(SourceChannel& ch, std::size_t i) {
-  const std::string file = state_file_of(config_, i);
-  if (file.empty()) return;
-  const std::string who = log_prefix(ch);
+  const auto state = state_file(ch, i);
+  if (!state) return;
+  const auto& [file, who] = *state;
   if (config_.bias_policy != BiasPolicy::kTrust) {
     log_->info("{}state.bias_policy = relearn: not loading {}", who, file);
     return;
@@ -637,9 +643,9 @@ void Daemon::save_bias() {
 }
 
 void Daemon::save_bias(SourceChannel& ch, std::size_t i) {
-  const std::string file = state_file_of(config_, i);
-  if (file.empty()) return;
-  const std::string who = log_prefix(ch);
+  const auto state = state_file(ch, i);
+  if (!state) return;
+  const auto& [file, who] = *state;
   // relearn starts from zero: a run that never rested long enough to learn a bias must not
   // overwrite the one a previous run learnt. Three time constants at rest: within 5 % of it.
   const double settled_s = 3.0 * config_.filter.tau_bias_rest_s;

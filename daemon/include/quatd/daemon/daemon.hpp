@@ -151,6 +151,13 @@ class Daemon final : public PublisherHost {
 
  private:
   void open_listeners();
+  /// Where source `i` keeps its learnt state, and the prefix of the log lines about it.
+  struct StateFile {
+    std::string path;
+    std::string who;
+  };
+  /// nullopt when the source keeps no state (no state file configured for it).
+  [[nodiscard]] std::optional<StateFile> state_file(const SourceChannel& ch, std::size_t i) const;
   void load_bias(SourceChannel& ch, std::size_t i);
   void start_sources();
   void step_source(SourceChannel& ch);
