@@ -7,7 +7,8 @@
 # then checked from inside: sysusers and tmpfiles at boot, socket activation, Type=notify
 # readiness and status text, the watchdog restarting a daemon whose source goes quiet, reload
 # keeping clients, stop/start keeping the gyro bias, the journal identifier, the device sandbox
-# enforced, the exposure score; then the Debian package: installed with apt-get (its
+# enforced, the exposure score; quatd-web, quatd-ros2 and quatd-mqtt as their own units; then
+# the Debian package: installed with apt-get (its
 # dependencies resolved from the cached archive, offline), started, removed, purged.
 #
 #   booted_test.sh BUILD_DIR PACKAGE_DIR   (PACKAGE_DIR: where tests/install/package_test.sh put
@@ -305,6 +306,52 @@ exposure=$(in_ct systemd-analyze security quatd.service --no-pager 2>&1 | sed -n
 [ -n "$exposure" ] || fail "systemd-analyze security gave no exposure level"
 awk -v e="$exposure" 'BEGIN { exit !(e <= 2.0) }' || fail "exposure $exposure > 2.0"
 phase "exposure $exposure"
+
+# -- the programs beside the daemon, each in its own unit ----------------------------------
+# Each reaches quatd through the socket unit (activation) under its own user, in quatd's group.
+phase "quatd-web, quatd-ros2, quatd-mqtt as services"
+journal_of() { in_ct journalctl -u "$1" -b --no-pager -q; }
+wait_for_journal() { # UNIT TEXT
+  for _ in $(seq 1 300); do journal_of "$1" | grep -qF "$2" && return 0; sleep 0.1; done
+  return 1
+}
+in_ct systemctl start quatd-web.service || fail "quatd-web.service did not start: $(journal_of quatd-web.service | tail -3)"
+wait_for_journal quatd-web.service 'watching quatd at /run/quatd/quatd.sock' ||
+  fail "quatd-web did not reach quatd: $(journal_of quatd-web.service | tail -3)"
+# A request from inside the container, where only loopback exists (IPAddressAllow=localhost).
+http() { # REQUEST_HEAD: the reply on stdout, until the server closes or for 3 s (at most 256 KiB)
+  # shellcheck disable=SC2016 # $1 is the inner shell's
+  in_ct bash -c 'exec 3<>/dev/tcp/127.0.0.1/8080 && printf "%b" "$1" >&3 && exec timeout 3 head -c 262144 <&3' _ "$1" 2>/dev/null || true
+}
+page=$(http 'GET / HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n')
+[[ $page == "HTTP/1.1 200"* && $page == *'id="orientation"'* ]] ||
+  fail "quatd-web did not serve its page: $(head -c 200 <<<"$page")"
+three=$(http 'GET /three.module.js HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n' | head -c 200)
+[[ $three == "HTTP/1.1 200"* ]] || fail "quatd-web did not serve three.js from libjs-three: $(head -c 200 <<<"$three")"
+# The page's WebSocket: the server's frames are unmasked text, so its JSON is readable as is.
+ws=$(http 'GET / HTTP/1.1\r\nHost: localhost\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: cXVhdGQtYm9vdGVkLXRlc3Q=\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Protocol: quatd-web.v1\r\n\r\n' | tr -d '\0')
+[[ $ws == "HTTP/1.1 101"* && $ws == *'"type":"orientation"'* ]] ||
+  fail "quatd-web's WebSocket carried no orientation: $(head -c 300 <<<"$ws")"
+in_ct systemctl start quatd-ros2.service || fail "quatd-ros2.service did not start: $(journal_of quatd-ros2.service | tail -3)"
+wait_for_journal quatd-ros2.service 'streaming from quatd at /run/quatd/quatd.sock' ||
+  fail "quatd-ros2 did not stream from quatd: $(journal_of quatd-ros2.service | tail -3)"
+journal_of quatd-ros2.service | grep -q 'publishing rt/' || fail "quatd-ros2 did not create its DDS topics"
+# No broker in the container: quatd-mqtt must keep running and retrying, not fail the unit.
+in_ct getent passwd quatd-mqtt >/dev/null || fail "systemd-sysusers did not create the quatd-mqtt user"
+in_ct systemctl start quatd-mqtt.service || fail "quatd-mqtt.service did not start: $(journal_of quatd-mqtt.service | tail -3)"
+wait_for_journal quatd-mqtt.service 'cannot connect to the broker at localhost:1883' ||
+  fail "quatd-mqtt did not report the missing broker: $(journal_of quatd-mqtt.service | tail -3)"
+for unit in quatd-web quatd-ros2 quatd-mqtt; do
+  [ "$(in_ct systemctl is-active $unit.service)" = active ] || fail "$unit.service is not active: $(journal_of $unit.service | tail -3)"
+  score=$(in_ct systemd-analyze security $unit.service --no-pager 2>&1 | sed -n "s/.*Overall exposure level for $unit.service: \([0-9.]*\).*/\1/p")
+  [ -n "$score" ] || fail "systemd-analyze security gave no exposure level for $unit"
+  awk -v e="$score" 'BEGIN { exit !(e <= 2.0) }' || fail "$unit exposure $score > 2.0"
+  phase "$unit exposure $score"
+done
+in_ct systemctl stop quatd-web.service quatd-ros2.service quatd-mqtt.service quatd.service 2>/dev/null
+for unit in quatd-web quatd-ros2 quatd-mqtt; do
+  [ "$(in_ct systemctl show -P Result $unit.service)" = success ] || fail "$unit.service did not stop cleanly: $(journal_of $unit.service | tail -3)"
+done
 
 # -- the Debian package ------------------------------------------------------------------
 phase "the package: apt-get install, enable, start, remove, purge"
