@@ -52,6 +52,34 @@ async def count_updates(url, seconds):
         return n / seconds
 
 
+def page_frames(browser):
+    """(animation frames the page ran, the main-thread ms they took) (data-frames...)."""
+    v = browser.evaluate("(() => { const d = document.getElementById('orientation').dataset;"
+                         " return [d.frames, d.frameWorkMs]; })()")
+    return int(v[0] or 0), float(v[1] or 0.0)
+
+
+def tree_cpu_seconds(root):
+    """CPU seconds of `root` and every process below it (Chromium's renderer and GPU processes)."""
+    parent = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    parent[int(entry)] = int(f.read().rsplit(")", 1)[1].split()[1])
+            except OSError:
+                pass
+    total, todo = 0.0, [root]
+    while todo:
+        pid = todo.pop()
+        try:
+            total += cpu_seconds(pid)
+        except OSError:
+            continue
+        todo.extend(p for p, pp in parent.items() if pp == pid)
+    return total
+
+
 def page_received(browser):
     """Orientation messages the page has received (data-received), drawn or not."""
     return int(browser.evaluate("document.getElementById('orientation').dataset.received") or 0)
@@ -69,6 +97,8 @@ def main():
             web_cpu0, quatd_cpu0, t0 = cpu_seconds(web.proc.pid), cpu_seconds(daemon.proc.pid), time.monotonic()
             page0 = browser.orientation()[0] if browser else 0
             received0 = page_received(browser) if browser else 0
+            frames0, work0 = page_frames(browser) if browser else (0, 0.0)
+            browser_cpu0 = tree_cpu_seconds(browser.proc.pid) if browser else 0.0
 
             async def all_clients():
                 return await asyncio.gather(*[count_updates(web.ws, SECONDS) for _ in range(CLIENTS)])
@@ -79,6 +109,12 @@ def main():
             page_rate = (browser.orientation()[0] - page0) / elapsed if browser else float("nan")
             received_rate = ((page_received(browser) - received0) / elapsed if browser
                              else float("nan"))
+            frames1, work1 = page_frames(browser) if browser else (0, 0.0)
+            frame_rate = (frames1 - frames0) / elapsed if browser else float("nan")
+            work_per_frame = ((work1 - work0) / (frames1 - frames0) if frames1 > frames0
+                              else float("nan"))
+            browser_cpu = ((tree_cpu_seconds(browser.proc.pid) - browser_cpu0) / elapsed * 100
+                           if browser else float("nan"))
             print(json.dumps({
                 "input_hz": INPUT_HZ, "web_rate_hz": 60, "ws_clients": CLIENTS,
                 "browsers": 1 if browser else 0, "seconds": round(elapsed, 1),
@@ -86,6 +122,11 @@ def main():
                 "ws_client_updates_hz_mean": round(sum(rates) / len(rates), 1),
                 "browser_receives_hz": round(received_rate, 1),
                 "browser_draws_hz": round(page_rate, 1),
+                "browser_window": os.environ.get("QUATD_CHROMIUM_WINDOW", "1280,800"),
+                "browser_extra_flags": os.environ.get("QUATD_CHROMIUM_FLAGS", ""),
+                "browser_frames_hz": round(frame_rate, 1),
+                "page_main_thread_ms_per_frame": round(work_per_frame, 2),
+                "browser_cpu_pct_all_processes": round(browser_cpu, 1),
                 "load_average_1min": os.getloadavg()[0], "cpus": os.cpu_count(),
                 "quatd_web_cpu_pct": round(web_cpu, 1), "quatd_cpu_pct": round(quatd_cpu, 1),
                 "quatd_web_rss_kib": web.rss_kib()}, indent=1))

@@ -192,7 +192,10 @@ def chromium_args(user_dir, port):
             "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost, EXCLUDE 127.0.0.1",
             "--disable-features=MediaRouter,OptimizationHints,Translate",
             f"--user-data-dir={user_dir}", f"--remote-debugging-port={port}",
-            "--window-size=1280,800"]
+            # For bench/web-load.sh: QUATD_CHROMIUM_WINDOW, the page's size in pixels (w,h), and
+            # QUATD_CHROMIUM_FLAGS, more flags (e.g. --disable-gpu-compositing).
+            f"--window-size={os.environ.get('QUATD_CHROMIUM_WINDOW', '1280,800')}",
+            *os.environ.get("QUATD_CHROMIUM_FLAGS", "").split()]
 
 
 class Browser:

@@ -212,7 +212,13 @@ for (const cmd of ['tare', 'reset']) {
 let drawnPoints = -1;
 let rateWindowStart = performance.now();
 let rateWindowCount = 0;
+// How many frames the page ran and the main-thread time they took, for the frame-rate bench
+// (the budget at 60 frames/s is 16.7 ms): rendering is paced by requestAnimationFrame, so a
+// page whose frames stay far inside the budget is smooth wherever the browser draws at 60.
+let frames = 0;
+let frameWorkMs = 0;
 function frame(now) {
+  const start = performance.now();
   if (latest) {
     current = latest;
     latest = null;
@@ -243,6 +249,12 @@ function frame(now) {
     plot.draw();
     drawnPoints = count;
     redrawPlot = false;
+  }
+  ++frames;
+  frameWorkMs += performance.now() - start;
+  if (frames % 30 === 0) {
+    ui.orientation.dataset.frames = String(frames);
+    ui.orientation.dataset.frameWorkMs = frameWorkMs.toFixed(1);
   }
   requestAnimationFrame(frame);
 }
