@@ -44,6 +44,11 @@ Generator::Generator(const SimConfig& config)
   if (!(p >= 0.0 && p < 1.0)) {
     throw std::invalid_argument(fmt::format("drop probability {}: must be in [0, 1)", p));
   }
+  const auto& f = config_.sensors.faults;
+  if (f.gyro_stuck_axis > 2) throw std::invalid_argument("gyro stuck axis: must be x, y or z");
+  if (f.dropout_start_s >= 0.0 && !(f.dropout_end_s >= f.dropout_start_s)) {
+    throw std::invalid_argument("dropout: the end must not be before the start");
+  }
   if (!(config_.sensors.jitter_s >= 0.0)) {
     throw std::invalid_argument(fmt::format("jitter {} s: must be >= 0", config_.sensors.jitter_s));
   }
@@ -59,6 +64,7 @@ void Generator::restart() {
   last_t_ns_ = 0;
   q_ = motion_->initial();
   dropped_ = 0;
+  stuck_value_.reset();
 }
 
 std::optional<SimSample> Generator::next() {
@@ -107,8 +113,11 @@ std::optional<SimSample> Generator::next() {
       if (k % config_.mag_every == 0) s.sample.mag = m;
     }
     if (saturated) s.sample.flags |= drivers::kSampleSaturated;
-    if (config_.sensors.drop_probability > 0.0 &&
-        uniform(rng_) < config_.sensors.drop_probability) {
+    apply_faults(t_s, s.sample.gyro);
+    const bool lost =
+        config_.sensors.drop_probability > 0.0 && uniform(rng_) < config_.sensors.drop_probability;
+    const auto& f = config_.sensors.faults;
+    if (lost || (f.dropout_start_s >= 0.0 && t_s >= f.dropout_start_s && t_s < f.dropout_end_s)) {
       ++dropped_;
       after_gap = true;
       continue;
@@ -117,6 +126,16 @@ std::optional<SimSample> Generator::next() {
     return s;
   }
   return std::nullopt;
+}
+
+void Generator::apply_faults(double t_s, fusion::Vec3& gyro) {
+  const auto& f = config_.sensors.faults;
+  if (f.gyro_bias_step_s >= 0.0 && t_s >= f.gyro_bias_step_s) gyro = gyro + f.gyro_bias_step;
+  if (f.gyro_stuck_axis >= 0 && f.gyro_stuck_s >= 0.0 && t_s >= f.gyro_stuck_s) {
+    double& axis = f.gyro_stuck_axis == 0 ? gyro.x : f.gyro_stuck_axis == 1 ? gyro.y : gyro.z;
+    if (!stuck_value_) stuck_value_ = axis;
+    axis = *stuck_value_;
+  }
 }
 
 std::vector<std::string> Generator::metadata() const {

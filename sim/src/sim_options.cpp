@@ -186,6 +186,35 @@ std::vector<std::pair<std::string_view, Setter>> make_table() {
       {"declination_deg", scalar(&SimConfig::field, &FieldModel::declination_deg)},
       {"jitter_s", scalar(&SimConfig::sensors, &SensorModel::jitter_s)},
       {"drop_probability", scalar(&SimConfig::sensors, &SensorModel::drop_probability)},
+      // Faults the sensor develops (docs/simulation.md "Sensor faults").
+      {"gyro_bias_step",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         c.sensors.faults.gyro_bias_step = vec3(k, v);
+         if (c.sensors.faults.gyro_bias_step_s < 0.0) c.sensors.faults.gyro_bias_step_s = 0.0;
+       }},
+      {"gyro_bias_step_s",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         c.sensors.faults.gyro_bias_step_s = number(k, v, v);
+         if (c.sensors.faults.gyro_bias_step_s < 0.0) bad(k, v, "must be >= 0 s");
+       }},
+      {"gyro_stuck",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         if (v != "x" && v != "y" && v != "z") bad(k, v, "expected x, y or z");
+         c.sensors.faults.gyro_stuck_axis = v[0] - 'x';
+         if (c.sensors.faults.gyro_stuck_s < 0.0) c.sensors.faults.gyro_stuck_s = 0.0;
+       }},
+      {"gyro_stuck_s",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         c.sensors.faults.gyro_stuck_s = number(k, v, v);
+         if (c.sensors.faults.gyro_stuck_s < 0.0) bad(k, v, "must be >= 0 s");
+       }},
+      {"dropout_s",
+       [](SimConfig& c, std::string_view k, std::string_view v) {
+         const auto w = numbers(k, v, 2);
+         if (!(w[0] >= 0.0 && w[0] <= w[1])) bad(k, v, "expected start,end with 0 <= start <= end");
+         c.sensors.faults.dropout_start_s = w[0];
+         c.sensors.faults.dropout_end_s = w[1];
+       }},
       // One disturbance: its field, its window (start,end; default the whole run), its frame.
       {"disturbance_ut",
        [](SimConfig& c, std::string_view k, std::string_view v) {

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <vector>
 
 #include "../recording/temp_file.hpp"
@@ -295,6 +296,56 @@ TEST(SensorModel, DropsSamplesAndJittersTimesWithinBounds) {
   EXPECT_EQ(kept + g.dropped(), 10'000u);
   EXPECT_NEAR(static_cast<double>(g.dropped()), 1000.0, 100.0);
   EXPECT_GT(flagged, 800u);
+}
+
+TEST(SensorFaults, ABiasStepAStuckAxisAndADropoutStartWhenTheySay) {
+  SimConfig c = ideal(Motion::kSine, 4.0, 100.0);
+  apply_sim_options(c, {{"gyro_bias_step", "0.1,0,-0.05"},
+                        {"gyro_bias_step_s", "1"},
+                        {"gyro_stuck", "y"},
+                        {"gyro_stuck_s", "2"},
+                        {"dropout_s", "3,3.5"}});
+  SimConfig clean = ideal(Motion::kSine, 4.0, 100.0);
+  const auto faulty = run(c);
+  const auto truth = run(clean);
+  ASSERT_EQ(faulty.size() + 50, truth.size());  // the half second of dropout
+  std::optional<double> stuck;
+  bool after_gap_seen = false;
+  for (std::size_t i = 0, j = 0; i < faulty.size(); ++i, ++j) {
+    while (truth[j].sample.t_ns != faulty[i].sample.t_ns)
+      ++j;
+    const double t = static_cast<double>(faulty[i].sample.t_ns) * 1e-9;
+    ASSERT_FALSE(t >= 3.0 && t < 3.5) << "a sample inside the dropout at " << t;
+    const Vec3 d = faulty[i].sample.gyro - truth[j].sample.gyro;
+    const Vec3 step = t >= 1.0 ? Vec3{0.1, 0.0, -0.05} : Vec3{};
+    ASSERT_NEAR(d.x, step.x, 1e-12) << t;
+    ASSERT_NEAR(d.z, step.z, 1e-12) << t;
+    if (t < 2.0) {
+      ASSERT_NEAR(d.y, step.y, 1e-12) << t;
+    } else {
+      if (!stuck) stuck = faulty[i].sample.gyro.y;
+      ASSERT_EQ(faulty[i].sample.gyro.y, *stuck) << t;
+    }
+    if (faulty[i].sample.flags & drivers::kSampleAfterGap) {
+      after_gap_seen = true;
+      EXPECT_NEAR(t, 3.5, 1e-9);
+    }
+  }
+  EXPECT_TRUE(after_gap_seen);
+  // The sine moves y: a stuck reading differs from the truth after a while.
+  EXPECT_GT(std::abs(faulty.back().sample.gyro.y - truth.back().sample.gyro.y), 1e-3);
+  const auto error = [](const std::string& k, const std::string& v) {
+    SimConfig cc;
+    try {
+      apply_sim_options(cc, {{k, v}});
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_THAT(error("gyro_stuck", "w"), HasSubstr("gyro_stuck"));
+  EXPECT_THAT(error("dropout_s", "2,1"), HasSubstr("dropout_s"));
+  EXPECT_THAT(error("gyro_bias_step_s", "-1"), HasSubstr("gyro_bias_step_s"));
 }
 
 TEST(SensorModel, TheSeedFixesEveryNumber) {

@@ -84,6 +84,10 @@ class Generator {
   std::int64_t last_t_ns_ = 0;
   fusion::Quaternion q_;
   std::uint64_t dropped_ = 0;
+  std::optional<double> stuck_value_;  ///< the stuck gyro axis's reading, once stuck
+
+  /// The sensor faults of config_.sensors.faults due at t_s.
+  void apply_faults(double t_s, fusion::Vec3& gyro);
 };
 
 }  // namespace quatd::sim

@@ -29,6 +29,17 @@ struct ChannelModel {
   double range = 0.0;  ///< full scale ±range, unit (readings clip, flagged); 0 = unlimited
 };
 
+/// Faults a sensor develops at a given time, as a redundant set of IMUs must detect them: each
+/// is off while its time is negative.
+struct SensorFaults {
+  fusion::Vec3 gyro_bias_step;     ///< added to the gyro from gyro_bias_step_s on, rad/s
+  double gyro_bias_step_s = -1.0;  ///< s
+  int gyro_stuck_axis = -1;        ///< 0, 1, 2: x, y, z repeats its reading from gyro_stuck_s on
+  double gyro_stuck_s = -1.0;      ///< s
+  double dropout_start_s = -1.0;   ///< no sample in [dropout_start_s, dropout_end_s), s
+  double dropout_end_s = -1.0;
+};
+
 struct SensorModel {
   ChannelModel gyro;
   ChannelModel accel;
@@ -36,6 +47,7 @@ struct SensorModel {
   double jitter_s = 0.0;          ///< σ of the sample-time jitter around k / rate, s (clipped
                                   ///< to ±0.4 of a period so times stay increasing)
   double drop_probability = 0.0;  ///< chance that a sample is lost (the truth still moves on)
+  SensorFaults faults;            ///< faults the sensor develops during the run
 
   /// Perfect sensors: readings are the truth, times exactly k / rate.
   static SensorModel ideal() noexcept { return {}; }
