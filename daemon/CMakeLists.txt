@@ -24,6 +24,7 @@ quatd_library(daemon
     src/pipeline.cpp
     src/protocol.cpp
     src/publisher.cpp
+    src/redundancy.cpp
     src/source_factory.cpp
     src/time_keeping.cpp
     src/validity.cpp

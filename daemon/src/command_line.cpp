@@ -20,6 +20,9 @@ void CommandLine::add_to(CLI::App& app) {
       "--source", sources,
       "[NAME=]URI, repeatable (one per IMU; unnamed: imu0, imu1, ...): replay:PATH?speed=1, "
       "serial:, i2c:, spi:, iio:, sim:");
+  app.add_option("--redundant", redundant,
+                 "NAME=SOURCE,SOURCE[,...]: one cross-checked output from these sources, watched "
+                 "as source NAME (redundant.*)");
   app.add_option("-c,--config", config_path, "TOML configuration file");
   app.add_option("--socket", socket, "Unix socket path (default /run/quatd/quatd.sock)");
   app.add_option("--socket-mode", socket_mode, "Unix socket file mode, octal (default 0660)");
@@ -73,6 +76,15 @@ void CommandLine::apply(Config& c) const {
           g.uri = uri;
         }
     c.sources = std::move(given);
+  }
+  if (redundant) {
+    RedundancySettings r = parse_redundant_option(*redundant, "--redundant");
+    if (c.redundant) {  // the file's bounds stay
+      c.redundant->name = std::move(r.name);
+      c.redundant->members = std::move(r.members);
+    } else {
+      c.redundant = std::move(r);
+    }
   }
   if (socket) c.socket_path = *socket;
   if (socket_mode) c.socket_mode = parse_octal_mode(*socket_mode, "--socket-mode");

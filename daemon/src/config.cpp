@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -95,6 +96,17 @@ class Section {
         m.m[i / 3][i % 3] = (*v)[static_cast<std::size_t>(i)];
       if (std::abs(fusion::determinant(m)) < 1e-9) fail(key(k), "matrix is singular");
       out = m;
+    }
+  }
+  void get(std::string_view k, std::vector<std::string>& out) {
+    const auto* n = node(k);
+    if (!n) return;
+    const auto* arr = n->as_array();
+    if (!arr) fail(key(k), "expected an array of strings");
+    out.clear();
+    for (const auto& e : *arr) {
+      if (!e.is_string()) fail(key(k), "expected an array of strings");
+      out.push_back(*e.value<std::string>());
     }
   }
   template <class Id>
@@ -310,6 +322,22 @@ std::string calibration_file_of(const Config& c, std::size_t i) {
   return c.calibration_file;
 }
 
+RedundancySettings parse_redundant_option(std::string_view text, std::string_view key) {
+  const auto eq = text.find('=');
+  if (eq == std::string_view::npos || eq == 0 || eq + 1 >= text.size())
+    fail(key, fmt::format("'{}': expected NAME=SOURCE,SOURCE[,...]", text));
+  RedundancySettings r;
+  r.name = std::string(text.substr(0, eq));
+  std::string_view rest = text.substr(eq + 1);
+  while (!rest.empty()) {
+    const auto comma = rest.find(',');
+    r.members.emplace_back(rest.substr(0, comma));
+    if (r.members.back().empty()) fail(key, fmt::format("'{}': an empty source name", text));
+    rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 1);
+  }
+  return r;
+}
+
 std::optional<std::string> bad_source_name(std::string_view name) {
   if (name.empty()) return "is empty";
   if (name.size() > kMaxSourceNameBytes)
@@ -446,9 +474,9 @@ Config parse_config(std::string_view text, std::string_view origin) {
     throw ConfigError(
         fmt::format("{}:{}:{}: {}", origin, where.line, where.column, e.description()));
   }
-  static const std::set<std::string> known_tables{"source", "socket",      "output",
-                                                  "filter", "calibration", "control",
-                                                  "state",  "daemon",      "trigger"};
+  static const std::set<std::string> known_tables{"source",      "socket",   "output", "filter",
+                                                  "calibration", "control",  "state",  "daemon",
+                                                  "trigger",     "redundant"};
   for (const auto& [k, v] : root) {
     const std::string name(k.str());
     if (!known_tables.count(name)) fail(name, "unknown table");
@@ -542,6 +570,22 @@ Config parse_config(std::string_view text, std::string_view origin) {
     if (s.node("bias_policy")) c.bias_policy = parse_bias_policy(policy, "state.bias_policy");
     s.check_unknown();
   }
+  if (root["redundant"].as_table()) {
+    Section s = section("redundant");
+    RedundancySettings r;
+    s.get("name", r.name);
+    s.get("sources", r.members);
+    s.get("rate_bound_deg_s", r.rate_bound_deg_s, 0.01, 1000.0);
+    s.get("rate_scale_tolerance", r.rate_scale_tolerance, 0.0, 1.0);
+    s.get("tilt_bound_deg", r.tilt_bound_deg, 0.01, 180.0);
+    s.get("persist_s", r.persist_s, 0.0, 60.0);
+    s.get("dropout_s", r.dropout_s, 0.001, 60.0);
+    s.get("readmit_s", r.readmit_s, 0.0, 3600.0);
+    s.get("blend_tau_s", r.blend_tau_s, 0.0, 600.0);
+    s.check_unknown();
+    if (r.name.empty()) fail(s.key("name"), "the redundant output needs a name");
+    c.redundant = std::move(r);
+  }
   {
     Section s = section("daemon");
     s.get("allow_root", c.allow_root);
@@ -573,6 +617,26 @@ void validate(const Config& c) {
         fail("source.state_file",
              fmt::format("sources '{}' and '{}' both keep their gyro bias in '{}'",
                          c.sources[j].name, c.sources[i].name, c.sources[i].state_file));
+  if (c.redundant) {
+    const auto& r = *c.redundant;
+    if (auto why = bad_source_name(r.name))
+      fail("redundant.name", fmt::format("'{}' {}", r.name, *why));
+    if (r.members.size() < 2)
+      fail("redundant.sources",
+           fmt::format("{} source(s): a redundant output needs at least two", r.members.size()));
+    for (const auto& src : c.sources)
+      if (src.name == r.name)
+        fail("redundant.name",
+             fmt::format("'{}' is already a source's name (the output needs its own)", r.name));
+    for (std::size_t i = 0; i < r.members.size(); ++i) {
+      const auto& m = r.members[i];
+      if (std::none_of(c.sources.begin(), c.sources.end(),
+                       [&](const SourceSpec& src) { return src.name == m; }))
+        fail("redundant.sources", fmt::format("'{}' is not a source", m));
+      for (std::size_t j = 0; j < i; ++j)
+        if (r.members[j] == m) fail("redundant.sources", fmt::format("'{}' is given twice", m));
+    }
+  }
   if (c.socket_path.empty()) fail("socket.path", "must not be empty");
   if (c.socket_path.size() >= 108)
     fail("socket.path",

@@ -70,12 +70,15 @@ PublisherSettings publisher_settings(const Config& c, const std::string& release
   return s;
 }
 
-std::vector<std::string> source_labels(const std::vector<std::unique_ptr<SourceChannel>>& chs) {
+/// `redundant`: the redundant output's name, nullptr without one.
+std::vector<std::string> source_labels(const std::vector<std::unique_ptr<SourceChannel>>& chs,
+                                       const std::string* redundant) {
   std::vector<std::string> labels;
   // One source: no "source" field, records stay as they always were.
   if (chs.size() > 1)
     for (const auto& ch : chs)
       labels.push_back(ch->name);
+  if (redundant) labels.push_back(*redundant);
   return labels;
 }
 
@@ -107,8 +110,15 @@ Daemon::Daemon(DaemonParts parts)
     channels_.push_back(std::move(ch));
   }
   parts_.sources.clear();
+  if (config_.redundant) {
+    redundant_.emplace(*config_.redundant);
+    redundant_->member_of_channel.resize(channels_.size());
+    for (std::size_t i = 0; i < channels_.size(); ++i)
+      redundant_->member_of_channel[i] = redundant_->logic.member_of(channels_[i]->name);
+  }
   PublisherSettings settings = publisher_settings(config_, parts_.release);
-  settings.source_labels = source_labels(channels_);
+  settings.source_labels =
+      source_labels(channels_, redundant_ ? &redundant_->logic.settings().name : nullptr);
   publisher_ = std::make_unique<Publisher>(loop_, *this, std::move(settings),
                                            parts_.publisher_log ? parts_.publisher_log : log_);
   batch_.reserve(kBatchReserve);
@@ -336,6 +346,7 @@ void Daemon::step_source(SourceChannel& ch) {
     for (const auto& s : batch_)
       ch.latency.add(publish_ns - s.t_ns);
   publisher_->publish(snapshots, publish_ns, ch.index);
+  if (redundant_ && !snapshots.empty()) feed_redundant(ch, publish_ns);
   if (!batch_.empty() && ch.index == 0 && triggers_.pending() != 0) resolve_triggers();
   if (!batch_.empty()) {
     ch.last_sample_ns = now;
@@ -449,7 +460,55 @@ void Daemon::log_state_changes(SourceChannel& ch, const Snapshot& snap) {
               static_cast<double>(snap.raw.t_ns) * 1e-9, fmt::join(parts, " "));
 }
 
+void Daemon::feed_redundant(const SourceChannel& ch, std::int64_t publish_ns) {
+  auto& r = *redundant_;
+  const auto member = r.member_of_channel[ch.index];
+  if (!member) return;
+  r.batch.clear();
+  for (const auto& s : ch.snapshots) {
+    if (auto out = r.logic.feed(*member, s, publish_ns)) {
+      r.history.push(*out);
+      r.batch.push_back(std::move(*out));
+    }
+  }
+  if (!r.batch.empty()) {
+    r.current = r.batch.back();
+    r.last_ns = publish_ns;
+    publisher_->publish(r.batch, publish_ns, channels_.size());
+  }
+  publish_redundancy_events();
+}
+
+void Daemon::publish_redundancy_events() {
+  for (const auto& e : redundant_->logic.take_events()) {
+    const std::string_view kind = to_string(e.kind);
+    const std::string& name = redundant_->logic.settings().name;
+    nlohmann::json line = {{"class", "REDUNDANCY"},
+                           {"source", name},
+                           {"event", kind},
+                           {"member", e.member},
+                           {"reason", e.reason}};
+    if (e.kind == RedundancyEvent::Kind::kFailover) line["from"] = e.from;
+    if (e.kind == RedundancyEvent::Kind::kDisagreement) line["with"] = e.from;
+    if (e.kind == RedundancyEvent::Kind::kReadmitted) {
+      log_->info("redundant {}: {} back in ({})", name, e.member, e.reason);
+    } else if (e.kind == RedundancyEvent::Kind::kFailover) {
+      log_->warn("redundant {}: failover from {} to {}", name, e.from, e.member);
+    } else if (e.kind == RedundancyEvent::Kind::kExcluded) {
+      log_->warn("redundant {}: {} left out: {}", name, e.member, e.reason);
+    } else {
+      log_->warn("redundant {}: {} and {} disagree: {}", name, e.member, e.from, e.reason);
+    }
+    publisher_->publish_line(channels_.size(), line.dump() + "\n");
+  }
+}
+
 bool Daemon::stale(std::size_t source) const {
+  if (is_redundant(source)) {
+    if (redundant_->last_ns == 0) return true;
+    const auto quiet = parts_.clock->now_ns() - redundant_->last_ns;
+    return static_cast<double>(quiet) * 1e-9 > config_.stale_after_s;
+  }
   const auto& ch = *channels_[source];
   if (ch.last_sample_ns == 0) return true;
   const auto quiet = parts_.clock->now_ns() - ch.last_sample_ns;
@@ -472,6 +531,10 @@ tl::expected<std::size_t, std::string> Daemon::find_source(std::string_view name
   for (std::size_t i = 0; i < channels_.size(); ++i) {
     if (channels_[i]->name == name) return i;
     known.push_back(channels_[i]->name);
+  }
+  if (redundant_) {
+    if (redundant_->logic.settings().name == name) return channels_.size();
+    known.push_back(redundant_->logic.settings().name);
   }
   return tl::unexpected(
       fmt::format("watch: unknown source '{}' (known: {})", name, fmt::join(known, ", ")));
@@ -516,6 +579,11 @@ nlohmann::json Daemon::triggers_status() const {
 void Daemon::housekeeping() {
   const std::int64_t now = parts_.clock->now_ns();
   publisher_->tick();
+  if (redundant_ && source_started_) {
+    // A member that went silent is noticed even when no other delivers.
+    redundant_->logic.tick(now);
+    publish_redundancy_events();
+  }
   // Edges whose sample never came (the source stopped) are answered after their wait.
   if (triggers_.pending() != 0) resolve_triggers();
   for (std::size_t i = 0; i < channels_.size(); ++i) {
@@ -615,7 +683,8 @@ void Daemon::reload() {
     ch.pipeline.set_declination_deg(fresh.declination_deg);
   }
   PublisherSettings settings = publisher_settings(fresh, parts_.release);
-  settings.source_labels = source_labels(channels_);
+  settings.source_labels =
+      source_labels(channels_, redundant_ ? &redundant_->logic.settings().name : nullptr);
   publisher_->set_settings(settings);
   log_->set_level(spdlog::level::from_str(fresh.log_level));
   // What only a restart changes stays as it runs (status and the bias files refer to it); the
@@ -675,6 +744,21 @@ void Daemon::on_watch() {
 }
 
 std::optional<std::string> Daemon::control(const Command& command, std::size_t source) {
+  if (is_redundant(source)) {
+    // On the output, a command acts on every member, so that they stay comparable.
+    std::optional<std::string> first_error;
+    for (std::size_t i = 0; i < channels_.size(); ++i) {
+      if (!redundant_->member_of_channel[i]) continue;
+      auto err = control(command, i);
+      if (err && !first_error) first_error = std::move(err);
+    }
+    if (std::holds_alternative<ResetCommand>(command)) {
+      redundant_->logic.reset();
+      redundant_->history.clear();
+      redundant_->current.reset();
+    }
+    return first_error;
+  }
   auto& ch = *channels_[source];
   auto& pipeline = ch.pipeline;
   if (std::holds_alternative<ResetCommand>(command)) {
@@ -815,6 +899,7 @@ nlohmann::json Daemon::status() const {
         {"state", ch.source ? drivers::to_string(ch.source->state()) : "ended"},
         {"counters", counters}}},
       {"sources", sources_status()},
+      {"redundant", redundant_ ? redundant_->logic.status() : json(nullptr)},
       {"rate_hz", ch.input_rate_hz()},
       {"samples", pipeline.samples()},
       {"bad_frames", bad_frames},

@@ -109,6 +109,17 @@ void Publisher::publish_trigger(std::string_view name, std::uint64_t seq, std::i
     close_client(id, "peer gone");
 }
 
+void Publisher::publish_line(std::size_t source, const std::string& line) {
+  std::vector<std::uint64_t> gone;
+  for (auto& [id, c] : clients_) {
+    if (!c->watching || c->source != source) continue;
+    send(*c, line, true);
+    if (c->dead) gone.push_back(id);
+  }
+  for (const auto id : gone)
+    close_client(id, "peer gone");
+}
+
 void Publisher::close_all() noexcept {
   stop_listening();
   while (!clients_.empty())

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "../recording/temp_file.hpp"
@@ -323,6 +324,52 @@ TEST_F(CalibrationFile, BadFilesNameTheFileAndTheProblem) {
 TEST(Config, TomlSyntaxErrorNamesFileAndLine) {
   const std::string msg = error_of("[socket]\npath = \n");
   EXPECT_NE(msg.find("test.toml:2"), std::string::npos) << msg;
+}
+
+TEST(Config, ARedundantOutputReadsItsBoundsAndRefusesWhatCannotWork) {
+  const std::string two =
+      "[[source]]\nname = \"a\"\nuri = \"sim:\"\n"
+      "[[source]]\nname = \"b\"\nuri = \"sim:\"\n";
+  const Config c = parse_config(two +
+                                    "[redundant]\nname = \"body\"\nsources = [\"b\", \"a\"]\n"
+                                    "tilt_bound_deg = 5\nreadmit_s = 1.5\n",
+                                "t");
+  validate(c);
+  ASSERT_TRUE(c.redundant);
+  EXPECT_EQ(c.redundant->name, "body");
+  EXPECT_EQ(c.redundant->members, (std::vector<std::string>{"b", "a"}));
+  EXPECT_DOUBLE_EQ(c.redundant->tilt_bound_deg, 5.0);
+  EXPECT_DOUBLE_EQ(c.redundant->readmit_s, 1.5);
+  EXPECT_DOUBLE_EQ(c.redundant->rate_bound_deg_s, RedundancySettings{}.rate_bound_deg_s);
+  const auto error = [&](const std::string& table) {
+    try {
+      validate(parse_config(two + table, "t"));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_THAT(error("[redundant]\nsources = [\"a\", \"b\"]\n"),
+              ::testing::HasSubstr("redundant.name: the redundant output needs a name"));
+  EXPECT_THAT(error("[redundant]\nname = \"a\"\nsources = [\"a\", \"b\"]\n"),
+              ::testing::HasSubstr("redundant.name: 'a' is already a source's name"));
+  EXPECT_THAT(error("[redundant]\nname = \"r\"\nsources = [\"a\", \"a\"]\n"),
+              ::testing::HasSubstr("redundant.sources: 'a' is given twice"));
+  EXPECT_THAT(error("[redundant]\nname = \"r\"\nsources = [\"a\", 3]\n"),
+              ::testing::HasSubstr("redundant.sources: expected an array of strings"));
+  EXPECT_THAT(error("[redundant]\nname = \"r\"\nsources = [\"a\", \"b\"]\ntilt_bound_deg = 0\n"),
+              ::testing::HasSubstr("redundant.tilt_bound_deg"));
+  EXPECT_THAT(error("[redundant]\nname = \"r\"\nsources = [\"a\", \"b\"]\nbound = 1\n"),
+              ::testing::HasSubstr("redundant.bound: unknown key"));
+  // The command line keeps the file's bounds and names the bad value.
+  CommandLine cli;
+  cli.redundant = "out=a,b";
+  Config from_file = c;
+  cli.apply(from_file);
+  EXPECT_EQ(from_file.redundant->name, "out");
+  EXPECT_DOUBLE_EQ(from_file.redundant->tilt_bound_deg, 5.0);
+  cli.redundant = "out";
+  EXPECT_THROW(cli.apply(from_file), ConfigError);
 }
 
 TEST(Config, MissingSourceIsAnError) {

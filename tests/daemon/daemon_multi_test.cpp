@@ -5,6 +5,9 @@
 // by name, and bad source names exit 2 naming them. Every wait is bounded.
 #include <signal.h>
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -116,6 +119,87 @@ TEST(DaemonMulti, BadSourceNamesExitTwoNamingThem) {
       run_process(quatd_args(dir.file("c.sock"), "sim:", {"--source", "imu1=nope:x"}), 30);
   EXPECT_EQ(bad_uri.exit_code, 2) << bad_uri.err;
   EXPECT_NE(bad_uri.err.find("quatd: source.uri (imu1): "), std::string::npos) << bad_uri.err;
+}
+
+// Two emulated chips on one body, one of which develops a fault, behind a redundant output:
+// the faulty chip is left out, the output fails over to the other without a jump, and its
+// watcher is told; for each fault of docs/simulation.md "Sensor faults".
+class DaemonRedundant : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(DaemonRedundant, AFaultyChipIsLeftOutAndTheOutputFailsOverWithoutAJump) {
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  const std::string chip = "sim:?motion=sine&rate=200&chip=mpu6500&drdy=1&noise=default";
+  ChildProcess d(quatd_args(sock, "a=" + chip + "&seed=3&" + GetParam(),
+                            {"--source", "b=" + chip + "&seed=4", "--redundant", "body=a,b"}),
+                 child_env(), dir.file("quatd.log"));
+  Connection watcher = watch(sock, R"({"cmd":"watch","source":"body"})");
+  std::vector<json> records, events;
+  // Until one second of records after the failover (bounded: 40 s of stream at most).
+  std::size_t after_failover = 0;
+  for (int i = 0; i < 8000 && after_failover < 200; ++i) {
+    const json j = read_json(watcher);
+    ASSERT_NE(j["class"], "NOTHING") << d.log();
+    if (j["class"] == "REDUNDANCY") {
+      events.push_back(j);
+    } else if (j["class"] == "ORIENTATION") {
+      ASSERT_EQ(j["source"], "body");
+      records.push_back(j);
+      if (!events.empty() && events.back()["event"] == "failover") ++after_failover;
+    }
+  }
+  ASSERT_EQ(after_failover, 200u) << d.log();
+  const auto excluded = std::find_if(events.begin(), events.end(),
+                                     [](const json& e) { return e["event"] == "excluded"; });
+  ASSERT_NE(excluded, events.end());
+  EXPECT_EQ((*excluded)["member"], "a") << excluded->dump();
+  EXPECT_EQ(events.back()["event"], "failover");
+  EXPECT_EQ(events.back()["from"], "a");
+  EXPECT_EQ(events.back()["member"], "b");
+  // The sine turns the body at most about 60 °/s: under 0.5° between records 5 ms apart, at
+  // the failover too.
+  // The angle between two records' orientations: 2 acos |q1 · q2|.
+  const auto angle = [](const json& a, const json& b) {
+    double dot = 0.0;
+    for (std::size_t i = 0; i < 4; ++i)
+      dot += a["q"][i].get<double>() * b["q"][i].get<double>();
+    return 2.0 * std::acos(std::min(1.0, std::abs(dot)));
+  };
+  double worst = 0.0;
+  for (std::size_t k = 1; k < records.size(); ++k) {
+    ASSERT_EQ(records[k]["seq"].get<long>(), records[k - 1]["seq"].get<long>() + 1);
+    ASSERT_GT(records[k]["t"].get<double>(), records[k - 1]["t"].get<double>());
+    worst = std::max(worst, angle(records[k - 1], records[k]));
+  }
+  EXPECT_LT(worst * 180.0 / std::numbers::pi, 0.5);
+  Connection probe = connect_when_ready(sock);
+  ASSERT_EQ(read_json(probe)["class"], "VERSION");
+  const json st = status(probe)["redundant"];
+  EXPECT_EQ(st["in_use"], "b") << st.dump();
+  EXPECT_EQ(st["members"][0]["state"], "out") << st.dump();
+  EXPECT_EQ(st["failovers"], 1) << st.dump();
+  ::kill(d.pid(), SIGTERM);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
+INSTANTIATE_TEST_SUITE_P(Faults, DaemonRedundant,
+                         ::testing::Values("gyro_bias_step=0.05,0,0&gyro_bias_step_s=3",
+                                           "gyro_stuck=y&gyro_stuck_s=3", "dropout_s=3,4"));
+
+TEST(DaemonRedundant, BadRedundantOutputsExitTwoNamingThem) {
+  TempDir dir;
+  const auto clash = run_process(
+      quatd_args(dir.file("a.sock"), "a=sim:", {"--source", "b=sim:", "--redundant", "a=a,b"}), 30);
+  EXPECT_EQ(clash.exit_code, 2) << clash.err;
+  EXPECT_NE(clash.err.find("'a' is already a source's name"), std::string::npos) << clash.err;
+  const auto unknown = run_process(
+      quatd_args(dir.file("b.sock"), "a=sim:", {"--source", "b=sim:", "--redundant", "r=a,c"}), 30);
+  EXPECT_EQ(unknown.exit_code, 2) << unknown.err;
+  EXPECT_NE(unknown.err.find("'c' is not a source"), std::string::npos) << unknown.err;
+  const auto one = run_process(
+      quatd_args(dir.file("c.sock"), "a=sim:", {"--source", "b=sim:", "--redundant", "r=a"}), 30);
+  EXPECT_EQ(one.exit_code, 2) << one.err;
+  EXPECT_NE(one.err.find("needs at least two"), std::string::npos) << one.err;
 }
 
 }  // namespace

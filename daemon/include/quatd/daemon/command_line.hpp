@@ -23,7 +23,8 @@ struct CommandLine {
   std::optional<std::size_t> max_clients, max_tcp_clients, reserved_local_clients,
       max_clients_per_peer, queue_bytes, queue_records;
   std::optional<unsigned> wait_clients;
-  std::vector<std::string> triggers;  ///< --trigger, repeatable; replace trigger.lines
+  std::optional<std::string> redundant;  ///< --redundant NAME=A,B: replaces [redundant]'s members
+  std::vector<std::string> triggers;     ///< --trigger, repeatable; replace trigger.lines
   std::optional<double> drain_timeout_s, line_timeout_s, declination_deg;
   bool allow_root = false;
   bool vehicle = false;

@@ -17,6 +17,7 @@
 #include "quatd/daemon/control_policy.hpp"
 #include "quatd/daemon/frames.hpp"
 #include "quatd/daemon/output_queue.hpp"
+#include "quatd/daemon/redundancy.hpp"
 #include "quatd/fusion/filter.hpp"
 
 namespace quatd::daemon {
@@ -74,6 +75,9 @@ struct Config {
   // [source] / [[source]]
   /// --source [NAME=]URI (repeatable), [source] uri or [[source]] tables; at least one.
   std::vector<SourceSpec> sources;
+  /// [redundant] / --redundant: one output from several of the sources (docs/drivers.md
+  /// "A redundant output"); its name is a source name clients watch.
+  std::optional<RedundancySettings> redundant;
 
   // [socket]
   std::string socket_path = "/run/quatd/quatd.sock";  ///< socket.path / --socket
@@ -157,6 +161,9 @@ SourceSpec parse_source_option(const std::string& text, std::string_view key);
 void name_sources(std::vector<SourceSpec>& sources, std::string_view key);
 /// The error text for a name with characters not allowed, empty or too long; nullopt if good.
 [[nodiscard]] std::optional<std::string> bad_source_name(std::string_view name);
+/// `--redundant NAME=A,B[,...]`: the output's name and its members; ConfigError naming `key`.
+[[nodiscard]] RedundancySettings parse_redundant_option(std::string_view text,
+                                                        std::string_view key);
 
 /// Parses "HOST:PORT" (IPv4 dotted quad, port 1–65535); a port alone ("2947" or ":2947")
 /// means 127.0.0.1. Throws ConfigError naming `key`.

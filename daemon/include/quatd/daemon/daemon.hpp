@@ -23,6 +23,7 @@
 #include "quatd/daemon/notifier.hpp"
 #include "quatd/daemon/pipeline.hpp"
 #include "quatd/daemon/publisher.hpp"
+#include "quatd/daemon/redundancy.hpp"
 #include "quatd/daemon/time_keeping.hpp"
 #include "quatd/daemon/triggers.hpp"
 #include "quatd/drivers/clock.hpp"
@@ -137,10 +138,10 @@ class Daemon final : public PublisherHost {
   [[nodiscard]] nlohmann::json time_status() const;
   [[nodiscard]] nlohmann::json latency_status() const;
   [[nodiscard]] const std::optional<Snapshot>& current(std::size_t source) const override {
-    return channels_[source]->pipeline.last();
+    return is_redundant(source) ? redundant_->current : channels_[source]->pipeline.last();
   }
   [[nodiscard]] const History& history(std::size_t source) const override {
-    return channels_[source]->history;
+    return is_redundant(source) ? redundant_->history : channels_[source]->history;
   }
   [[nodiscard]] bool stale(std::size_t source) const override;
   [[nodiscard]] tl::expected<std::size_t, std::string> find_source(
@@ -197,6 +198,24 @@ class Daemon final : public PublisherHost {
   std::shared_ptr<spdlog::logger> log_;
   EventLoop loop_;
   std::vector<std::unique_ptr<SourceChannel>> channels_;  // in config order; never empty
+  /// The redundant output (config_.redundant): source number channels_.size() to clients.
+  struct RedundantOutput {
+    explicit RedundantOutput(RedundancySettings s) : logic(std::move(s)) {}
+    Redundancy logic;
+    std::vector<std::optional<std::size_t>> member_of_channel;  ///< per channel
+    std::optional<Snapshot> current;
+    History history;
+    std::vector<Snapshot> batch;
+    std::int64_t last_ns = 0;  ///< host time of its last record
+  };
+  std::optional<RedundantOutput> redundant_;
+  [[nodiscard]] bool is_redundant(std::size_t source) const noexcept {
+    return redundant_ && source == channels_.size();
+  }
+  /// Feeds the redundant output with `ch`'s new snapshots and publishes what it makes.
+  void feed_redundant(const SourceChannel& ch, std::int64_t publish_ns);
+  /// Logs the redundant output's events and sends them to its watchers.
+  void publish_redundancy_events();
   std::unique_ptr<Publisher> publisher_;
   Fd housekeeping_timer_;
   Fd signal_fd_;

@@ -110,6 +110,9 @@ class Publisher {
   /// for the clients watching source `source` only.
   void publish(std::span<const Snapshot> batch, std::int64_t publish_ns, std::size_t source = 0);
 
+  /// A ready-made JSON line about source `source` (a REDUNDANCY event) for every client
+  /// watching it; like a record, among the oldest a slow client loses.
+  void publish_line(std::size_t source, const std::string& line);
   /// A TRIGGER record (protocol.hpp trigger_record) for every client watching with
   /// "triggers":true.
   void publish_trigger(std::string_view name, std::uint64_t seq, std::int64_t t_ns,
