@@ -9,6 +9,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -18,6 +19,7 @@
 #include "quatd/drivers/sample.hpp"
 #include "quatd/fusion/error_metrics.hpp"
 #include "quatd/fusion/filter.hpp"
+#include "quatd/fusion/param_table.hpp"
 #include "quatd/recording/imu_columns.hpp"
 #include "quatd/recording/reader.hpp"
 #include "quatd/recording/writer.hpp"
@@ -35,6 +37,7 @@ struct FuseOptions {
   bool no_aid = false;
   bool vehicle = false;
   bool quiet = false;
+  std::vector<std::string> filter;  ///< --filter KEY=VALUE, in order
 };
 
 /// The calibration file read and checked exactly as quatd reads it (--calibration).
@@ -59,6 +62,14 @@ void run_fuse(const FuseOptions& o) {
   params.use_mag = !o.no_mag;
   params.mag_calibration = o.online_calibration;
   params.vehicle = o.vehicle;
+  for (const auto& kv : o.filter) {
+    const auto eq = kv.find('=');
+    const auto error = eq == std::string::npos
+                           ? std::optional<std::string>(fmt::format("'{}': expected KEY=VALUE", kv))
+                           : fusion::set_param(params, std::string_view(kv).substr(0, eq),
+                                               std::string_view(kv).substr(eq + 1));
+    if (error) throw UsageError("--filter " + *error);
+  }
   const bool aid = cols.has_speed() && !o.no_aid;
   fusion::Filter filter(params);
   const daemon::Calibration calibration = load_calibration(o.calibration);
@@ -67,10 +78,11 @@ void run_fuse(const FuseOptions& o) {
 
   Header out_header;
   out_header.comments.push_back(fmt::format(
-      "source=quatctl fuse {}{}{}{}{}{}{}", o.input, o.no_mag ? " --no-mag" : "",
+      "source=quatctl fuse {}{}{}{}{}{}{}{}", o.input, o.no_mag ? " --no-mag" : "",
       o.uncertainty ? " --uncertainty" : "", o.vehicle ? " --vehicle" : "",
       o.no_aid ? " --no-aid" : "", o.calibration.empty() ? "" : " --calibration " + o.calibration,
-      o.online_calibration ? " --online-calibration" : ""));
+      o.online_calibration ? " --online-calibration" : "",
+      o.filter.empty() ? "" : " --filter " + fmt::format("{}", fmt::join(o.filter, " --filter "))));
   if (auto rate = reader.header().meta("rate_hz"))
     out_header.comments.push_back("rate_hz=" + *rate);
   out_header.columns = {"t", "qw", "qx", "qy", "qz"};
@@ -166,6 +178,9 @@ void add_fuse_command(CLI::App& app) {
                 "vehicle mode: hold turns and braking out of the tilt estimate (docs/vehicle.md)");
   cmd->add_option("--calibration", opts->calibration,
                   "apply a calibration file (quatctl calibrate) before fusion, as quatd does");
+  cmd->add_option("--filter", opts->filter,
+                  "KEY=VALUE: set a filter parameter, as quatd's [filter] KEY (repeatable; "
+                  "docs/configuration.md)");
   cmd->add_flag("-q,--quiet", opts->quiet, "print no summary");
   cmd->callback([opts] { run_fuse(*opts); });
 }

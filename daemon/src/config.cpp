@@ -19,6 +19,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "quatd/fusion/param_table.hpp"
 #include "quatd/recording/unique_fd.hpp"
 
 namespace quatd::daemon {
@@ -539,13 +540,13 @@ Config parse_config(std::string_view text, std::string_view origin) {
   }
   {
     Section s = section("filter");
-    s.get("tau_acc_s", c.filter.tau_acc_s, 0.001, 1e6);
-    s.get("tau_mag_s", c.filter.tau_mag_s, 0.001, 1e6);
-    s.get("use_mag", c.filter.use_mag);
-    s.get("max_gap_s", c.filter.max_gap_s, 0.0001, 3600.0);
-    s.get("init_duration_s", c.filter.init_duration_s, 0.0, 3600.0);
-    s.get("vehicle", c.filter.vehicle);
-    s.get("online_calibration", c.filter.mag_calibration);
+    for (const auto& p : fusion::param_specs()) {
+      if (p.number) {
+        s.get(p.key, c.filter.*p.number, p.min, p.max);
+      } else {
+        s.get(p.key, c.filter.*p.flag);
+      }
+    }
     s.check_unknown();
   }
   {

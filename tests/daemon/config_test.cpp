@@ -14,6 +14,7 @@
 #include "../recording/temp_file.hpp"
 #include "quatd/daemon/command_line.hpp"
 #include "quatd/daemon/config.hpp"
+#include "quatd/fusion/param_table.hpp"
 
 namespace quatd::daemon {
 namespace {
@@ -370,6 +371,44 @@ TEST(Config, ARedundantOutputReadsItsBoundsAndRefusesWhatCannotWork) {
   EXPECT_DOUBLE_EQ(from_file.redundant->tilt_bound_deg, 5.0);
   cli.redundant = "out";
   EXPECT_THROW(cli.apply(from_file), ConfigError);
+}
+
+// docs/configuration.md has a row for every filter parameter, with its real default; and each
+// [filter] key sets its parameter.
+TEST(Config, EveryFilterParameterIsAKeyAndDocumentedWithItsDefault) {
+  std::ifstream in(std::string(QUATD_SOURCE_DIR) + "/docs/configuration.md");
+  ASSERT_TRUE(in) << "docs/configuration.md";
+  std::stringstream doc;
+  doc << in.rdbuf();
+  const std::string text = doc.str();
+  const fusion::Params defaults;
+  for (const auto& p : fusion::param_specs()) {
+    const std::string row = fmt::format("| `filter.{}` |", p.key);
+    const auto at = text.find(row);
+    ASSERT_NE(at, std::string::npos) << "docs/configuration.md has no row " << row;
+    // | key | flag | type | `default` | ...: the fourth cell, after the third bar past the first.
+    std::size_t cell = at;
+    for (int i = 0; i < 3; ++i)
+      cell = text.find('|', cell + 1);
+    const auto open = text.find('`', cell);
+    const auto close = text.find('`', open + 1);
+    const std::string shown = text.substr(open + 1, close - open - 1);
+    if (p.flag) {
+      EXPECT_EQ(shown, defaults.*p.flag ? "true" : "false") << p.key;
+    } else {
+      EXPECT_EQ(std::stod(shown), defaults.*p.number) << p.key << " is documented as " << shown;
+    }
+    // The key sets it: to its range's end (or the flag flipped).
+    const std::string value = p.flag
+                                  ? (defaults.*p.flag ? "false" : "true")
+                                  : fmt::format("{}", defaults.*p.number == p.max ? p.min : p.max);
+    const Config c = parse_config(fmt::format("[filter]\n{} = {}\n", p.key, value), "t");
+    if (p.flag) {
+      EXPECT_NE(c.filter.*p.flag, defaults.*p.flag) << p.key;
+    } else {
+      EXPECT_NE(c.filter.*p.number, defaults.*p.number) << p.key;
+    }
+  }
 }
 
 TEST(Config, MissingSourceIsAnError) {

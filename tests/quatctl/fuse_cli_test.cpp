@@ -48,6 +48,36 @@ TEST(QuatctlFuse, WritesOneUnitQuaternionRowPerInputRow) {
   EXPECT_EQ(n, 8571u);
 }
 
+/// The rows of a fuse output, without its comment lines (they name the options given).
+std::string fuse_rows(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, rows;
+  while (std::getline(in, line))
+    if (line.empty() || line[0] != '#') rows += line + "\n";
+  return rows;
+}
+
+TEST(QuatctlFuse, FilterSetsAnyParameterAsTheDaemonsKeyAndNamesBadOnes) {
+  TempDir dir;
+  const auto flag = quatctl({"fuse", kExcerpt, "-o", dir.file("a.csv"), "--no-mag"});
+  ASSERT_EQ(flag.exit_code, 0) << flag.err;
+  const auto key =
+      quatctl({"fuse", kExcerpt, "-o", dir.file("b.csv"), "--filter", "use_mag=false"});
+  ASSERT_EQ(key.exit_code, 0) << key.err;
+  EXPECT_EQ(fuse_rows(dir.file("a.csv")), fuse_rows(dir.file("b.csv")));
+  const auto slower =
+      quatctl({"fuse", kExcerpt, "-o", dir.file("c.csv"), "--filter", "tau_acc_s=20"});
+  ASSERT_EQ(slower.exit_code, 0) << slower.err;
+  EXPECT_NE(fuse_rows(dir.file("c.csv")), fuse_rows(dir.file("a.csv")));
+  const auto range =
+      quatctl({"fuse", kExcerpt, "-o", dir.file("d.csv"), "--filter", "tau_acc_s=0"});
+  EXPECT_EQ(range.exit_code, 2);
+  EXPECT_THAT(range.err, HasSubstr("--filter tau_acc_s: 0 is out of range"));
+  const auto unknown = quatctl({"fuse", kExcerpt, "-o", dir.file("d.csv"), "--filter", "tau=1"});
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_THAT(unknown.err, HasSubstr("--filter tau: no such filter parameter"));
+}
+
 TEST(QuatctlFuse, UncertaintyAddsTheTwoBoundColumns) {
   TempDir dir;
   const std::string out = dir.file("out.csv");
