@@ -59,6 +59,8 @@ void run_fuse(const FuseOptions& o) {
   params.use_mag = !o.no_mag;
   params.mag_calibration = o.online_calibration;
   params.vehicle = o.vehicle;
+  // The bounds never feed back into the estimate: without --uncertainty they are not computed.
+  params.track_uncertainty = o.uncertainty;
   const bool aid = cols.has_speed() && !o.no_aid;
   fusion::Filter filter(params);
   const daemon::Calibration calibration = load_calibration(o.calibration);

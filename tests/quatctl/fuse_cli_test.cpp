@@ -220,6 +220,36 @@ TEST(QuatctlFuse, OutputValuesMatchTheRecordedOutputOfTheExcerpt) {
   EXPECT_EQ(rows, 2000u);
 }
 
+// Without --uncertainty the filter does not track it (it never feeds back into the estimate):
+// the orientation written must be the same text as with it, 6D and 9D.
+TEST(QuatctlFuse, TheOrientationIsTheSameWithAndWithoutUncertainty) {
+  TempDir dir;
+  for (const bool no_mag : {false, true}) {
+    std::vector<std::string> plain_args{"fuse", kExcerpt, "-o", dir.file("plain.csv"), "-q"};
+    std::vector<std::string> with_args{"fuse",          kExcerpt, "-o", dir.file("with.csv"),
+                                       "--uncertainty", "-q"};
+    if (no_mag) {
+      plain_args.emplace_back("--no-mag");
+      with_args.emplace_back("--no-mag");
+    }
+    ASSERT_EQ(quatctl(plain_args).exit_code, 0);
+    ASSERT_EQ(quatctl(with_args).exit_code, 0);
+    recording::ReaderOptions opt;
+    opt.require_imu_columns = false;
+    recording::Reader plain(dir.file("plain.csv"), opt), with(dir.file("with.csv"), opt);
+    std::size_t rows = 0;
+    while (const auto* p = plain.next()) {
+      const auto* w = with.next();
+      ASSERT_NE(w, nullptr);
+      for (std::size_t c = 0; c < 5; ++c)
+        ASSERT_EQ(p->text(c), w->text(c)) << "line " << p->line() << ", column " << c + 1;
+      ++rows;
+    }
+    EXPECT_EQ(with.next(), nullptr);
+    EXPECT_EQ(rows, 8571u);
+  }
+}
+
 TEST(QuatctlFuse, MissingInputExitsOne) {
   TempDir dir;
   const auto r = quatctl({"fuse", dir.file("nope.csv"), "-o", dir.file("o.csv")});
