@@ -1,17 +1,17 @@
 // SPDX-License-Identifier: MIT
-// The writer formats straight into one buffer that lives as long as it does (std::to_chars:
-// shortest round-trip doubles, no allocation) and hands it to write(2) in 256 KiB pieces, so
-// writing costs about as much as reading. The file itself is an OutputFile: it appears at its
-// path, complete, only at close().
+// The writer formats straight into one buffer that lives as long as it does (shortest
+// round-trip doubles, shortest_double.hpp; no allocation) and hands it to write(2) in 256 KiB
+// pieces, so writing costs about as much as reading. The file itself is an OutputFile: it appears
+// at its path, complete, only at close().
 #include "quatd/recording/writer.hpp"
 
-#include <charconv>
-#include <cmath>
 #include <cstring>
 #include <stdexcept>
 #include <utility>
 
 #include <fmt/format.h>
+
+#include "shortest_double.hpp"
 
 namespace quatd::recording {
 namespace {
@@ -19,20 +19,6 @@ namespace {
 constexpr std::size_t kFlushAt = std::size_t{256} * 1024;
 // Room past kFlushAt for the row that crosses it; a longer text cell flushes first.
 constexpr std::size_t kCapacity = kFlushAt + 4096;
-// The longest shortest round-trip double, "-2.2250738585072014e-308", is 24 characters.
-constexpr std::size_t kMaxDouble = 32;
-
-/// Shortest round-trip text of `v` in fmt's "{}" notation: fixed for 1e-4 <= |v| < 1e16 (and
-/// for 0, inf and nan), exponent form otherwise, so that the logs read the same as before
-/// std::to_chars wrote them. A double below 1e-4 has no shortest form of 1e-4 or more (that
-/// would round to 1e-4 itself), so comparing the value decides as fmt's digit count does.
-char* format_shortest(char* first, char* last, double v) {
-  const double a = std::fabs(v);
-  const bool fixed = a == 0.0 || !std::isfinite(a) || (a >= 1e-4 && a < 1e16);
-  return std::to_chars(first, last, v,
-                       fixed ? std::chars_format::fixed : std::chars_format::scientific)
-      .ptr;
-}
 
 }  // namespace
 
@@ -77,8 +63,8 @@ void Writer::separator() {
 
 void Writer::cell(double value) {
   separator();
-  char* first = reserve(kMaxDouble);
-  size_ += static_cast<std::size_t>(format_shortest(first, first + kMaxDouble, value) - first);
+  char* first = reserve(detail::kShortestRoom);
+  size_ += static_cast<std::size_t>(detail::write_shortest(first, value) - first);
 }
 
 void Writer::cell(std::string_view text) {
