@@ -40,68 +40,81 @@ constexpr std::uint32_t eight_digits_value(std::uint64_t v) noexcept {
   return static_cast<std::uint32_t>((((v & kMask) * kMul1) + (((v >> 16) & kMask) * kMul2)) >> 32);
 }
 
-/// Reads a plain decimal number at [p, end): an optional '-', digits with at most one '.', and
-/// an optional exponent; at most 19 digits. Returns one past its last character
-/// and sets `out`, or nullptr when the text is of any other form or the value is outside the
-/// exact case below: the caller then reads it with std::from_chars, which also gives the
-/// error message. So every value it returns is the one from_chars returns.
+/// Bytes past a text's end that parse_short_decimal may read (and ignore).
+inline constexpr std::size_t kShortDecimalPadding = 8;
+
+/// The value of the n < 8 digits at the start of the word `chunk` (the rest of it any bytes):
+/// moved to the top of the word, with '0's below them as leading zeros, so that no branch per
+/// digit is needed.
+constexpr std::uint32_t leading_digits_value(std::uint64_t chunk, unsigned n) noexcept {
+  return n == 0 ? 0u
+                : eight_digits_value((chunk << (64 - 8 * n)) | (0x3030303030303030 >> (8 * n)));
+}
+
+/// Reads a plain decimal number at `p`: an optional '-', digits with at most one '.', and an
+/// optional exponent; at most 19 digits. Returns one past its last character and sets `out`,
+/// or nullptr when the text is of any other form or the value is outside the exact case below:
+/// the caller then reads it with std::from_chars, which also gives the error message. So every
+/// value it returns is the one from_chars returns for the same text.
+///
+/// The text must end with a '\n' (a line of the reader's buffer) and kShortDecimalPadding bytes
+/// past that '\n' must be readable: the digits are read eight at a time as a little-endian word
+/// (on a big-endian machine one at a time), and a word may reach past the number, never past
+/// the '\n' by more than that.
 ///
 /// Exact because both the significand (at most 2^53) and the power of ten (at most 10^22)
 /// are doubles without rounding, and one IEEE multiplication or division of two exact values
 /// is correctly rounded (Clinger, "How to read floating point numbers accurately", PLDI 1990;
 /// the fast path of every correct strtod).
-inline const char* parse_short_decimal(const char* p, const char* end, double& out) noexcept {
+[[gnu::always_inline]] inline const char* parse_short_decimal(const char* p, double& out) noexcept {
   static constexpr std::array<double, 23> kPow10 = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                                     1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                                     1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
   constexpr std::uint64_t kMaxExact = std::uint64_t{1} << 53;
-  static constexpr std::array<std::uint64_t, 8> kPow10Int = {1,     10,     100,     1000,
-                                                             10000, 100000, 1000000, 10000000};
-  const bool negative = p != end && *p == '-';
+  static constexpr std::array<std::uint64_t, 9> kPow10Int = {
+      1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000};
+  const bool negative = *p == '-';
   if (negative) ++p;
   // Up to 19 digits fit in 64 bits; past that the sum may wrap, but such a number is
   // refused below, so the wrapped value is never used.
   std::uint64_t significand = 0;
+  // The integer part is a digit or two in a log (30.002000, -40.7577): one at a time.
   const char* const int_begin = p;
-  for (; p != end && is_digit(*p); ++p)
+  for (; is_digit(*p); ++p)
     significand = significand * 10 + static_cast<unsigned>(*p - '0');
   std::ptrdiff_t digits = p - int_begin;
   int exponent = 0;
-  if (p != end && *p == '.') {
+  if (*p == '.') {
     const char* const frac_begin = ++p;
     if constexpr (std::endian::native == std::endian::little) {
-      while (end - p >= 8) {
+      // Eight at a time, up to the first other byte; past 19 digits the count refuses it.
+      for (;;) {
         std::uint64_t chunk = 0;
         std::memcpy(&chunk, p, 8);
         const unsigned n = leading_digits(chunk);
-        if (n == 8) {
-          significand = significand * 100000000 + eight_digits_value(chunk);
-          p += 8;
-          continue;
-        }
-        // The n < 8 digits before the first other byte, without a branch per digit: moved
-        // to the top of the word, with '0's below them as leading zeros.
-        if (n > 0) {
-          chunk = (chunk << (64 - 8 * n)) | (0x3030303030303030 >> (8 * n));
-          significand = significand * kPow10Int[n] + eight_digits_value(chunk);
+        if (n < 8) {
+          significand = significand * kPow10Int[n] + leading_digits_value(chunk, n);
           p += n;
+          break;
         }
-        break;
+        significand = significand * 100000000 + eight_digits_value(chunk);
+        p += 8;
+        if (p - frac_begin > 19) break;
       }
     }
-    for (; p != end && is_digit(*p); ++p)
+    for (; is_digit(*p); ++p)
       significand = significand * 10 + static_cast<unsigned>(*p - '0');
     digits += p - frac_begin;
     exponent = -static_cast<int>(p - frac_begin);
   }
   if (digits == 0 || digits > 19) return nullptr;
-  if (p != end && (*p == 'e' || *p == 'E')) {
+  if (*p == 'e' || *p == 'E') {
     ++p;
-    const bool negative_exponent = p != end && *p == '-';
-    if (p != end && (*p == '-' || *p == '+')) ++p;
-    if (p == end || !is_digit(*p)) return nullptr;
+    const bool negative_exponent = *p == '-';
+    if (*p == '-' || *p == '+') ++p;
+    if (!is_digit(*p)) return nullptr;
     int e = 0;
-    for (; p != end && is_digit(*p); ++p) {
+    for (; is_digit(*p); ++p) {
       if (e > 9999) return nullptr;  // far outside the exact range anyway
       e = e * 10 + (*p - '0');
     }

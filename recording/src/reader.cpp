@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: MIT
 // The log reader reads the file in large blocks with read(2) and parses each line in place:
-// no per-row allocation. A number of the usual form is read in the same pass that finds its
-// comma (fast_decimal.hpp); any other cell is cut at its comma, trimmed and read with
-// std::from_chars (exact and locale-free), which also reports what is wrong with it. A line
-// that does not fit the buffer grows it up to kMaxLine.
+// no per-row allocation. A number of the usual form that runs right up to its comma is read in
+// the same pass that finds the comma (fast_decimal.hpp, eight digits at a time; the buffer has
+// padding past its end for that); one with blanks or a '+' around it takes a second such pass;
+// any other cell is cut at its comma, trimmed and read with std::from_chars (exact and
+// locale-free), which also reports what is wrong with it. A line that does not fit the buffer
+// grows it up to kMaxLine.
 #include "quatd/recording/reader.hpp"
 
 #include <fcntl.h>
@@ -25,6 +27,9 @@ namespace {
 
 constexpr std::size_t kBlock = 1 << 20;
 constexpr std::size_t kMaxLine = 16 << 20;
+// Bytes past the buffer's capacity that the number reader may read (fast_decimal.hpp). Every
+// buffer is value-initialised, so that what it reads there is never uninitialised memory.
+constexpr std::size_t kPadding = detail::kShortDecimalPadding;
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t'))
@@ -82,7 +87,7 @@ bool is_numeric_column(std::string_view n) {
 Reader::Reader(const std::string& path, ReaderOptions options)
     : path_(path == "-" ? "<stdin>" : path),
       options_(options),
-      buf_(new char[kBlock]),
+      buf_(std::make_unique<char[]>(kBlock + kPadding)),
       capacity_(kBlock) {
   if (path == "-") {
     fd_ = UniqueFd(STDIN_FILENO, false);
@@ -147,7 +152,7 @@ bool Reader::read_line(std::string_view& line) {
         ++line_no_;
         fail(0, fmt::format("line longer than {} bytes", kMaxLine));
       }
-      auto bigger = std::make_unique<char[]>(capacity_ * 2);
+      auto bigger = std::make_unique<char[]>(capacity_ * 2 + kPadding);
       std::memcpy(bigger.get(), buf_.get(), end_);
       buf_ = std::move(bigger);
       capacity_ *= 2;
@@ -235,7 +240,7 @@ const char* Reader::read_short_number(const char* p, const char* line_end, bool 
     ++p;
   const char* first = p != line_end && *p == '+' ? p + 1 : p;
   double v = 0.0;
-  const char* number_end = detail::parse_short_decimal(first, line_end, v);
+  const char* number_end = detail::parse_short_decimal(first, v);
   if (!number_end) return nullptr;
   const char* s = number_end;
   while (s != line_end && (*s == ' ' || *s == '\t' || *s == '\r'))
@@ -288,11 +293,33 @@ void Reader::parse_row(std::string_view line) {
   row_.data_ = base;
   row_.line_ = line_no_;
   const char* const line_end = line.data() + line.size();
+  // The row's arrays, held here: the compiler cannot know that a store to present_ (a char)
+  // leaves the vectors' pointers alone, and would load them again for every cell.
+  std::uint32_t* const begin = row_.begin_.data();
+  std::uint32_t* const end = row_.end_.data();
+  double* const values = row_.values_.data();
+  char* const present = row_.present_.data();
+  const char* const numeric = numeric_.data();
   std::size_t pos = 0;
   for (std::size_t c = 0; c < ncols; ++c) {
-    if (numeric_[c]) {
-      if (const char* end = read_short_number(line.data() + pos, line_end, c + 1 == ncols, c)) {
-        pos = static_cast<std::size_t>(end - line.data()) + 1;
+    if (numeric[c]) {
+      // The usual cell: a plain number right up to its comma (or to the end of the line for
+      // the last one), read in place; the line ends with '\n' (a row without one is refused
+      // before it is parsed) and the buffer's padding follows it.
+      const char* const cell = line.data() + pos;
+      double v = 0.0;
+      const char* const e = detail::parse_short_decimal(cell, v);
+      if (e && (c + 1 == ncols ? e == line_end : e != line_end && *e == ',')) {
+        begin[c] = static_cast<std::uint32_t>(cell - base);
+        end[c] = static_cast<std::uint32_t>(e - base);
+        present[c] = 1;
+        values[c] = v;
+        pos = static_cast<std::size_t>(e - line.data()) + 1;
+        continue;
+      }
+      // Blanks around it, a '+': the same number, found more slowly.
+      if (const char* after = read_short_number(cell, line_end, c + 1 == ncols, c)) {
+        pos = static_cast<std::size_t>(after - line.data()) + 1;
         continue;
       }
     }

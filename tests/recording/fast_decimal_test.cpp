@@ -15,12 +15,19 @@
 namespace quatd::recording {
 namespace {
 
+// The text as the log reader holds it: a line ending with '\n', then the padding the short
+// path may read. The padding is digits, so that a read past the '\n' would show.
+std::string as_line(const std::string& text) {
+  return text + '\n' + std::string(detail::kShortDecimalPadding, '7');
+}
+
 // Checks one text; returns whether the short path took it.
 bool short_path_agrees_with_from_chars(const std::string& text) {
-  const char* first = text.data();
+  const std::string line = as_line(text);
+  const char* first = line.data();
   const char* last = first + text.size();
   double fast = 0.0;
-  const char* fast_end = detail::parse_short_decimal(first, last, fast);
+  const char* fast_end = detail::parse_short_decimal(first, fast);
   if (!fast_end) return false;
   double exact = 0.0;
   const auto [exact_end, ec] = std::from_chars(first, last, exact);
@@ -83,8 +90,7 @@ TEST(ShortDecimal, LeavesEveryOtherFormToFromChars) {
                         "9007199254740993e-5",
                         "0.0000000000000000000000000001"}) {
     double v = 0.0;
-    EXPECT_EQ(detail::parse_short_decimal(t, t + std::char_traits<char>::length(t), v), nullptr)
-        << "'" << t << "'";
+    EXPECT_EQ(detail::parse_short_decimal(as_line(t).c_str(), v), nullptr) << "'" << t << "'";
   }
 }
 

@@ -8,9 +8,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
+#include <random>
 #include <string>
+#include <vector>
 
 #include "quatd/recording/imu_columns.hpp"
 #include "quatd/recording/writer.hpp"
@@ -231,6 +236,75 @@ TEST(LogReader, StreamsManyBlocksWithConstantRowStorage) {
     ++count;
   }
   EXPECT_EQ(count, n);
+}
+
+// Every form a numeric cell may take, read in place or not: the value std::from_chars gives
+// its trimmed text (without a leading '+'), the text as in the file.
+TEST(LogReader, ReadsEveryCellFormAsFromCharsReadsIt) {
+  std::mt19937_64 rng(23);
+  auto pick = [&](int n) { return static_cast<int>(rng() % static_cast<std::uint64_t>(n)); };
+  auto digits = [&](int n) {
+    std::string d;
+    for (int k = 0; k < n; ++k)
+      d += static_cast<char>('0' + pick(10));
+    return d;
+  };
+  auto number = [&]() -> std::string {
+    switch (pick(8)) {
+      case 0:
+        return digits(1 + pick(3));
+      case 1:
+        return digits(pick(3)) + "." + digits(1 + pick(12)) + (pick(2) ? "e" : "E") +
+               (pick(2) ? "-" : "+") + std::to_string(pick(30));
+      case 2:
+        return digits(1 + pick(25)) + "." + digits(pick(25));  // past 19 digits too
+      case 3:
+        return pick(2) ? "nan" : "inf";
+      case 4:
+        return digits(1) + ".";
+      default:
+        return digits(1 + pick(3)) + "." + digits(1 + pick(18));
+    }
+  };
+  const std::vector<std::string> blanks = {"", "", "", " ", "\t", "  "};
+  constexpr int kRows = 20000;
+  constexpr std::size_t kColumns = 8;  // t,gx,gy,gz,ax,ay,az,speed
+  std::string content = "t,gx,gy,gz,ax,ay,az,speed\n";
+  std::vector<std::vector<std::string>> cells(kRows);
+  for (int i = 0; i < kRows; ++i) {
+    for (std::size_t c = 0; c < kColumns; ++c) {
+      std::string cell = c == 0 ? std::to_string(i) + "." + digits(pick(4)) : number();
+      if (c > 0 && pick(10) == 0) cell = "";  // not measured
+      if (!cell.empty() && cell[0] != 'n' && cell[0] != 'i' && pick(4) == 0) {
+        cell.insert(0, pick(3) == 0 && c > 0 ? "-" : "+");
+      }
+      cells[i].push_back(cell);
+      content += blanks[pick(6)] + cell + blanks[pick(6)];
+      content += c + 1 < kColumns ? "," : (pick(4) == 0 ? "\r\n" : "\n");
+    }
+  }
+  TempDir dir;
+  Reader r(dir.write("forms.csv", content));
+  for (int i = 0; i < kRows; ++i) {
+    const Row* row = r.next();
+    ASSERT_NE(row, nullptr);
+    for (std::size_t c = 0; c < kColumns; ++c) {
+      const std::string& cell = cells[i][c];
+      ASSERT_EQ(row->text(c), cell) << "line " << row->line();
+      ASSERT_EQ(row->has(c), !cell.empty()) << "line " << row->line();
+      if (cell.empty()) {
+        EXPECT_TRUE(std::isnan(row->value(c)));
+        continue;
+      }
+      const char* first = cell.data() + (cell[0] == '+' ? 1 : 0);
+      double expected = 0.0;
+      const auto [end, ec] = std::from_chars(first, cell.data() + cell.size(), expected);
+      ASSERT_TRUE(ec == std::errc() && end == cell.data() + cell.size()) << cell;
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(row->value(c)), std::bit_cast<std::uint64_t>(expected))
+          << "line " << row->line() << ", column " << c + 1 << ": '" << cell << "'";
+    }
+  }
+  EXPECT_EQ(r.next(), nullptr);
 }
 
 TEST(ImuColumns, TypedRecordWithOptionalGroups) {

@@ -103,9 +103,10 @@ class Reader {
   [[nodiscard]] bool readable() const;
   void parse_header();
   void parse_row(std::string_view line);
-  /// Cell `c` when it is a number of the common form (detail::parse_short_decimal) followed by
-  /// its comma (or the end of the line for the last cell): one pass over its text. Returns
-  /// where the comma (or the end) is, or nullptr having changed nothing.
+  /// Cell `c` when it is a number of the common form (detail::parse_short_decimal), with blanks
+  /// or a '+' around it, followed by its comma (or the end of the line for the last cell): one
+  /// pass over its text. Returns where the comma (or the end) is, or nullptr having changed
+  /// nothing.
   const char* read_short_number(const char* p, const char* line_end, bool last, std::size_t c);
   /// Cell `c` of any form from `pos`, every error reported; moves `pos` past its comma.
   void read_cell(std::string_view line, std::size_t& pos, std::size_t c);
@@ -117,7 +118,7 @@ class Reader {
   bool eof_ = false;
   bool unterminated_ = false;  // the line last read ended at the end of the file, not at '\n'
   bool have_header_ = false;
-  std::unique_ptr<char[]> buf_;
+  std::unique_ptr<char[]> buf_;  // capacity_ bytes and the number reader's padding
   std::size_t capacity_ = 0;
   std::size_t begin_ = 0;  // first unconsumed byte
   std::size_t end_ = 0;    // one past the last valid byte
