@@ -43,28 +43,39 @@ inline constexpr char kDigitPairs[] =
     "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
     "8081828384858687888990919293949596979899";
 
-/// The n decimal digits of `s` (s < 10^n) ending at `last`, two at a time.
-inline void write_digits_backwards(char* last, std::uint64_t s) noexcept {
-  // Eight digits per 64-bit division, the rest in 32-bit arithmetic.
-  while (s >= 100000000) {
-    auto low = static_cast<std::uint32_t>(s % 100000000);
-    s /= 100000000;
-    for (int i = 0; i < 4; ++i) {
-      last -= 2;
-      std::memcpy(last, kDigitPairs + 2 * (low % 100), 2);
-      low /= 100;
-    }
-  }
-  auto rest = static_cast<std::uint32_t>(s);
-  while (rest >= 100) {
-    last -= 2;
-    std::memcpy(last, kDigitPairs + 2 * (rest % 100), 2);
-    rest /= 100;
-  }
-  if (rest >= 10) {
-    std::memcpy(last - 2, kDigitPairs + 2 * rest, 2);
+/// The eight decimal digits of x < 10^8 (with leading zeros) as the ASCII bytes of a
+/// little-endian word, all at once: x / 10^4 and x % 10^4 in two 32-bit lanes, each split into
+/// pairs in 16-bit lanes, each pair into digits in bytes; a division by 100 as a multiplication
+/// by 10486 / 2^20 (exact below 43699), by 10 as 103 / 2^10 (exact below 179). Paul Khuong,
+/// "How to print integers really fast", 2017.
+constexpr std::uint64_t eight_digits_ascii(std::uint32_t x) noexcept {
+  const std::uint64_t merged = (x / 10000) | (std::uint64_t{x % 10000} << 32);
+  const std::uint64_t hundreds_hi = ((merged * 10486) >> 20) & 0x0000007F0000007F;
+  const std::uint64_t hundreds = ((merged - 100 * hundreds_hi) << 16) | hundreds_hi;
+  const std::uint64_t tens = ((hundreds * 103) >> 10) & 0x000F000F000F000F;
+  const std::uint64_t digits = ((hundreds - 10 * tens) << 8) | tens;
+  return digits + 0x3030303030303030;
+}
+
+/// The 17 decimal digits of s < 10^17, with leading zeros, at out[0..17).
+inline void seventeen_digits(char* out, std::uint64_t s) noexcept {
+  const std::uint64_t top = s / 100000000;
+  const auto low = static_cast<std::uint32_t>(s % 100000000);
+  const auto first = static_cast<std::uint32_t>(top / 100000000);
+  const auto mid = static_cast<std::uint32_t>(top % 100000000);
+  out[0] = static_cast<char>('0' + first);
+  if constexpr (std::endian::native == std::endian::little) {
+    const std::uint64_t m = eight_digits_ascii(mid), l = eight_digits_ascii(low);
+    std::memcpy(out + 1, &m, 8);
+    std::memcpy(out + 9, &l, 8);
   } else {
-    last[-1] = static_cast<char>('0' + rest);
+    std::uint32_t parts[2] = {mid, low};
+    for (int k = 0; k < 2; ++k) {
+      for (int i = 3; i >= 0; --i) {
+        std::memcpy(out + 1 + 8 * k + 2 * i, kDigitPairs + 2 * (parts[k] % 100), 2);
+        parts[k] /= 100;
+      }
+    }
   }
 }
 
@@ -111,36 +122,40 @@ inline char* write_shortest(char* first, double v) noexcept {
     significand /= 10;
     ++exponent;
   }
-  const int n = decimal_digits(significand);
+  const int n = decimal_digits(significand);  // at most 17
+  // The digits at digits[17 - n, 17), then zeros: the copies below are of fixed length (a
+  // variable one is a call) and may take bytes past the last digit, which the text then
+  // overwrites or leaves past its end.
+  char digits[40];
+  seventeen_digits(digits, significand);
+  std::memset(digits + 17, '0', 23);
+  const char* const d = digits + 17 - n;
   char* p = first;
   if (std::signbit(v)) *p++ = '-';
   if (a >= 1e-4 && a < 1e16) {
     const int point = n + exponent;  // digits before the decimal point
     if (point <= 0) {
-      // 0.ddd, 0.0ddd, ... 0.000ddd (|v| >= 1e-4): the digits go after the zeros, over the
-      // ones not needed.
+      // 0.ddd, 0.0ddd, ... 0.000ddd (|v| >= 1e-4): the digits after the zeros needed.
       std::memcpy(p, "0.000", 5);
-      char* const end = p + 2 - point + n;
-      write_digits_backwards(end, significand);
-      return end;
+      std::memcpy(p + 2 - point, d, 17);
+      return p + 2 - point + n;
     }
     if (exponent >= 0) {
-      write_digits_backwards(p + n, significand);
-      // At most 15 zeros (|v| < 1e16); the ones past the end are scratch.
-      std::memset(p + n, '0', 16);
+      // ddd000: at most 16 characters (|v| < 1e16), the zeros from digits[17, 40).
+      std::memcpy(p, d, 16);
       return p + point;
     }
-    // ddd.ddd: the digits, then those after the point (at most 16) one place to the right.
-    write_digits_backwards(p + n, significand);
-    std::memmove(p + point + 1, p + point, 16);
+    // ddd.ddd: at most 16 digits after the point (one at least before it).
+    std::memcpy(p, d, 16);
     p[point] = '.';
+    std::memcpy(p + point + 1, d + point, 16);
     return p + n + 1;
   }
-  // d.ddde±XX: the digits one place to the right, the first moved back before the point.
-  write_digits_backwards(p + n + 1, significand);
-  p[0] = p[1];
+  // d.ddde±XX
+  p[0] = d[0];
   if (n > 1) {
     p[1] = '.';
+    std::memcpy(p + 2, d + 1, 16);
     p += n + 1;
   } else {
     p += 1;
