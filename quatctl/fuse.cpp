@@ -3,6 +3,7 @@
 // [--online-calibration]: the daemon's filter (and calibration) over a log, one output row per
 // input row (docs/log-format.md). Prints a one-screen summary on stderr, with the BROAD errors when
 // the log carries truth.
+#include <array>
 #include <chrono>
 #include <memory>
 #include <numbers>
@@ -95,14 +96,10 @@ void run_fuse(const FuseOptions& o) {
     filter.update(sample);
     const fusion::Quaternion q = filter.orientation();
     writer.cell(row->text(t_col));
-    writer.cell(q.w);
-    writer.cell(q.x);
-    writer.cell(q.y);
-    writer.cell(q.z);
+    writer.cells(std::array{q.w, q.x, q.y, q.z});
     if (o.uncertainty) {
       const fusion::Uncertainty u = filter.uncertainty();
-      writer.cell(u.incl95_rad() * kDeg);
-      writer.cell(u.head95_rad() * kDeg);
+      writer.cells(std::array{u.incl95_rad() * kDeg, u.head95_rad() * kDeg});
     }
     writer.end_row();
     // Only what the summary reports is computed: the error of the scored rows.

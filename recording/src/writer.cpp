@@ -5,6 +5,7 @@
 // at its path, complete, only at close().
 #include "quatd/recording/writer.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 #include <utility>
@@ -62,9 +63,24 @@ void Writer::separator() {
 }
 
 void Writer::cell(double value) {
-  separator();
-  char* first = reserve(detail::kShortestRoom);
-  size_ += static_cast<std::size_t>(detail::write_shortest(first, value) - first);
+  cells(std::span(&value, 1));
+}
+
+void Writer::cells(std::span<const double> values) {
+  // A row's worth at a time, so that the room asked for always fits the buffer.
+  constexpr std::size_t kAtOnce = 64;
+  static_assert(kAtOnce * (detail::kShortestRoom + 1) <= kCapacity);
+  while (!values.empty()) {
+    const auto part = values.first(std::min(values.size(), kAtOnce));
+    char* const first = reserve(part.size() * (detail::kShortestRoom + 1));
+    char* p = first;
+    for (const double v : part) {
+      if (cells_in_row_++ > 0) *p++ = ',';
+      p = detail::write_shortest(p, v);
+    }
+    size_ += static_cast<std::size_t>(p - first);
+    values = values.subspan(part.size());
+  }
 }
 
 void Writer::cell(std::string_view text) {

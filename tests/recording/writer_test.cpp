@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "quatd/recording/reader.hpp"
 #include "temp_file.hpp"
@@ -128,6 +129,38 @@ TEST(LogWriter, DoublesAreWrittenAsFmtWritesThem) {
     ASSERT_EQ(line, fmt::format("{}", v));
   }
   EXPECT_FALSE(std::getline(text, line));
+}
+
+// cells() writes each value as fmt's "{}" does, comma separated: rows of every width, wider
+// than it formats at once, and enough of them to cross the buffer's flushes.
+TEST(LogWriter, CellsWritesEveryValueOfARow) {
+  TempDir dir;
+  std::mt19937_64 rng(24);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  constexpr std::size_t kColumns = 151;
+  Header h;
+  for (std::size_t c = 0; c < kColumns; ++c)
+    h.columns.push_back("c" + std::to_string(c));
+  std::string expected = fmt::format("{}\n", fmt::join(h.columns, ","));
+  const std::string path = dir.file("cells.csv");
+  Writer w(path, h);
+  for (int i = 0; i < 3000; ++i) {
+    std::vector<double> row(static_cast<std::size_t>(1 + i % 150));
+    for (double& v : row)
+      v = i % 7 == 0 ? std::bit_cast<double>(rng()) : unit(rng);
+    w.cell("x");
+    w.cells(row);
+    expected += fmt::format("x,{}", fmt::join(row, ","));
+    for (std::size_t c = row.size() + 1; c < kColumns; ++c) {
+      w.empty_cell();
+      expected += ',';
+    }
+    w.end_row();
+    expected += '\n';
+  }
+  w.close();
+  EXPECT_GT(expected.size(), std::size_t{2} << 20);  // several flushes of the 256 KiB buffer
+  EXPECT_EQ(read_file(path), expected);
 }
 
 TEST(LogWriter, TextCellsLongerThanTheBufferStayInOrder) {

@@ -30,6 +30,9 @@ class Writer {
   Writer& operator=(const Writer&) = delete;
 
   void cell(double value);
+  /// One cell for each of `values`, as cell(double) writes them, with the buffer's room
+  /// checked once for all.
+  void cells(std::span<const double> values);
   void cell(std::string_view text);
   void empty_cell();
   /// Ends the row; throws std::logic_error when the row has not as many cells as columns.
