@@ -107,21 +107,25 @@ constexpr std::uint32_t leading_digits_value(std::uint64_t chunk, unsigned n) no
     digits += p - frac_begin;
     exponent = -static_cast<int>(p - frac_begin);
   }
-  if (digits == 0 || digits > 19) return nullptr;
-  if (*p == 'e' || *p == 'E') {
-    ++p;
-    const bool negative_exponent = *p == '-';
-    if (*p == '-' || *p == '+') ++p;
-    if (!is_digit(*p)) return nullptr;
-    int e = 0;
-    for (; is_digit(*p); ++p) {
-      if (e > 9999) return nullptr;  // far outside the exact range anyway
-      e = e * 10 + (*p - '0');
-    }
-    exponent += negative_exponent ? -e : e;
+  if (digits == 0 || digits > 19 || significand > kMaxExact) return nullptr;
+  const double magnitude = static_cast<double>(significand);
+  if (*p != 'e' && *p != 'E') [[likely]] {
+    // At most 19 digits after the point: within the exact powers. Zero stays zero.
+    const double v = magnitude / kPow10[static_cast<std::size_t>(-exponent)];
+    out = negative ? -v : v;
+    return p;
   }
-  if (significand > kMaxExact) return nullptr;
-  double v = static_cast<double>(significand);
+  ++p;
+  const bool negative_exponent = *p == '-';
+  if (*p == '-' || *p == '+') ++p;
+  if (!is_digit(*p)) return nullptr;
+  int e = 0;
+  for (; is_digit(*p); ++p) {
+    if (e > 9999) return nullptr;  // far outside the exact range anyway
+    e = e * 10 + (*p - '0');
+  }
+  exponent += negative_exponent ? -e : e;
+  double v = magnitude;
   if (significand != 0) {
     if (exponent >= 0 && exponent <= 22) {
       v *= kPow10[static_cast<std::size_t>(exponent)];
