@@ -74,7 +74,7 @@ constexpr std::uint32_t leading_digits_value(std::uint64_t chunk, unsigned n) no
   static constexpr std::array<std::uint64_t, 9> kPow10Int = {
       1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000};
   const bool negative = *p == '-';
-  if (negative) ++p;
+  p += negative ? 1 : 0;  // no branch either
   // Up to 19 digits fit in 64 bits; past that the sum may wrap, but such a number is
   // refused below, so the wrapped value is never used.
   std::uint64_t significand = 0;
@@ -112,7 +112,10 @@ constexpr std::uint32_t leading_digits_value(std::uint64_t chunk, unsigned n) no
   if (*p != 'e' && *p != 'E') [[likely]] {
     // At most 19 digits after the point: within the exact powers. Zero stays zero.
     const double v = magnitude / kPow10[static_cast<std::size_t>(-exponent)];
-    out = negative ? -v : v;
+    // The sign as a bit, not a branch: signs in a log are as good as random, and a branch on
+    // them is mispredicted every other number. v >= +0, so this is -v when negative.
+    out = std::bit_cast<double>(std::bit_cast<std::uint64_t>(v) |
+                                (static_cast<std::uint64_t>(negative) << 63));
     return p;
   }
   ++p;

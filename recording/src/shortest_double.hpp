@@ -131,7 +131,9 @@ inline char* write_shortest(char* first, double v) noexcept {
   std::memset(digits + 17, '0', 23);
   const char* const d = digits + 17 - n;
   char* p = first;
-  if (std::signbit(v)) *p++ = '-';
+  // Without a branch: the signs of a quaternion's components are as good as random.
+  *p = '-';
+  p += std::signbit(v) ? 1 : 0;
   if (a >= 1e-4 && a < 1e16) {
     const int point = n + exponent;  // digits before the decimal point
     if (point <= 0) {
