@@ -174,6 +174,12 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{"not a number", kHead + "0,1,2,abc,4,5,6\n", 2, 4, "not a number: 'abc'"},
         Malformed{"trailing junk", kHead + "0,1,2,3x,4,5,6\n", 2, 4, "not a number"},
         Malformed{"too few cells", kHead + "0,1,2,3,4,5\n", 2, 0, "6 cells"},
+        // A number read in place up to something other than its comma is the slow path's to
+        // report, as before.
+        Malformed{"junk after the last number", kHead + "0,1,2,3,4,5,6x\n", 2, 7, "not a number"},
+        Malformed{"blank inside a number", kHead + "0,1,2,3 4,4,5,6\n", 2, 4, "not a number"},
+        Malformed{"two points", kHead + "0,1.5.5,2,3,4,5,6\n", 2, 2, "not a number: '1.5.5'"},
+        Malformed{"too few cells, crlf", kHead + "0,1,2,3,4,5\r\n", 2, 0, "6 cells"},
         Malformed{"too many cells", kHead + "0,1,2,3,4,5,6,7\n", 2, 0, "more cells"},
         Malformed{"time backwards", kHead + "1,1,2,3,4,5,6\n0.5,1,2,3,4,5,6\n", 3, 1, "backwards"},
         Malformed{"empty time", kHead + ",1,2,3,4,5,6\n", 2, 1, "empty sample time"},
