@@ -25,7 +25,9 @@
 namespace quatd::recording {
 namespace {
 
-constexpr std::size_t kBlock = 1 << 20;
+// Small enough that a block read() writes into the cache is still there when it is parsed
+// (a 1 MiB block, this machine's whole L2, was not); a read() per 900 rows costs nothing.
+constexpr std::size_t kBlock = 128 << 10;
 constexpr std::size_t kMaxLine = 16 << 20;
 // Bytes past the buffer's capacity that the number reader may read (fast_decimal.hpp). Every
 // buffer is value-initialised, so that what it reads there is never uninitialised memory.

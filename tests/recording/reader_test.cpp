@@ -216,7 +216,7 @@ TEST(LogReader, MissingFileIsASystemError) {
 
 TEST(LogReader, LinesLongerThanTheBlockAreRead) {
   TempDir dir;
-  std::string note(3 << 20, 'n');  // 3 MiB cell: larger than the 1 MiB block
+  std::string note(3 << 20, 'n');  // 3 MiB cell: far larger than a block
   Reader r(dir.write("long.csv",
                      "t,gx,gy,gz,ax,ay,az,note\n0,1,2,3,4,5,6," + note + "\n1,1,2,3,4,5,6,x\n"));
   const Row* row = r.next();
