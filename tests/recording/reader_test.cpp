@@ -8,9 +8,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
+#include <random>
 #include <string>
+#include <vector>
 
 #include "quatd/recording/imu_columns.hpp"
 #include "quatd/recording/writer.hpp"
@@ -169,6 +174,12 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{"not a number", kHead + "0,1,2,abc,4,5,6\n", 2, 4, "not a number: 'abc'"},
         Malformed{"trailing junk", kHead + "0,1,2,3x,4,5,6\n", 2, 4, "not a number"},
         Malformed{"too few cells", kHead + "0,1,2,3,4,5\n", 2, 0, "6 cells"},
+        // A number read in place up to something other than its comma is the slow path's to
+        // report, as before.
+        Malformed{"junk after the last number", kHead + "0,1,2,3,4,5,6x\n", 2, 7, "not a number"},
+        Malformed{"blank inside a number", kHead + "0,1,2,3 4,4,5,6\n", 2, 4, "not a number"},
+        Malformed{"two points", kHead + "0,1.5.5,2,3,4,5,6\n", 2, 2, "not a number: '1.5.5'"},
+        Malformed{"too few cells, crlf", kHead + "0,1,2,3,4,5\r\n", 2, 0, "6 cells"},
         Malformed{"too many cells", kHead + "0,1,2,3,4,5,6,7\n", 2, 0, "more cells"},
         Malformed{"time backwards", kHead + "1,1,2,3,4,5,6\n0.5,1,2,3,4,5,6\n", 3, 1, "backwards"},
         Malformed{"empty time", kHead + ",1,2,3,4,5,6\n", 2, 1, "empty sample time"},
@@ -205,7 +216,7 @@ TEST(LogReader, MissingFileIsASystemError) {
 
 TEST(LogReader, LinesLongerThanTheBlockAreRead) {
   TempDir dir;
-  std::string note(3 << 20, 'n');  // 3 MiB cell: larger than the 1 MiB block
+  std::string note(3 << 20, 'n');  // 3 MiB cell: far larger than a block
   Reader r(dir.write("long.csv",
                      "t,gx,gy,gz,ax,ay,az,note\n0,1,2,3,4,5,6," + note + "\n1,1,2,3,4,5,6,x\n"));
   const Row* row = r.next();
@@ -231,6 +242,75 @@ TEST(LogReader, StreamsManyBlocksWithConstantRowStorage) {
     ++count;
   }
   EXPECT_EQ(count, n);
+}
+
+// Every form a numeric cell may take, read in place or not: the value std::from_chars gives
+// its trimmed text (without a leading '+'), the text as in the file.
+TEST(LogReader, ReadsEveryCellFormAsFromCharsReadsIt) {
+  std::mt19937_64 rng(23);
+  auto pick = [&](int n) { return static_cast<int>(rng() % static_cast<std::uint64_t>(n)); };
+  auto digits = [&](int n) {
+    std::string d;
+    for (int k = 0; k < n; ++k)
+      d += static_cast<char>('0' + pick(10));
+    return d;
+  };
+  auto number = [&]() -> std::string {
+    switch (pick(8)) {
+      case 0:
+        return digits(1 + pick(3));
+      case 1:
+        return digits(pick(3)) + "." + digits(1 + pick(12)) + (pick(2) ? "e" : "E") +
+               (pick(2) ? "-" : "+") + std::to_string(pick(30));
+      case 2:
+        return digits(1 + pick(25)) + "." + digits(pick(25));  // past 19 digits too
+      case 3:
+        return pick(2) ? "nan" : "inf";
+      case 4:
+        return digits(1) + ".";
+      default:
+        return digits(1 + pick(3)) + "." + digits(1 + pick(18));
+    }
+  };
+  const std::vector<std::string> blanks = {"", "", "", " ", "\t", "  "};
+  constexpr int kRows = 20000;
+  constexpr std::size_t kColumns = 8;  // t,gx,gy,gz,ax,ay,az,speed
+  std::string content = "t,gx,gy,gz,ax,ay,az,speed\n";
+  std::vector<std::vector<std::string>> cells(kRows);
+  for (int i = 0; i < kRows; ++i) {
+    for (std::size_t c = 0; c < kColumns; ++c) {
+      std::string cell = c == 0 ? std::to_string(i) + "." + digits(pick(4)) : number();
+      if (c > 0 && pick(10) == 0) cell = "";  // not measured
+      if (!cell.empty() && cell[0] != 'n' && cell[0] != 'i' && pick(4) == 0) {
+        cell.insert(0, pick(3) == 0 && c > 0 ? "-" : "+");
+      }
+      cells[i].push_back(cell);
+      content += blanks[pick(6)] + cell + blanks[pick(6)];
+      content += c + 1 < kColumns ? "," : (pick(4) == 0 ? "\r\n" : "\n");
+    }
+  }
+  TempDir dir;
+  Reader r(dir.write("forms.csv", content));
+  for (int i = 0; i < kRows; ++i) {
+    const Row* row = r.next();
+    ASSERT_NE(row, nullptr);
+    for (std::size_t c = 0; c < kColumns; ++c) {
+      const std::string& cell = cells[i][c];
+      ASSERT_EQ(row->text(c), cell) << "line " << row->line();
+      ASSERT_EQ(row->has(c), !cell.empty()) << "line " << row->line();
+      if (cell.empty()) {
+        EXPECT_TRUE(std::isnan(row->value(c)));
+        continue;
+      }
+      const char* first = cell.data() + (cell[0] == '+' ? 1 : 0);
+      double expected = 0.0;
+      const auto [end, ec] = std::from_chars(first, cell.data() + cell.size(), expected);
+      ASSERT_TRUE(ec == std::errc() && end == cell.data() + cell.size()) << cell;
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(row->value(c)), std::bit_cast<std::uint64_t>(expected))
+          << "line " << row->line() << ", column " << c + 1 << ": '" << cell << "'";
+    }
+  }
+  EXPECT_EQ(r.next(), nullptr);
 }
 
 TEST(ImuColumns, TypedRecordWithOptionalGroups) {
