@@ -5,13 +5,16 @@
 #include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <system_error>
 
 #include "../recording/temp_file.hpp"
+#include "../support/syscall_ban.hpp"
 #include "pty_pair.hpp"
 #include "quatd/drivers/serial/libserialport_port.hpp"
 #include "quatd/drivers/serial/serial_port_options.hpp"
@@ -76,47 +79,73 @@ TEST(TermiosPort, ReportsAHangUpWhenTheOtherSideCloses) {
       << r.error().message();
 }
 
-Result<std::size_t> raw_fd_read(void* ctx, std::span<std::uint8_t> b) {
-  const ssize_t n = ::read(*static_cast<int*>(ctx), b.data(), b.size());
-  if (n >= 0) return static_cast<std::size_t>(n);
-  return errno == EAGAIN ? Result<std::size_t>(0) : errno_error();
+TEST(TermiosPort, AReadMakesNoPollSoAHangUpIsSeenByTheReadAlone) {
+  // One read(2) per read(): a quiet line (EAGAIN on VMIN=1), then the pending bytes, then the
+  // hang-up, all without a poll. The child dies of SIGSYS at the first poll/select.
+  testing::PtyPair pty;
+  auto port = TermiosPort::adopt(pty.release_slave(), pty.slave_path(), {});
+  // No waiting call may be used, so bounded loops of reads look for what the pty delivers
+  // through its buffer work.
+  const auto read_until_not_quiet = [&](std::span<std::uint8_t> buf) {
+    Result<std::size_t> n = std::size_t{0};
+    for (int i = 0; i < 1'000'000 && n && *n == 0; ++i)
+      n = port->read(buf);
+    return n;
+  };
+  const int master = pty.master();
+  const auto outcome = testing::run_with_syscalls_banned(
+      testing::readiness_syscalls(),
+      [&] {
+        std::uint8_t buf[16];
+        if (port->read(buf) != Result<std::size_t>(0)) return false;
+        const std::uint8_t data[] = {7, 8};
+        if (::write(master, data, sizeof data) != 2) return false;
+        if (read_until_not_quiet(buf) != Result<std::size_t>(2)) return false;
+        ::close(master);  // the last copy: the parent closed its own
+        const auto gone = read_until_not_quiet(buf);
+        // Closing the master hangs the slave up (end-of-file); older kernels read EIO.
+        return !gone &&
+               (gone.error() == std::errc::io_error || gone.error() == std::errc::no_such_device);
+      },
+      [&] { pty.close_master(); });
+  EXPECT_EQ(outcome, testing::BanOutcome::kClean)
+      << (outcome == testing::BanOutcome::kBannedCall ? "read() called poll/select"
+                                                      : "wrong read results");
 }
 
-TEST(HangupCheck, TreatsRepeatedEndOfFileWhileReadableAsAHangUp) {
-  // A half-closed socket polls readable (not POLLHUP) and reads end-of-file, as some USB
-  // serial drivers do after an unplug.
+TEST(ReadNonblocking, EndOfFileIsAHangUpAtOnceAfterThePendingBytes) {
+  // A half-closed socket reads end-of-file as a hung-up terminal does (an unplugged USB
+  // adapter): not a quiet line to be read again.
   int sv[2];
   ASSERT_EQ(socketpair(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK, 0, sv), 0);
+  std::uint8_t buf[8];
+  EXPECT_EQ(read_nonblocking(sv[0], buf), Result<std::size_t>(0)) << "nothing waiting yet";
   ASSERT_EQ(::write(sv[1], "ab", 2), 2);
   ASSERT_EQ(shutdown(sv[1], SHUT_WR), 0);
-  int zero_reads = 0;
-  std::uint8_t buf[8];
-  auto r = read_with_hangup_check(sv[0], buf, zero_reads, raw_fd_read, &sv[0]);
-  ASSERT_EQ(r, Result<std::size_t>(2)) << "pending bytes come first";
-  for (int i = 1; i < kMaxEmptyReads; ++i) {
-    r = read_with_hangup_check(sv[0], buf, zero_reads, raw_fd_read, &sv[0]);
-    ASSERT_EQ(r, Result<std::size_t>(0)) << i;
-  }
-  r = read_with_hangup_check(sv[0], buf, zero_reads, raw_fd_read, &sv[0]);
+  ASSERT_EQ(read_nonblocking(sv[0], buf), Result<std::size_t>(2)) << "pending bytes come first";
+  const auto r = read_nonblocking(sv[0], buf);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error(), std::errc::no_such_device);
   ::close(sv[0]);
   ::close(sv[1]);
 }
 
-TEST(HangupCheck, ReportsPollHupOnceNothingIsLeftToRead) {
-  int p[2];
-  ASSERT_EQ(pipe2(p, O_NONBLOCK), 0);
-  ASSERT_EQ(::write(p[1], "x", 1), 1);
-  ::close(p[1]);
-  int zero_reads = 0;
+TEST(TermiosPort, AHungUpTerminalReadsAsAHangUp) {
+  // What an unplugged USB adapter does: the kernel hangs the terminal up, and every descriptor
+  // on it reads end-of-file. TIOCVHANGUP does the same to a pty slave (needs CAP_SYS_ADMIN).
+  testing::PtyPair pty;
+  auto port = TermiosPort::adopt(pty.release_slave(), pty.slave_path(), {});
+  const int other = ::open(pty.slave_path().c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
+  ASSERT_GE(other, 0);
+  if (::ioctl(other, TIOCVHANGUP) != 0) {
+    ::close(other);
+    GTEST_SKIP() << "TIOCVHANGUP needs CAP_SYS_ADMIN: " << std::strerror(errno);
+  }
+  ::close(other);
   std::uint8_t buf[8];
-  EXPECT_EQ(read_with_hangup_check(p[0], buf, zero_reads, raw_fd_read, &p[0]),
-            Result<std::size_t>(1));
-  const auto r = read_with_hangup_check(p[0], buf, zero_reads, raw_fd_read, &p[0]);
-  ASSERT_FALSE(r);
-  EXPECT_EQ(r.error(), std::errc::no_such_device);
-  ::close(p[0]);
+  const auto r = port->read(buf);
+  ASSERT_FALSE(r) << "a hung-up terminal must not look like a quiet line";
+  EXPECT_EQ(r.error(), std::errc::no_such_device) << r.error().message();
 }
 
 TEST(TermiosPort, NamesThePathWhenItCannotOpen) {

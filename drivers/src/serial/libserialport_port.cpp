@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // LibserialportPort: libserialport does the line configuration (including DTR/DSR flow
 // control and non-standard baud rates that termios constants cannot express); reads go
-// through sp_nonblocking_read with the same hang-up check as the termios port, because after
-// an unplug libserialport reads 0 bytes without an error (docs/driver-sources.md §3.4).
+// straight to its descriptor through the termios port's read, on VMIN=1: libserialport leaves
+// VMIN=0, where sp_nonblocking_read reads 0 bytes both on a quiet line and after an unplug
+// (docs/driver-sources.md §3.4), so telling them apart would cost a poll(2) per read.
 #include "quatd/drivers/serial/libserialport_port.hpp"
 
 #include <libserialport.h>
@@ -112,6 +113,7 @@ std::unique_ptr<LibserialportPort> LibserialportPort::open(const std::string& pa
     check(sp_set_stopbits(port, o.stop_bits), path, "cannot set stop bits");
     check(sp_set_flowcontrol(port, to_sp(o.flow)), path, "cannot set flow control");
     check(sp_get_port_handle(port, &fd), path, "no descriptor");
+    set_read_semantics(fd, path);
   } catch (...) {
     sp_close(port);
     sp_free_port(port);
@@ -126,14 +128,7 @@ LibserialportPort::~LibserialportPort() {
 }
 
 Result<std::size_t> LibserialportPort::read(std::span<std::uint8_t> buf) {
-  const RawRead raw = [](void* ctx, std::span<std::uint8_t> b) -> Result<std::size_t> {
-    const sp_return n = sp_nonblocking_read(static_cast<sp_port*>(ctx), b.data(), b.size());
-    if (n >= 0) return static_cast<std::size_t>(n);
-    if (n == SP_ERR_FAIL)
-      return tl::unexpected(std::error_code(sp_last_error_code(), std::generic_category()));
-    return error(std::errc::io_error);
-  };
-  return read_with_hangup_check(fd_, buf, zero_reads_, raw, port_);
+  return read_nonblocking(fd_, buf);
 }
 
 Result<std::size_t> LibserialportPort::write(std::span<const std::uint8_t> data) {

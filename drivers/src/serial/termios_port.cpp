@@ -1,12 +1,13 @@
 // SPDX-License-Identifier: MIT
 // TermiosPort: raw termios on a non-blocking descriptor. This is the path for pseudo-terminals
 // (emulated devices, tests); it also works for real ttys with standard baud rates. A pty slave
-// whose master has closed reads EIO and polls POLLHUP; a USB serial device that went away may
-// instead read end-of-file while polling readable, which is why empty reads are counted.
+// whose master has closed reads EIO; a USB serial device that went away (a hung-up terminal)
+// reads end-of-file. VMIN=1 is what lets one read(2) tell those from a quiet line without a
+// poll(2) first: with VMIN=0 a quiet line also reads 0 bytes, with VMIN=1 it fails EAGAIN
+// (n_tty_read in the Linux kernel; the descriptor is non-blocking, so VMIN never blocks).
 #include "quatd/drivers/serial/termios_port.hpp"
 
 #include <fcntl.h>
-#include <poll.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -98,7 +99,7 @@ void configure(int fd, const std::string& path, const SerialPortOptions& o) {
     case FlowControl::kDtrDsr:
       fail(EINVAL, path, "DTR/DSR flow control needs backend=libserialport");
   }
-  t.c_cc[VMIN] = 0;
+  t.c_cc[VMIN] = 1;
   t.c_cc[VTIME] = 0;
   const speed_t speed = to_speed(o.baud, path);
   cfsetispeed(&t, speed);
@@ -108,23 +109,23 @@ void configure(int fd, const std::string& path, const SerialPortOptions& o) {
 
 }  // namespace
 
-Result<std::size_t> read_with_hangup_check(int fd, std::span<std::uint8_t> buf, int& zero_reads,
-                                           RawRead raw_read, void* context) {
-  pollfd p{fd, POLLIN, 0};
-  if (::poll(&p, 1, 0) < 0 && errno != EINTR) return errno_error();
-  if (p.revents & POLLNVAL) return error(std::errc::bad_file_descriptor);
-  const auto n = raw_read(context, buf);
-  if (!n) return n;
-  if (*n > 0) {
-    zero_reads = 0;
-    return n;
-  }
-  // Pending data is read before a hang-up is reported, so no byte is lost to it.
-  if (p.revents & (POLLHUP | POLLERR)) return error(std::errc::no_such_device);
-  if ((p.revents & POLLIN) && ++zero_reads >= kMaxEmptyReads) {
-    return error(std::errc::no_such_device);
-  }
-  return std::size_t{0};
+void set_read_semantics(int fd, const std::string& path) {
+  termios t{};
+  if (tcgetattr(fd, &t) != 0) fail(errno, path, "not a terminal (tcgetattr)");
+  t.c_cc[VMIN] = 1;
+  t.c_cc[VTIME] = 0;
+  if (tcsetattr(fd, TCSANOW, &t) != 0) fail(errno, path, "cannot configure (tcsetattr)");
+  const int fl = fcntl(fd, F_GETFL);
+  if (fl < 0 || fcntl(fd, F_SETFL, fl | O_NONBLOCK) != 0) fail(errno, path, "fcntl");
+}
+
+Result<std::size_t> read_nonblocking(int fd, std::span<std::uint8_t> buf) {
+  const ssize_t n = ::read(fd, buf.data(), buf.size());
+  if (n > 0) return static_cast<std::size_t>(n);
+  // End-of-file comes only after every pending byte was read, so no byte is lost to it.
+  if (n == 0) return error(std::errc::no_such_device);
+  if (errno == EAGAIN || errno == EINTR) return std::size_t{0};
+  return errno_error();
 }
 
 std::unique_ptr<TermiosPort> TermiosPort::open(const std::string& path,
@@ -149,13 +150,7 @@ TermiosPort::~TermiosPort() {
 }
 
 Result<std::size_t> TermiosPort::read(std::span<std::uint8_t> buf) {
-  const RawRead raw = [](void* ctx, std::span<std::uint8_t> b) -> Result<std::size_t> {
-    const ssize_t n = ::read(*static_cast<int*>(ctx), b.data(), b.size());
-    if (n >= 0) return static_cast<std::size_t>(n);
-    if (errno == EAGAIN || errno == EINTR) return std::size_t{0};
-    return errno_error();
-  };
-  return read_with_hangup_check(fd_, buf, zero_reads_, raw, &fd_);
+  return read_nonblocking(fd_, buf);
 }
 
 Result<std::size_t> TermiosPort::write(std::span<const std::uint8_t> data) {

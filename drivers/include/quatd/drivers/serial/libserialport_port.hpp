@@ -32,7 +32,6 @@ class LibserialportPort final : public SerialPort {
   sp_port* port_;
   int fd_;
   std::string name_;
-  int zero_reads_ = 0;
 };
 
 }  // namespace quatd::drivers::serial

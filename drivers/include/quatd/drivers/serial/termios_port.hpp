@@ -23,8 +23,8 @@ class TermiosPort final : public SerialPort {
   TermiosPort& operator=(const TermiosPort&) = delete;
 
   [[nodiscard]] int fd() const noexcept override { return fd_; }
-  /// Non-blocking. Errors: EIO (the other side of a pty closed), ENODEV (POLLHUP, or repeated
-  /// end-of-file while the descriptor reports readable).
+  /// Non-blocking, one read(2). Errors: EIO (the other side of a pty closed), ENODEV
+  /// (end-of-file: the terminal hung up).
   Result<std::size_t> read(std::span<std::uint8_t> buf) override;
   /// Non-blocking; returns the bytes accepted (0 when the output buffer is full).
   Result<std::size_t> write(std::span<const std::uint8_t> data) override;
@@ -34,15 +34,16 @@ class TermiosPort final : public SerialPort {
   TermiosPort(int fd, std::string name) : fd_(fd), name_(std::move(name)) {}
   int fd_;
   std::string name_;
-  int zero_reads_ = 0;
 };
 
-/// The non-blocking read with hang-up detection shared by both backends: POLLHUP or
-/// `kMaxEmptyReads` consecutive end-of-file reads while readable count as a hang-up (ENODEV).
-/// `raw_read` does the actual non-blocking read (0 = nothing waiting or end-of-file).
-constexpr int kMaxEmptyReads = 3;
-using RawRead = Result<std::size_t> (*)(void* context, std::span<std::uint8_t> buf);
-Result<std::size_t> read_with_hangup_check(int fd, std::span<std::uint8_t> buf, int& zero_reads,
-                                           RawRead raw_read, void* context);
+/// The read shared by both backends: one non-blocking read(2) of a terminal configured by
+/// set_read_semantics(). Returns the bytes read, 0 when nothing is waiting (EAGAIN, EINTR);
+/// end-of-file (a hung-up terminal: an unplugged USB adapter) is the error ENODEV, after every
+/// pending byte was read; other errors (EIO: a pty whose master closed) as read(2) gave them.
+Result<std::size_t> read_nonblocking(int fd, std::span<std::uint8_t> buf);
+/// VMIN=1, VTIME=0 and O_NONBLOCK on an open terminal: a quiet line then reads EAGAIN and
+/// end-of-file means a hang-up, so read_nonblocking() needs no poll(2). Throws
+/// std::system_error naming `path`.
+void set_read_semantics(int fd, const std::string& path);
 
 }  // namespace quatd::drivers::serial
