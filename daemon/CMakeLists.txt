@@ -12,6 +12,7 @@ quatd_library(daemon
     src/command_line.cpp
     src/control_policy.cpp
     src/daemon.cpp
+    src/deadline_timer.cpp
     src/decimator.cpp
     src/event_loop.cpp
     src/history.cpp

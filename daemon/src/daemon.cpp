@@ -38,17 +38,6 @@ Fd make_timer() {
   return fd;
 }
 
-void set_timer(int fd, std::int64_t at_ns, std::int64_t period_ns) {
-  itimerspec its{};
-  // An absolute time of 0 would disarm the timer: "now or earlier" becomes 1 ns.
-  const std::int64_t at = at_ns > 0 ? at_ns : 1;
-  its.it_value.tv_sec = at / 1'000'000'000;
-  its.it_value.tv_nsec = at % 1'000'000'000;
-  its.it_interval.tv_sec = period_ns / 1'000'000'000;
-  its.it_interval.tv_nsec = period_ns % 1'000'000'000;
-  ::timerfd_settime(fd, TFD_TIMER_ABSTIME, &its, nullptr);
-}
-
 void drain_fd(int fd) {
   std::uint64_t v = 0;
   while (::read(fd, &v, sizeof(v)) > 0) {
@@ -116,9 +105,8 @@ Daemon::Daemon(DaemonParts parts)
 
   for (auto& chp : channels_) {
     SourceChannel* ch = chp.get();
-    ch->timer = make_timer();
-    loop_.add(ch->timer.get(), EPOLLIN, [this, ch](std::uint32_t) {
-      drain_fd(ch->timer.get());
+    loop_.add(ch->timer.fd(), EPOLLIN, [this, ch](std::uint32_t) {
+      ch->timer.expired();
       step_source(*ch);
     });
   }
@@ -238,7 +226,8 @@ void Daemon::request_stop() noexcept {
 int Daemon::run() {
   started_ns_ = parts_.clock->now_ns();
   last_status_ns_ = started_ns_;
-  set_timer(housekeeping_timer_.get(), started_ns_ + kHousekeepingPeriodNs, kHousekeepingPeriodNs);
+  set_timerfd(housekeeping_timer_.get(), started_ns_ + kHousekeepingPeriodNs,
+              kHousekeepingPeriodNs);
   for (const auto& ch : channels_) {
     if (several()) {
       log_->info("source {}: {}", ch->name, ch->description);
@@ -291,7 +280,7 @@ void Daemon::start_sources() {
 }
 
 void Daemon::arm_source_timer(SourceChannel& ch, std::int64_t at_ns) {
-  set_timer(ch.timer.get(), at_ns, 0);
+  ch.timer.request(at_ns);
 }
 
 void Daemon::update_source_fd(SourceChannel& ch) {
@@ -358,8 +347,7 @@ void Daemon::step_source(SourceChannel& ch) {
 void Daemon::on_source_end(SourceChannel& ch, const std::string& failure) {
   ch.ended = true;
   update_source_fd(ch);
-  itimerspec off{};
-  ::timerfd_settime(ch.timer.get(), 0, &off, nullptr);
+  ch.timer.disarm();
   ch.failure = failure;
   if (!several()) {
     if (!failure.empty()) {
@@ -557,8 +545,7 @@ void Daemon::begin_drain(std::string_view why) {
   parts_.notifier->notify("STOPPING=1");
   for (auto& ch : channels_) {
     update_source_fd(*ch);
-    itimerspec off{};
-    ::timerfd_settime(ch->timer.get(), 0, &off, nullptr);
+    ch->timer.disarm();
   }
   publisher_->stop_listening();
   publisher_->end_streams(why);

@@ -4,6 +4,7 @@ quatd_test(daemon_unit_test
           output_queue_test.cpp
           config_test.cpp control_policy_test.cpp calibration_test.cpp source_factory_test.cpp
           publisher_test.cpp listeners_test.cpp heading_test.cpp record_state_test.cpp
+          deadline_timer_test.cpp
   LIBS quatd::daemon quatd::client nlohmann_json::nlohmann_json)
 quatd_test(daemon_loop_test
   SOURCES daemon_loop_test.cpp daemon_sources_test.cpp

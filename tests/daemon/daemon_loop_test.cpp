@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The daemon's loop and protocol through real sockets, with a scripted source on a thread.
+#include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -8,6 +9,7 @@
 #include <cmath>
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -598,6 +600,74 @@ TEST(DaemonLoop, QuietSourceMakesRecordsStaleAndStopsTheWatchdog) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_EQ(d.notifier().count_starting("WATCHDOG=1"), pings);
   EXPECT_EQ(d.notifier().count_starting("READY=1"), 1u);
+  EXPECT_EQ(d.stop(), 0);
+}
+
+/// A device read through a descriptor (an eventfd the test writes): one sample per write,
+/// and every step asks to be called again `stall_ns` after the last data, as a serial port's
+/// stall check does. Counts the steps that came with nothing to read at or after that deadline.
+class EventFdSource final : public drivers::Source {
+ public:
+  explicit EventFdSource(std::int64_t stall_ns)
+      : fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)), stall_ns_(stall_ns) {}
+  ~EventFdSource() override { ::close(fd_); }
+  EventFdSource(const EventFdSource&) = delete;
+  EventFdSource& operator=(const EventFdSource&) = delete;
+  [[nodiscard]] std::string describe() const override { return "eventfd test source"; }
+  [[nodiscard]] int poll_fd() const noexcept override { return fd_; }
+  std::optional<std::int64_t> step(std::int64_t now_ns,
+                                   std::vector<drivers::Sample>& out) override {
+    std::uint64_t n = 0;
+    if (::read(fd_, &n, sizeof n) == static_cast<ssize_t>(sizeof n)) {
+      for (std::uint64_t i = 0; i < n; ++i) {
+        drivers::Sample smp = proto_;
+        smp.t_ns = now_ns;
+        out.push_back(smp);
+      }
+      delivered_ += n;
+      last_data_ns_ = now_ns;
+    } else if (last_data_ns_ != 0 && now_ns >= last_data_ns_ + stall_ns_) {
+      ++stall_checks_;
+    }
+    return (last_data_ns_ != 0 ? last_data_ns_ : now_ns) + stall_ns_;
+  }
+  [[nodiscard]] drivers::SourceState state() const noexcept override {
+    return drivers::SourceState::kStreaming;
+  }
+  [[nodiscard]] std::vector<drivers::Counter> counters() const override { return {}; }
+  void write_one() const {
+    const std::uint64_t one = 1;
+    [[maybe_unused]] const auto w = ::write(fd_, &one, sizeof one);
+  }
+  [[nodiscard]] std::uint64_t delivered() const { return delivered_.load(); }
+  [[nodiscard]] std::uint64_t stall_checks() const { return stall_checks_.load(); }
+
+ private:
+  int fd_;
+  std::int64_t stall_ns_;
+  drivers::Sample proto_ = testing::turning_samples(1).front();
+  std::int64_t last_data_ns_ = 0;
+  std::atomic<std::uint64_t> delivered_{0};
+  std::atomic<std::uint64_t> stall_checks_{0};
+};
+
+TEST(DaemonLoop, AnFdSourceThatPushesItsDeadlineOnIsStillSteppedAtItWhenItGoesQuiet) {
+  // Every sample moves the deadline later, and the timer is not re-armed for that: the armed
+  // (earlier) expiry must come, step the source early, and arm the later deadline, so that the
+  // stall check runs once the descriptor goes quiet.
+  TempDir dir;
+  auto src = std::make_unique<EventFdSource>(20'000'000);
+  EventFdSource& dev = *src;
+  RunningDaemon d(testing::test_config(dir), std::move(src));
+  for (std::uint64_t i = 1; i <= 200; ++i) {
+    dev.write_one();
+    for (int w = 0; w < 5000 && dev.delivered() < i; ++w)
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    ASSERT_EQ(dev.delivered(), i) << "sample " << i << " was not read";
+  }
+  for (int w = 0; w < 500 && dev.stall_checks() == 0; ++w)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_GE(dev.stall_checks(), 1u) << "the quiet source was never stepped at its deadline";
   EXPECT_EQ(d.stop(), 0);
 }
 

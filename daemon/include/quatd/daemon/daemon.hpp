@@ -19,6 +19,7 @@
 
 #include "quatd/daemon/bias_store.hpp"
 #include "quatd/daemon/config.hpp"
+#include "quatd/daemon/deadline_timer.hpp"
 #include "quatd/daemon/event_loop.hpp"
 #include "quatd/daemon/notifier.hpp"
 #include "quatd/daemon/pipeline.hpp"
@@ -68,7 +69,7 @@ struct SourceChannel {
   std::function<std::unique_ptr<drivers::Source>()> remake;
   Pipeline pipeline;
   History history;          ///< the last seconds of its snapshots, for `get`
-  Fd timer;                 ///< the source's deadline
+  DeadlineTimer timer;      ///< the source's deadline
   int fd = -1;              ///< the source's poll_fd() in the loop, -1 none
   std::string description;  ///< describe() of the source last made
 
