@@ -26,6 +26,14 @@ target_link_libraries(daemon_latency_bench PRIVATE quatd::client fmt::fmt Thread
 target_compile_definitions(daemon_latency_bench PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>")
 add_dependencies(daemon_latency_bench quatd)
 
+# Not a Google Benchmark: quatd on an emulated serial device vs a bare relay (bench/serial-fanout.sh).
+add_executable(serial_fanout_bench serial_fanout_bench.cpp)
+quatd_target_defaults(serial_fanout_bench)
+target_link_libraries(serial_fanout_bench PRIVATE quatd::client quatd::drivers fmt::fmt
+                                                  Threads::Threads util)
+target_compile_definitions(serial_fanout_bench PRIVATE QUATD_PATH="$<TARGET_FILE:quatd>")
+add_dependencies(serial_fanout_bench quatd)
+
 # quatd-mqtt's CPU and added latency (bench/mqtt-bridge.sh); needs the mosquitto broker.
 if(TARGET quatd-mqtt)
   find_program(QUATD_BENCH_MOSQUITTO mosquitto PATHS /usr/sbin NO_DEFAULT_PATH)

@@ -48,6 +48,9 @@ void CommandLine::add_to(CLI::App& app) {
                  "start the source only once N clients have sent a watch command");
   app.add_option("--drain-timeout", drain_timeout_s,
                  "seconds to wait for client queues to flush before exiting (default 5)");
+  app.add_option("--coalesce-us", coalesce_us,
+                 "let records wait up to this many µs to go out to each client together (0 = "
+                 "off, the default; at most 20000)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
   app.add_option("--log-target", log_target, "auto, stderr or journal");
   app.add_flag("--allow-root", allow_root, "run even as root (not recommended)");
@@ -116,6 +119,9 @@ void CommandLine::apply(Config& c) const {
       throw ConfigError("--drain-timeout: must be in [0, 3600] s");
     c.drain_timeout_s = *drain_timeout_s;
   }
+  if (coalesce_us)
+    c.coalesce_us =
+        static_cast<unsigned>(count_in_range("--coalesce-us", *coalesce_us, 0, kMaxCoalesceUs));
   if (log_level) c.log_level = *log_level;
   if (log_target) c.log_target = *log_target;
   if (allow_root) c.allow_root = true;

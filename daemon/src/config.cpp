@@ -547,6 +547,7 @@ Config parse_config(std::string_view text, std::string_view origin) {
     s.get("allow_root", c.allow_root);
     s.get_int("wait_clients", c.wait_clients, 0, 100000);
     s.get("drain_timeout_s", c.drain_timeout_s, 0.0, 3600.0);
+    s.get_int("coalesce_us", c.coalesce_us, 0, kMaxCoalesceUs);
     s.get("log_level", c.log_level);
     s.get("log_target", c.log_target);
     s.check_unknown();

@@ -109,6 +109,7 @@ Daemon::Daemon(DaemonParts parts)
       ch->timer.expired();
       step_source(*ch);
     });
+    loop_.add(ch->flush_timer.fd(), EPOLLIN, [this, ch](std::uint32_t) { on_flush_timer(*ch); });
   }
   housekeeping_timer_ = make_timer();
   loop_.add(housekeeping_timer_.get(), EPOLLIN, [this](std::uint32_t) {
@@ -313,12 +314,7 @@ void Daemon::step_source(SourceChannel& ch) {
     ch.history.push(snapshots.back());
     log_state_changes(ch, snapshots.back());
   }
-  // One write per client per batch: a backlog goes out in large sendmsg() calls.
-  const std::int64_t publish_ns = parts_.clock->now_ns();
-  if (ch.source->host_time())
-    for (const auto& s : batch_)
-      ch.latency.add(publish_ns - s.t_ns);
-  publisher_->publish(snapshots, publish_ns, ch.index);
+  send_or_hold(ch, now);
   if (!batch_.empty() && ch.index == 0 && triggers_.pending() != 0) resolve_triggers();
   if (!batch_.empty()) {
     ch.last_sample_ns = now;
@@ -344,7 +340,52 @@ void Daemon::step_source(SourceChannel& ch) {
   arm_source_timer(ch, *next);
 }
 
+void Daemon::send_or_hold(SourceChannel& ch, std::int64_t now) {
+  const auto window_ns = static_cast<std::int64_t>(config_.coalesce_us) * 1000;
+  if (window_ns == 0 && ch.unsent.empty()) {
+    publish_snapshots(ch, ch.snapshots);
+    return;
+  }
+  if (ch.snapshots.empty()) return;
+  if (ch.unsent.empty()) ch.unsent_since_ns = now;
+  ch.unsent.insert(ch.unsent.end(), ch.snapshots.begin(), ch.snapshots.end());
+  if (now - ch.unsent_since_ns >= window_ns) {
+    flush_unsent(ch);
+  } else {
+    ch.flush_timer.request(ch.unsent_since_ns + window_ns);
+  }
+}
+
+void Daemon::on_flush_timer(SourceChannel& ch) {
+  ch.flush_timer.expired();
+  if (ch.unsent.empty()) return;
+  // The expiry may be one armed for an earlier window that the step already sent out.
+  const std::int64_t due =
+      ch.unsent_since_ns + static_cast<std::int64_t>(config_.coalesce_us) * 1000;
+  if (parts_.clock->now_ns() >= due) {
+    flush_unsent(ch);
+  } else {
+    ch.flush_timer.request(due);
+  }
+}
+
+void Daemon::flush_unsent(SourceChannel& ch) {
+  if (ch.unsent.empty()) return;
+  publish_snapshots(ch, ch.unsent);
+  ch.unsent.clear();
+}
+
+void Daemon::publish_snapshots(SourceChannel& ch, std::span<const Snapshot> snapshots) {
+  // One write per client per batch: a backlog goes out in large sendmsg() calls.
+  const std::int64_t publish_ns = parts_.clock->now_ns();
+  if (ch.source && ch.source->host_time())
+    for (const auto& s : snapshots)
+      ch.latency.add(publish_ns - s.raw.t_ns);
+  publisher_->publish(snapshots, publish_ns, ch.index);
+}
+
 void Daemon::on_source_end(SourceChannel& ch, const std::string& failure) {
+  flush_unsent(ch);  // the records held for coalescing belong to the stream that ends
   ch.ended = true;
   update_source_fd(ch);
   ch.timer.disarm();
@@ -544,6 +585,7 @@ void Daemon::begin_drain(std::string_view why) {
   log_->info("{}: draining clients (at most {} s)", why, config_.drain_timeout_s);
   parts_.notifier->notify("STOPPING=1");
   for (auto& ch : channels_) {
+    flush_unsent(*ch);
     update_source_fd(*ch);
     ch->timer.disarm();
   }

@@ -30,6 +30,7 @@ TEST(Config, DefaultsWhenEmpty) {
   EXPECT_EQ(c.bias_policy, BiasPolicy::kTrust);
   EXPECT_FALSE(c.allow_root);
   EXPECT_EQ(c.wait_clients, 0u);
+  EXPECT_EQ(c.coalesce_us, 0u) << "coalescing adds latency: off unless asked for";
   EXPECT_EQ(c.filter.tau_acc_s, fusion::Params{}.tau_acc_s);
 }
 
@@ -82,6 +83,7 @@ bias_policy = "relearn"
 allow_root = true
 wait_clients = 2
 drain_timeout_s = 1.5
+coalesce_us = 1000
 log_level = "debug"
 log_target = "stderr"
 )",
@@ -128,6 +130,7 @@ log_target = "stderr"
   EXPECT_TRUE(c.allow_root);
   EXPECT_EQ(c.wait_clients, 2u);
   EXPECT_EQ(c.drain_timeout_s, 1.5);
+  EXPECT_EQ(c.coalesce_us, 1000u);
   EXPECT_EQ(c.log_level, "debug");
   EXPECT_EQ(c.log_target, "stderr");
   EXPECT_NO_THROW(validate(c));
@@ -224,6 +227,7 @@ TEST(Config, EveryBadValueNamesItsKey) {
       {"[daemon]\nallow_root = \"no\"", "daemon.allow_root"},
       {"[daemon]\nwait_clients = -2", "daemon.wait_clients"},
       {"[daemon]\ndrain_timeout_s = -1", "daemon.drain_timeout_s"},
+      {"[daemon]\ncoalesce_us = 20001", "daemon.coalesce_us"},
       {"[daemon]\nlog_level = \"loud\"", "daemon.log_level"},
       {"[daemon]\nlog_target = \"syslog\"", "daemon.log_target"},
   };
@@ -414,6 +418,7 @@ TEST(CommandLine, BadFlagValuesNameTheFlag) {
       {{"--source", "replay:x", "--listen", "2947", "--max-clients", "4"},
        "socket.reserved_local_clients"},
       {{"--source", "replay:x", "--drain-timeout", "-3"}, "--drain-timeout"},
+      {{"--source", "replay:x", "--coalesce-us", "50000"}, "--coalesce-us"},
       {{"--source", "replay:x", "--listen", "nowhere"}, "socket.listen"},
       {{"--source", "replay:x", "--log-level", "chatty"}, "daemon.log_level"},
       {{}, "source.uri"},

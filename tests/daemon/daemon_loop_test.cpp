@@ -671,6 +671,48 @@ TEST(DaemonLoop, AnFdSourceThatPushesItsDeadlineOnIsStillSteppedAtItWhenItGoesQu
   EXPECT_EQ(d.stop(), 0);
 }
 
+TEST(DaemonLoop, CoalescedRecordsAllGoOutInOrderAndTheLastWindowIsNotHeldBack) {
+  // With a 20 ms window, samples that come one by one are held and go out together; when the
+  // device goes quiet the window still ends (its timer), so the newest records reach the
+  // client without waiting for another sample.
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.coalesce_us = 20000;
+  auto src = std::make_unique<EventFdSource>(1'000'000'000);
+  EventFdSource& dev = *src;
+  RunningDaemon d(cfg, std::move(src));
+  Connection c = watcher(d, R"({"cmd":"watch"})");
+  constexpr std::uint64_t kCount = 30;
+  for (std::uint64_t i = 1; i <= kCount; ++i) {
+    dev.write_one();
+    for (int w = 0; w < 5000 && dev.delivered() < i; ++w)
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  for (std::uint64_t i = 0; i < kCount; ++i) {
+    const json r = read_json(c);
+    ASSERT_EQ(r["class"], "ORIENTATION") << "record " << i << " was held back: " << r;
+    ASSERT_EQ(r["seq"].get<std::uint64_t>(), i);
+  }
+  EXPECT_EQ(d.stop(), 0);
+}
+
+TEST(DaemonLoop, CoalescedRecordsAreSentBeforeTheStreamEnds) {
+  TempDir dir;
+  auto cfg = testing::test_config(dir);
+  cfg.wait_clients = 1;
+  cfg.coalesce_us = 20000;
+  const auto samples = testing::turning_samples(500);
+  RunningDaemon d(cfg, scripted(samples, true, 7));
+  Connection c = watcher(d, R"({"cmd":"watch"})");
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const json r = read_json(c);
+    ASSERT_EQ(r["class"], "ORIENTATION") << i << ": " << r;
+    ASSERT_EQ(r["seq"].get<std::uint64_t>(), i);
+  }
+  EXPECT_EQ(read_json(c), (json{{"class", "END"}, {"reason", "source ended"}}));
+  EXPECT_EQ(d.wait(10), 0);
+}
+
 TEST(DaemonLoop, RefusesToStartWhereAnotherDaemonListens) {
   TempDir dir;
   auto cfg = testing::test_config(dir);

@@ -21,7 +21,7 @@ struct CommandLine {
   std::optional<std::string> socket, socket_mode, socket_group, listen, frame, body, state_file,
       calibration, bias_policy, log_level, log_target;
   std::optional<std::size_t> max_clients, max_tcp_clients, reserved_local_clients,
-      max_clients_per_peer, queue_bytes, queue_records;
+      max_clients_per_peer, queue_bytes, queue_records, coalesce_us;
   std::optional<unsigned> wait_clients;
   std::vector<std::string> triggers;  ///< --trigger, repeatable; replace trigger.lines
   std::optional<double> drain_timeout_s, line_timeout_s, declination_deg;

@@ -30,7 +30,9 @@ class ConfigError : public std::runtime_error {
 
 /// Bounds that a TOML key and its command-line flag share.
 inline constexpr std::int64_t kMaxClientCount = 100000;  ///< every socket.*clients* count
-inline constexpr double kMaxLineTimeoutS = 3600.0;       ///< socket.line_timeout_s
+/// daemon.coalesce_us's ceiling: a window longer than 20 ms would be felt as lag.
+inline constexpr std::int64_t kMaxCoalesceUs = 20000;
+inline constexpr double kMaxLineTimeoutS = 3600.0;  ///< socket.line_timeout_s
 
 /// What to do with the gyro bias saved by the previous run ([state] bias_policy).
 enum class BiasPolicy {
@@ -123,9 +125,12 @@ struct Config {
   BiasPolicy bias_policy = BiasPolicy::kTrust;  ///< state.bias_policy
 
   // [daemon]
-  bool allow_root = false;          ///< daemon.allow_root / --allow-root
-  unsigned wait_clients = 0;        ///< daemon.wait_clients / --wait-clients
-  double drain_timeout_s = 5.0;     ///< daemon.drain_timeout_s / --drain-timeout
+  bool allow_root = false;       ///< daemon.allow_root / --allow-root
+  unsigned wait_clients = 0;     ///< daemon.wait_clients / --wait-clients
+  double drain_timeout_s = 5.0;  ///< daemon.drain_timeout_s / --drain-timeout
+  /// daemon.coalesce_us / --coalesce-us: records wait at most this long to go out together
+  /// (fewer sends per client); 0 = each wake-up's records at once.
+  unsigned coalesce_us = 0;
   std::string log_level = "info";   ///< daemon.log_level / --log-level
   std::string log_target = "auto";  ///< daemon.log_target / --log-target: auto|stderr|journal
 };

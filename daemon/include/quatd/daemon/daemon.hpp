@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -86,6 +87,11 @@ struct SourceChannel {
   std::int64_t last_sample_ns = 0;                                 ///< host time of its last sample
   std::deque<std::pair<std::int64_t, std::uint64_t>> rate_window;  ///< (host ns, samples)
   std::vector<Snapshot> snapshots;                                 ///< a batch after the pipeline
+  /// Snapshots held for the coalescing window (daemon.coalesce_us), oldest first, and when the
+  /// first of them was made; flush_timer ends the window.
+  std::vector<Snapshot> unsent;
+  std::int64_t unsent_since_ns = 0;
+  DeadlineTimer flush_timer;
   LatencyWindow latency;
   std::uint16_t state_flags = 0;  ///< the state bits of its previous snapshot
 
@@ -161,6 +167,12 @@ class Daemon final : public PublisherHost {
   /// Makes a failed source again once its backoff has passed (housekeeping).
   void restart_due(SourceChannel& ch, std::int64_t now);
   void arm_source_timer(SourceChannel& ch, std::int64_t at_ns);
+  /// Hands the step's snapshots to the publisher, or holds them for the coalescing window.
+  void send_or_hold(SourceChannel& ch, std::int64_t now);
+  /// Publishes what the coalescing window holds (at its end, and before a stream ends).
+  void flush_unsent(SourceChannel& ch);
+  void publish_snapshots(SourceChannel& ch, std::span<const Snapshot> snapshots);
+  void on_flush_timer(SourceChannel& ch);
   void update_source_fd(SourceChannel& ch);
   void housekeeping();
   void begin_drain(std::string_view why);
