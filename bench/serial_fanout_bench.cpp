@@ -25,6 +25,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <regex>
@@ -147,7 +148,8 @@ struct Received {
   std::atomic<std::uint64_t> gaps{0};  ///< records missing between consecutive seq, all clients
 };
 
-/// Reads every fd until `stop`; `frames`: decode 56-byte binary records and count seq gaps.
+/// Reads every fd until `stop`; `frames`: split 56-byte binary records and count seq gaps
+/// (little-endian seq at byte 8, x86-64 and aarch64 hosts).
 void receive(const std::vector<int>& fds, bool frames, const std::atomic<bool>& stop,
              Received& got) {
   const int ep = ::epoll_create1(0);
@@ -176,10 +178,12 @@ void receive(const std::vector<int>& fds, bool frames, const std::atomic<bool>& 
       constexpr std::size_t kSize = 56;
       std::size_t pos = 0;
       for (; b.size() - pos >= kSize; pos += kSize) {
-        const auto f = quatd::client::decode_frame(
-            {reinterpret_cast<const std::uint8_t*>(b.data() + pos), kSize});
-        if (!f) continue;
-        const auto seq = static_cast<std::int64_t>(f->seq);
+        // Only the magic and the seq are looked at (docs/protocol.md "Binary frames"): the
+        // receiver is to cost about what the relay's byte counting costs, not to decode.
+        if (std::memcmp(b.data() + pos, quatd::client::kFrameMagic.data(), 4) != 0) continue;
+        std::uint64_t le = 0;
+        std::memcpy(&le, b.data() + pos + 8, sizeof le);
+        const auto seq = static_cast<std::int64_t>(le);
         if (last_seq[i] >= 0 && seq > last_seq[i] + 1)
           got.gaps += static_cast<std::uint64_t>(seq - last_seq[i] - 1);
         last_seq[i] = seq;
