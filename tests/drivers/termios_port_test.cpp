@@ -108,6 +108,8 @@ TEST(TermiosPort, AReadMakesNoPollSoAHangUpIsSeenByTheReadAlone) {
                (gone.error() == std::errc::io_error || gone.error() == std::errc::no_such_device);
       },
       [&] { pty.close_master(); });
+  if (outcome == testing::BanOutcome::kUnavailable)
+    GTEST_SKIP() << "seccomp filters are not allowed here: nothing was checked";
   EXPECT_EQ(outcome, testing::BanOutcome::kClean)
       << (outcome == testing::BanOutcome::kBannedCall ? "read() called poll/select"
                                                       : "wrong read results");

@@ -28,8 +28,11 @@ inline constexpr std::uint32_t kAuditArch = AUDIT_ARCH_AARCH64;
 inline constexpr std::uint32_t kAuditArch = 0;  // unknown: the filter bans nothing
 #endif
 
-/// How the child ended.
-enum class BanOutcome { kClean, kBannedCall, kFailed };
+/// How the child ended. kUnavailable: the filter could not be installed (a sandbox that
+/// forbids seccomp), so nothing was checked.
+enum class BanOutcome { kClean, kBannedCall, kFailed, kUnavailable };
+
+inline constexpr int kNoFilterStatus = 77;
 
 /// Runs `body` in a child with `banned` (syscall numbers) fatal; the child's exit status is
 /// `body`'s result (true = 0). kBannedCall when it made a banned call (killed by SIGSYS).
@@ -59,12 +62,13 @@ inline BanOutcome run_with_syscalls_banned(const std::vector<long>& banned,
     const sock_fprog fprog{static_cast<unsigned short>(prog.size()), prog.data()};
     if (::prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) != 0 ||
         ::prctl(PR_SET_SECCOMP, SECCOMP_MODE_FILTER, &fprog) != 0)
-      ::_exit(3);
+      ::_exit(kNoFilterStatus);
     ::_exit(body() ? 0 : 1);
   }
   int status = 0;
   if (::waitpid(pid, &status, 0) != pid) return BanOutcome::kFailed;
   if (WIFSIGNALED(status) && WTERMSIG(status) == SIGSYS) return BanOutcome::kBannedCall;
+  if (WIFEXITED(status) && WEXITSTATUS(status) == kNoFilterStatus) return BanOutcome::kUnavailable;
   return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? BanOutcome::kClean : BanOutcome::kFailed;
 }
 
