@@ -38,17 +38,6 @@ Fd make_timer() {
   return fd;
 }
 
-void set_timer(int fd, std::int64_t at_ns, std::int64_t period_ns) {
-  itimerspec its{};
-  // An absolute time of 0 would disarm the timer: "now or earlier" becomes 1 ns.
-  const std::int64_t at = at_ns > 0 ? at_ns : 1;
-  its.it_value.tv_sec = at / 1'000'000'000;
-  its.it_value.tv_nsec = at % 1'000'000'000;
-  its.it_interval.tv_sec = period_ns / 1'000'000'000;
-  its.it_interval.tv_nsec = period_ns % 1'000'000'000;
-  ::timerfd_settime(fd, TFD_TIMER_ABSTIME, &its, nullptr);
-}
-
 void drain_fd(int fd) {
   std::uint64_t v = 0;
   while (::read(fd, &v, sizeof(v)) > 0) {
@@ -126,11 +115,11 @@ Daemon::Daemon(DaemonParts parts)
 
   for (auto& chp : channels_) {
     SourceChannel* ch = chp.get();
-    ch->timer = make_timer();
-    loop_.add(ch->timer.get(), EPOLLIN, [this, ch](std::uint32_t) {
-      drain_fd(ch->timer.get());
+    loop_.add(ch->timer.fd(), EPOLLIN, [this, ch](std::uint32_t) {
+      ch->timer.expired();
       step_source(*ch);
     });
+    loop_.add(ch->flush_timer.fd(), EPOLLIN, [this, ch](std::uint32_t) { on_flush_timer(*ch); });
   }
   housekeeping_timer_ = make_timer();
   loop_.add(housekeeping_timer_.get(), EPOLLIN, [this](std::uint32_t) {
@@ -254,7 +243,8 @@ void Daemon::request_stop() noexcept {
 int Daemon::run() {
   started_ns_ = parts_.clock->now_ns();
   last_status_ns_ = started_ns_;
-  set_timer(housekeeping_timer_.get(), started_ns_ + kHousekeepingPeriodNs, kHousekeepingPeriodNs);
+  set_timerfd(housekeeping_timer_.get(), started_ns_ + kHousekeepingPeriodNs,
+              kHousekeepingPeriodNs);
   for (const auto& ch : channels_) {
     if (several()) {
       log_->info("source {}: {}", ch->name, ch->description);
@@ -307,7 +297,7 @@ void Daemon::start_sources() {
 }
 
 void Daemon::arm_source_timer(SourceChannel& ch, std::int64_t at_ns) {
-  set_timer(ch.timer.get(), at_ns, 0);
+  ch.timer.request(at_ns);
 }
 
 void Daemon::update_source_fd(SourceChannel& ch) {
@@ -340,13 +330,10 @@ void Daemon::step_source(SourceChannel& ch) {
     ch.history.push(snapshots.back());
     log_state_changes(ch, snapshots.back());
   }
-  // One write per client per batch: a backlog goes out in large sendmsg() calls.
-  const std::int64_t publish_ns = parts_.clock->now_ns();
-  if (ch.source->host_time())
-    for (const auto& s : batch_)
-      ch.latency.add(publish_ns - s.t_ns);
-  publisher_->publish(snapshots, publish_ns, ch.index);
-  if (redundant_ && !snapshots.empty()) feed_redundant(ch, publish_ns);
+  send_or_hold(ch, now);
+  // The redundant output is fed as samples come (its checks run on host time) and is not
+  // coalesced.
+  if (redundant_ && !snapshots.empty()) feed_redundant(ch, parts_.clock->now_ns());
   if (!batch_.empty() && ch.index == 0 && triggers_.pending() != 0) resolve_triggers();
   if (!batch_.empty()) {
     ch.last_sample_ns = now;
@@ -372,11 +359,55 @@ void Daemon::step_source(SourceChannel& ch) {
   arm_source_timer(ch, *next);
 }
 
+void Daemon::send_or_hold(SourceChannel& ch, std::int64_t now) {
+  const auto window_ns = static_cast<std::int64_t>(config_.coalesce_us) * 1000;
+  if (window_ns == 0 && ch.unsent.empty()) {
+    publish_snapshots(ch, ch.snapshots);
+    return;
+  }
+  if (ch.snapshots.empty()) return;
+  if (ch.unsent.empty()) ch.unsent_since_ns = now;
+  ch.unsent.insert(ch.unsent.end(), ch.snapshots.begin(), ch.snapshots.end());
+  if (now - ch.unsent_since_ns >= window_ns) {
+    flush_unsent(ch);
+  } else {
+    ch.flush_timer.request(ch.unsent_since_ns + window_ns);
+  }
+}
+
+void Daemon::on_flush_timer(SourceChannel& ch) {
+  ch.flush_timer.expired();
+  if (ch.unsent.empty()) return;
+  // The expiry may be one armed for an earlier window that the step already sent out.
+  const std::int64_t due =
+      ch.unsent_since_ns + static_cast<std::int64_t>(config_.coalesce_us) * 1000;
+  if (parts_.clock->now_ns() >= due) {
+    flush_unsent(ch);
+  } else {
+    ch.flush_timer.request(due);
+  }
+}
+
+void Daemon::flush_unsent(SourceChannel& ch) {
+  if (ch.unsent.empty()) return;
+  publish_snapshots(ch, ch.unsent);
+  ch.unsent.clear();
+}
+
+void Daemon::publish_snapshots(SourceChannel& ch, std::span<const Snapshot> snapshots) {
+  // One write per client per batch: a backlog goes out in large sendmsg() calls.
+  const std::int64_t publish_ns = parts_.clock->now_ns();
+  if (ch.source && ch.source->host_time())
+    for (const auto& s : snapshots)
+      ch.latency.add(publish_ns - s.raw.t_ns);
+  publisher_->publish(snapshots, publish_ns, ch.index);
+}
+
 void Daemon::on_source_end(SourceChannel& ch, const std::string& failure) {
+  flush_unsent(ch);  // the records held for coalescing belong to the stream that ends
   ch.ended = true;
   update_source_fd(ch);
-  itimerspec off{};
-  ::timerfd_settime(ch.timer.get(), 0, &off, nullptr);
+  ch.timer.disarm();
   ch.failure = failure;
   if (!several()) {
     if (!failure.empty()) {
@@ -630,9 +661,9 @@ void Daemon::begin_drain(std::string_view why) {
   log_->info("{}: draining clients (at most {} s)", why, config_.drain_timeout_s);
   parts_.notifier->notify("STOPPING=1");
   for (auto& ch : channels_) {
+    flush_unsent(*ch);
     update_source_fd(*ch);
-    itimerspec off{};
-    ::timerfd_settime(ch->timer.get(), 0, &off, nullptr);
+    ch->timer.disarm();
   }
   publisher_->stop_listening();
   publisher_->end_streams(why);

@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -19,6 +20,7 @@
 
 #include "quatd/daemon/bias_store.hpp"
 #include "quatd/daemon/config.hpp"
+#include "quatd/daemon/deadline_timer.hpp"
 #include "quatd/daemon/event_loop.hpp"
 #include "quatd/daemon/notifier.hpp"
 #include "quatd/daemon/pipeline.hpp"
@@ -69,7 +71,7 @@ struct SourceChannel {
   std::function<std::unique_ptr<drivers::Source>()> remake;
   Pipeline pipeline;
   History history;          ///< the last seconds of its snapshots, for `get`
-  Fd timer;                 ///< the source's deadline
+  DeadlineTimer timer;      ///< the source's deadline
   int fd = -1;              ///< the source's poll_fd() in the loop, -1 none
   std::string description;  ///< describe() of the source last made
 
@@ -86,6 +88,11 @@ struct SourceChannel {
   std::int64_t last_sample_ns = 0;                                 ///< host time of its last sample
   std::deque<std::pair<std::int64_t, std::uint64_t>> rate_window;  ///< (host ns, samples)
   std::vector<Snapshot> snapshots;                                 ///< a batch after the pipeline
+  /// Snapshots held for the coalescing window (daemon.coalesce_us), oldest first, and when the
+  /// first of them was made; flush_timer ends the window.
+  std::vector<Snapshot> unsent;
+  std::int64_t unsent_since_ns = 0;
+  DeadlineTimer flush_timer;
   LatencyWindow latency;
   std::uint16_t state_flags = 0;  ///< the state bits of its previous snapshot
 
@@ -168,6 +175,12 @@ class Daemon final : public PublisherHost {
   /// Makes a failed source again once its backoff has passed (housekeeping).
   void restart_due(SourceChannel& ch, std::int64_t now);
   void arm_source_timer(SourceChannel& ch, std::int64_t at_ns);
+  /// Hands the step's snapshots to the publisher, or holds them for the coalescing window.
+  void send_or_hold(SourceChannel& ch, std::int64_t now);
+  /// Publishes what the coalescing window holds (at its end, and before a stream ends).
+  void flush_unsent(SourceChannel& ch);
+  void publish_snapshots(SourceChannel& ch, std::span<const Snapshot> snapshots);
+  void on_flush_timer(SourceChannel& ch);
   void update_source_fd(SourceChannel& ch);
   void housekeeping();
   void begin_drain(std::string_view why);
