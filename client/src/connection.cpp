@@ -35,6 +35,27 @@ std::int64_t now_ms() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1000 + ts.tv_nsec / 1'000'000;
 }
 
+// Descriptors waiting to be taken; beyond this many the oldest are closed, so that a peer
+// passing descriptors nobody asked for cannot exhaust this process's.
+constexpr std::size_t kMaxKeptFds = 8;
+
+// Keeps the SCM_RIGHTS descriptors of a received message in `fds`.
+void keep_fds(msghdr& msg, std::deque<int>& fds) noexcept {
+  for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+    if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_RIGHTS) continue;
+    const std::size_t count = (c->cmsg_len - CMSG_LEN(0)) / sizeof(int);
+    for (std::size_t i = 0; i < count; ++i) {
+      int f = -1;
+      std::memcpy(&f, CMSG_DATA(c) + i * sizeof(int), sizeof(int));
+      fds.push_back(f);
+    }
+  }
+  while (fds.size() > kMaxKeptFds) {
+    ::close(fds.front());
+    fds.pop_front();
+  }
+}
+
 }  // namespace
 
 Connection Connection::connect_unix(const std::string& path) {
@@ -81,6 +102,7 @@ Connection Connection::connect_tcp(const std::string& host_port) {
 
 Connection::Connection(Connection&& o) noexcept
     : fd_(o.fd_),
+      fds_(std::move(o.fds_)),
       buf_(std::move(o.buf_)),
       pos_(o.pos_),
       received_(o.received_),
@@ -91,8 +113,11 @@ Connection::Connection(Connection&& o) noexcept
 Connection& Connection::operator=(Connection&& o) noexcept {
   if (this != &o) {
     if (fd_ >= 0) ::close(fd_);
+    close_fds();
     fd_ = o.fd_;
     o.fd_ = -1;
+    fds_ = std::move(o.fds_);
+    o.fds_.clear();
     buf_ = std::move(o.buf_);
     pos_ = o.pos_;
     received_ = o.received_;
@@ -103,6 +128,20 @@ Connection& Connection::operator=(Connection&& o) noexcept {
 
 Connection::~Connection() {
   if (fd_ >= 0) ::close(fd_);
+  close_fds();
+}
+
+void Connection::close_fds() noexcept {
+  for (const int f : fds_)
+    ::close(f);
+  fds_.clear();
+}
+
+int Connection::take_fd() noexcept {
+  if (fds_.empty()) return -1;
+  const int f = fds_.front();
+  fds_.pop_front();
+  return f;
 }
 
 void Connection::send_raw(std::string_view bytes) {
@@ -154,7 +193,18 @@ bool Connection::extract(Message& out) {
 bool Connection::receive_once() {
   for (;;) {
     char chunk[65536];
-    const ssize_t n = ::recv(fd_, chunk, sizeof(chunk), MSG_DONTWAIT);
+    // recvmsg() rather than recv(): a descriptor the daemon passes (a watch's ring) would
+    // otherwise be thrown away with its message.
+    constexpr std::size_t kMaxFds = 4;
+    alignas(cmsghdr) char control[CMSG_SPACE(kMaxFds * sizeof(int))];
+    iovec iov{chunk, sizeof(chunk)};
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof(control);
+    const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT | MSG_CMSG_CLOEXEC);
+    if (n > 0) keep_fds(msg, fds_);
     if (n < 0) {
       if (errno == EINTR) continue;
       if (errno == EAGAIN || errno == EWOULDBLOCK) return false;
@@ -279,7 +329,7 @@ namespace quatd::client {
 std::string Connection::watch(const WatchOptions& o, int timeout_ms) {
   nlohmann::json cmd = {{"cmd", "watch"},
                         {"format", std::string(format_name(o.format))},
-                        {"encoding", o.binary ? "binary" : "json"},
+                        {"encoding", o.binary || o.shm ? "binary" : "json"},
                         {"rate", o.rate_hz}};
   if (!o.frame.empty()) cmd["frame"] = o.frame;
   if (!o.body.empty()) cmd["body"] = o.body;
@@ -290,7 +340,23 @@ std::string Connection::watch(const WatchOptions& o, int timeout_ms) {
       if ((o.extras >> i) & 1u) names.push_back(std::string(kExtras[i].name));
     cmd["extras"] = names;
   }
+  if (o.shm) cmd["transport"] = "shm";
   return request(cmd.dump(), "WATCH", timeout_ms);
+}
+
+ShmWatch Connection::watch_shm(WatchOptions options, int timeout_ms) {
+  options.shm = true;
+  options.binary = true;
+  close_fds();  // only the answer's descriptor is the ring
+  std::string answer = watch(options, timeout_ms);
+  const int ring = take_fd();
+  if (ring < 0) throw std::runtime_error("quatd sent no ring with its WATCH answer");
+  std::optional<std::uint64_t> start;
+  const auto j = nlohmann::json::parse(answer, nullptr, false);
+  if (j.is_object() && j.contains("ring") && j["ring"].is_object() &&
+      j["ring"].value("start", nlohmann::json()).is_number_unsigned())
+    start = j["ring"]["start"].get<std::uint64_t>();
+  return {std::move(answer), ShmReader(ring, start)};
 }
 
 std::optional<Record> Connection::next_record(int timeout_ms) {

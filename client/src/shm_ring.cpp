@@ -13,6 +13,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <bit>
 #include <cerrno>
 #include <climits>
@@ -182,7 +183,7 @@ SlotResult read_slot(const std::uint8_t* slot, std::uint64_t index, std::span<st
 
 }  // namespace detail
 
-ShmReader::ShmReader(int memfd) : fd_(memfd) {
+ShmReader::ShmReader(int memfd, std::optional<std::uint64_t> start) : fd_(memfd) {
   std::size_t mapped = 0;
   try {
     if (fd_ < 0) throw std::runtime_error("ring: no descriptor");
@@ -235,7 +236,8 @@ ShmReader::ShmReader(int memfd) : fd_(memfd) {
     throw;
   }
   buf_.resize(geometry_.frame_size);
-  next_ = written();
+  // A start past what is written would wait for records that are not the ones asked for.
+  next_ = start ? std::min(*start, written()) : written();
 }
 
 ShmReader::ShmReader(ShmReader&& o) noexcept
@@ -315,21 +317,30 @@ std::optional<Frame> ShmReader::next() noexcept {
   return decode_frame(*bytes);
 }
 
-std::optional<Frame> ShmReader::wait_next(int timeout_ms) {
+bool ShmReader::wait(int timeout_ms) {
   const std::int64_t deadline = monotonic_ms() + timeout_ms;
   const std::uint8_t* wake = base_ + ring_offset::kWake;
   for (;;) {
     // The word is read before the ring is looked at: a record written after the look comes with
     // a wake-up that changes the word, and FUTEX_WAIT on the old value then returns at once.
     const std::uint32_t seen = word32(wake).load(std::memory_order_acquire);
-    if (auto f = next()) return f;
-    if (ended()) return std::nullopt;
+    if (written() > next_) return true;
+    if (ended()) return false;
     const std::int64_t left = deadline - monotonic_ms();
-    if (left <= 0) return std::nullopt;
+    if (left <= 0) return false;
     const timespec ts{static_cast<time_t>(left / 1000), static_cast<long>(left % 1000) * 1'000'000};
     if (futex(wake, FUTEX_WAIT, seen, &ts) != 0 && errno != EAGAIN && errno != EINTR &&
         errno != ETIMEDOUT)
       throw sys_error("ring: futex wait");
+  }
+}
+
+std::optional<Frame> ShmReader::wait_next(int timeout_ms) {
+  const std::int64_t deadline = monotonic_ms() + timeout_ms;
+  for (;;) {
+    if (auto f = next()) return f;
+    const std::int64_t left = deadline - monotonic_ms();
+    if (left <= 0 || !wait(static_cast<int>(left))) return next();
   }
 }
 

@@ -54,7 +54,7 @@ std::optional<std::string> get_string(const json& j, std::string_view cmd, const
 tl::expected<Command, std::string> parse_watch(const json& j) {
   if (auto e = check_keys(j, "watch",
                           {"enable", "format", "encoding", "rate", "frame", "body", "extras",
-                           "triggers", "source"}))
+                           "triggers", "source", "transport"}))
     return Unexpected(*e);
   WatchCommand w;
   if (j.contains("enable")) {
@@ -117,6 +117,20 @@ tl::expected<Command, std::string> parse_watch(const json& j) {
   if (j.contains("triggers")) {
     if (!j["triggers"].is_boolean()) return Unexpected("watch: 'triggers' must be true or false");
     w.triggers = j["triggers"].get<bool>();
+  }
+  if (j.contains("transport")) {
+    if (auto e = get_string(j, "watch", "transport", s)) return Unexpected(*e);
+    if (s == "shm") {
+      w.transport = StreamTransport::kShm;
+    } else if (s != "socket") {
+      return Unexpected(fmt::format("watch: unknown transport '{}' (expected socket or shm)", s));
+    }
+  }
+  if (w.transport == StreamTransport::kShm) {
+    // The ring's slots hold binary frames; JSON lines have no fixed size to give them.
+    if (w.encoding == Encoding::kJson)
+      return Unexpected("watch: transport 'shm' carries binary frames only (encoding 'json')");
+    w.encoding = Encoding::kBinary;
   }
   if (j.contains("extras")) {
     const json& x = j["extras"];
@@ -292,7 +306,8 @@ std::string error_line(std::string_view message) {
          "\n";
 }
 
-std::string watch_line(bool enable, const StreamSettings& s, std::string_view source) {
+namespace {
+json watch_json(bool enable, const StreamSettings& s, std::string_view source) {
   json j{{"class", "WATCH"}, {"enable", enable}};
   if (enable) {
     if (!source.empty()) j["source"] = std::string(source);
@@ -310,6 +325,21 @@ std::string watch_line(bool enable, const StreamSettings& s, std::string_view so
     }
     if (s.triggers) j["triggers"] = true;
   }
+  return j;
+}
+}  // namespace
+
+std::string watch_line(bool enable, const StreamSettings& s, std::string_view source) {
+  return watch_json(enable, s, source).dump() + "\n";
+}
+
+std::string watch_line(const StreamSettings& s, std::string_view source,
+                       const RingDescription& ring) {
+  json j = watch_json(true, s, source);
+  j["transport"] = "shm";
+  j["ring"] = {{"version", ring.version},       {"header_size", ring.header_size},
+               {"slots", ring.slots},           {"slot_size", ring.slot_size},
+               {"frame_size", ring.frame_size}, {"start", ring.start}};
   return j.dump() + "\n";
 }
 

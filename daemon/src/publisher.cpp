@@ -3,7 +3,9 @@
 // for it, into one buffer that every such client's queue shares; each client is written right
 // after its records of a batch are queued (one write per client per batch), so an idle client
 // sees its record without waiting for another loop turn, and only a full socket leaves bytes
-// queued (then EPOLLOUT is armed until the queue is empty).
+// queued (then EPOLLOUT is armed until the queue is empty). Rings are written before the sockets
+// (a ring costs a copy into its slot, however many read it) and one FUTEX_WAKE per ring per
+// batch wakes whoever waits on it.
 #include "quatd/daemon/publisher.hpp"
 
 #include <arpa/inet.h>
@@ -14,7 +16,10 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cerrno>
+#include <system_error>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -35,6 +40,31 @@ struct Overloaded : Ts... {
 };
 template <class... Ts>
 Overloaded(Ts...) -> Overloaded<Ts...>;
+
+// publish()'s encodings of a sample: [format][encoding][frame][body], encoded on first use.
+constexpr std::size_t kFormats = 4, kEncodings = 2, kFrames = 3, kBodies = 2;
+constexpr std::size_t kVariants = kFormats * kEncodings * kFrames * kBodies;
+// Each dimension is its enum's size: a new enumerator that is not counted here would index
+// past a sample's variants.
+static_assert(static_cast<std::size_t>(Format::kRaw) + 1 == kFormats);
+static_assert(static_cast<std::size_t>(Encoding::kBinary) + 1 == kEncodings);
+static_assert(static_cast<std::size_t>(EarthFrame::kNwu) + 1 == kFrames);
+static_assert(static_cast<std::size_t>(BodyFrame::kFrd) + 1 == kBodies);
+
+std::size_t variant_index(const StreamSettings& s) noexcept {
+  return ((static_cast<std::size_t>(s.format) * kEncodings + static_cast<std::size_t>(s.encoding)) *
+              kFrames +
+          static_cast<std::size_t>(s.frame)) *
+             kBodies +
+         static_cast<std::size_t>(s.body);
+}
+
+// What makes two shm watches share a ring: everything that shapes their records (triggers go
+// over the socket).
+StreamSettings ring_key(StreamSettings s) noexcept {
+  s.triggers = false;
+  return s;
+}
 
 }  // namespace
 
@@ -79,7 +109,10 @@ void Publisher::end_streams_where(std::string_view reason,
   for (auto& [id, c] : clients_) {
     if (!c->watching || !which(*c)) continue;
     send(*c, line, false);
-    if (stop_watching) c->watching = false;
+    if (stop_watching) {
+      c->watching = false;
+      leave_ring(*c);
+    }
     if (c->dead) {
       gone.push_back(id);
     } else if (finished(*c)) {
@@ -469,6 +502,7 @@ void Publisher::handle_line(Client& c, std::string_view line) {
           [&](const WatchCommand& w) {
             if (!w.enable) {
               c.watching = false;
+              leave_ring(c);
               send(c, watch_line(false, c.settings), false);
               return;
             }
@@ -481,24 +515,7 @@ void Publisher::handle_line(Client& c, std::string_view line) {
               }
               source = *found;
             }
-            StreamSettings s;
-            s.format = w.format.value_or(Format::kQuaternion);
-            s.encoding = w.encoding.value_or(Encoding::kJson);
-            s.rate_hz = w.rate_hz.value_or(0.0);
-            s.frame = w.frame.value_or(settings_.default_frame);
-            s.body = w.body.value_or(settings_.default_body);
-            s.triggers = w.triggers;
-            s.extras = w.extras;
-            c.settings = s;
-            c.source = source;
-            c.decimator = Decimator(s.rate_hz);
-            std::string answer = watch_line(true, s, label(source));
-            log_->debug("client {}: streaming {}", c.id,
-                        std::string_view(answer).substr(0, answer.size() - 1));
-            send(c, std::move(answer), false);
-            const bool was = c.watching;
-            c.watching = true;
-            if (!was) host_.on_watch();
+            start_watch(c, w, source);
           },
           [&](const PollCommand&) {
             const auto& cur = host_.current(c.source);
@@ -533,6 +550,7 @@ void Publisher::handle_line(Client& c, std::string_view line) {
             nlohmann::json j = host_.status();
             j["clients"] = clients_.size();
             j["watching"] = watching();
+            j["shm_rings"] = rings_.size();
             j["dropped"] = c.queue.dropped();
             j["dropped_all_clients"] = dropped_total();
             send(c, j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", false);
@@ -542,18 +560,142 @@ void Publisher::handle_line(Client& c, std::string_view line) {
       *cmd);
 }
 
-void Publisher::send(Client& c, std::string record, bool droppable) {
+void Publisher::start_watch(Client& c, const WatchCommand& w, std::size_t source) {
+  StreamSettings s;
+  s.format = w.format.value_or(Format::kQuaternion);
+  s.encoding = w.encoding.value_or(Encoding::kJson);
+  s.rate_hz = w.rate_hz.value_or(0.0);
+  s.frame = w.frame.value_or(settings_.default_frame);
+  s.body = w.body.value_or(settings_.default_body);
+  s.triggers = w.triggers;
+  s.extras = w.extras;
+  s.transport = w.transport;
+  std::string answer;
+  Fd ring_fd;
+  if (s.transport == StreamTransport::kShm) {
+    if (c.transport != Transport::kUnix) {
+      send(c,
+           error_line("watch: transport 'shm' is for local clients on the Unix socket (the "
+                      "ring's descriptor is passed over it), not over TCP"),
+           false);
+      return;
+    }
+    Ring* ring = nullptr;
+    try {
+      ring = &ring_for(source, s);
+    } catch (const std::exception& e) {
+      warn_limited(*log_, ring_log_, host_.now_ns(), "client {}: no shared-memory ring: {}", c.id,
+                   e.what());
+      send(c, error_line(fmt::format("watch: cannot make the shared-memory ring: {}", e.what())),
+           false);
+      return;
+    }
+    // The queue closes its copy once the peer has it (the ring may be gone by then).
+    ring_fd = Fd(::fcntl(ring->writer.memfd(), F_DUPFD_CLOEXEC, 0));
+    if (!ring_fd.valid()) {
+      const std::string why = std::error_code(errno, std::generic_category()).message();
+      if (ring->readers == 0) leave_ring_of(*ring);
+      send(c, error_line(fmt::format("watch: cannot pass the shared-memory ring: {}", why)), false);
+      return;
+    }
+    // Counted before the client leaves its old ring, which may be this one.
+    ++ring->readers;
+    leave_ring(c);
+    c.ring = ring;
+    const auto& g = ring->writer.geometry();
+    answer = watch_line(
+        s, label(source),
+        RingDescription{g.slot_count, g.slot_size, g.frame_size,
+                        static_cast<std::uint32_t>(client::kRingHeaderSize), client::kRingVersion});
+  } else {
+    leave_ring(c);
+    answer = watch_line(true, s, label(source));
+  }
+  c.settings = s;
+  c.source = source;
+  c.decimator = Decimator(s.rate_hz);
+  log_->debug("client {}: streaming {}", c.id,
+              std::string_view(answer).substr(0, answer.size() - 1));
+  send(c, std::move(answer), false, std::move(ring_fd));
+  const bool was = c.watching;
+  c.watching = true;
+  if (!was) host_.on_watch();
+}
+
+Publisher::Ring& Publisher::ring_for(std::size_t source, const StreamSettings& s) {
+  const StreamSettings key = ring_key(s);
+  for (auto& r : rings_)
+    if (r->source == source && r->settings == key) return *r;
+  // Every frame of a stream has the same size, which the one encoder gives.
+  const std::size_t frame_size = encode_record(Snapshot{}, encode_options(key)).size();
+  const std::uint32_t slot_size = client::ring_geometry(frame_size, 2).slot_size;
+  const auto slots = static_cast<std::uint32_t>(std::bit_floor(kRingBytes / slot_size));
+  rings_.push_back(std::unique_ptr<Ring>(
+      new Ring{source, key, Decimator(key.rate_hz), client::ShmRingWriter(frame_size, slots), 0}));
+  log_->debug("shared-memory ring for source {}: {} slots of {} bytes", source, slots, slot_size);
+  return *rings_.back();
+}
+
+void Publisher::leave_ring(Client& c) noexcept {
+  Ring* r = std::exchange(c.ring, nullptr);
+  if (r && --r->readers == 0) leave_ring_of(*r);
+}
+
+void Publisher::leave_ring_of(Ring& r) noexcept {
+  // Its readers (this client's mapping, if it still has one) see the end; the memory lives on
+  // until the last of them unmaps it.
+  r.writer.end();
+  std::erase_if(rings_, [&r](const std::unique_ptr<Ring>& p) { return p.get() == &r; });
+}
+
+void Publisher::publish_rings(std::span<const Snapshot> batch, std::int64_t publish_ns,
+                              std::size_t source) {
+  const std::string_view source_label = label(source);
+  for (auto& rp : rings_) {
+    Ring& r = *rp;
+    if (r.source != source) continue;
+    bool wrote = false;
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      if (!r.decimator.accept(batch[i].raw.t_ns)) continue;
+      const SharedRecord rec = encoded_for(i, batch[i], r.settings, publish_ns, source_label);
+      if (!r.writer.write({reinterpret_cast<const std::uint8_t*>(rec->data()), rec->size()})) {
+        warn_limited(*log_, ring_log_, publish_ns,
+                     "shared-memory ring: a {}-byte record for {}-byte slots", rec->size(),
+                     r.writer.geometry().frame_size);
+        continue;
+      }
+      wrote = true;
+    }
+    if (wrote) r.writer.wake();
+  }
+}
+
+SharedRecord Publisher::encoded_for(std::size_t sample, const Snapshot& snap,
+                                    const StreamSettings& s, std::int64_t publish_ns,
+                                    std::string_view source_label) {
+  if (s.extras != 0) return encoded_with_extras(sample, snap, s, publish_ns, source_label);
+  SharedRecord& r = encoded_[sample * kVariants + variant_index(s)];
+  if (!r) {
+    EncodeOptions o = encode_options(s);
+    o.source = source_label;
+    r = std::make_shared<const std::string>(encode_record(snap, o));
+  }
+  return r;
+}
+
+void Publisher::send(Client& c, std::string record, bool droppable, Fd attached) {
   if (c.out_armed) {
     // The socket is full: behind what waits, sent on EPOLLOUT.
-    if (!c.queue.push(std::move(record), droppable)) {
+    if (!c.queue.push(std::make_shared<const std::string>(std::move(record)), droppable,
+                      std::move(attached))) {
       warn_limited(*log_, unread_log_, host_.now_ns(),
                    "client {}: sends commands without reading the answers, closing", c.id);
       c.dead = true;
     }
     return;
   }
-  if (!c.queue.send(c.fd.get(), std::make_shared<const std::string>(std::move(record)),
-                    droppable)) {
+  if (!c.queue.send(c.fd.get(), std::make_shared<const std::string>(std::move(record)), droppable,
+                    std::move(attached))) {
     c.dead = true;  // closed by the caller at a point where that is safe
     return;
   }
@@ -597,29 +739,14 @@ SharedRecord Publisher::encoded_with_extras(std::size_t sample, const Snapshot& 
 void Publisher::publish(std::span<const Snapshot> batch, std::int64_t publish_ns,
                         std::size_t source) {
   const std::string_view source_label = label(source);
-  // [sample][format][encoding][frame][body], encoded on first use.
-  constexpr std::size_t kFormats = 4, kEncodings = 2, kFrames = 3, kBodies = 2;
-  constexpr std::size_t kVariants = kFormats * kEncodings * kFrames * kBodies;
-  // Each dimension is its enum's size: a new enumerator that is not counted here would index
-  // past a sample's variants.
-  static_assert(static_cast<std::size_t>(Format::kRaw) + 1 == kFormats);
-  static_assert(static_cast<std::size_t>(Encoding::kBinary) + 1 == kEncodings);
-  static_assert(static_cast<std::size_t>(EarthFrame::kNwu) + 1 == kFrames);
-  static_assert(static_cast<std::size_t>(BodyFrame::kFrd) + 1 == kBodies);
   encoded_.assign(batch.size() * kVariants, nullptr);
+  publish_rings(batch, publish_ns, source);
   std::vector<std::uint64_t> gone;
   // One pass: each client gets its records and its write before the next client is looked
   // at, so the first clients do not wait for every queue to be filled.
   for (auto& [id, cp] : clients_) {
     Client& c = *cp;
-    if (!c.watching || c.source != source) continue;
-    const auto& s = c.settings;
-    const std::size_t k =
-        ((static_cast<std::size_t>(s.format) * kEncodings + static_cast<std::size_t>(s.encoding)) *
-             kFrames +
-         static_cast<std::size_t>(s.frame)) *
-            kBodies +
-        static_cast<std::size_t>(s.body);
+    if (!c.watching || c.source != source || c.ring) continue;
     // All but the newest record join the queue; the newest goes out through
     // OutputQueue::send(), which writes a lone record to a client that keeps up by one send()
     // and otherwise the whole queue by one sendmsg().
@@ -627,17 +754,7 @@ void Publisher::publish(std::span<const Snapshot> batch, std::int64_t publish_ns
     for (std::size_t i = 0; i < batch.size(); ++i) {
       if (!c.decimator.accept(batch[i].raw.t_ns)) continue;
       if (newest) c.queue.push(std::move(newest), true);
-      if (s.extras != 0) {
-        newest = encoded_with_extras(i, batch[i], s, publish_ns, source_label);
-        continue;
-      }
-      SharedRecord& r = encoded_[i * kVariants + k];
-      if (!r) {
-        EncodeOptions o = encode_options(s);
-        o.source = source_label;
-        r = std::make_shared<const std::string>(encode_record(batch[i], o));
-      }
-      newest = r;
+      newest = encoded_for(i, batch[i], c.settings, publish_ns, source_label);
     }
     if (!newest) continue;
     if (c.out_armed) {
@@ -661,6 +778,7 @@ void Publisher::close_client(std::uint64_t id, std::string_view why) {
   if (it == clients_.end()) return;
   Client& c = *it->second;
   loop_.remove(c.fd.get());
+  leave_ring(c);
   dropped_closed_ += c.queue.dropped();
   // Debug, not info: connections come and go as fast as peers make them, and the journal must
   // not be driven by them. Dropped records are worth a word at info.

@@ -6,7 +6,7 @@ quatd_test(daemon_unit_test
           publisher_test.cpp listeners_test.cpp heading_test.cpp record_state_test.cpp
   LIBS quatd::daemon quatd::client nlohmann_json::nlohmann_json)
 quatd_test(daemon_loop_test
-  SOURCES daemon_loop_test.cpp daemon_sources_test.cpp
+  SOURCES daemon_loop_test.cpp daemon_sources_test.cpp daemon_shm_test.cpp
   LIBS quatd::daemon quatd::client quatd::sim_chips nlohmann_json::nlohmann_json Threads::Threads)
 quatd_test(daemon_e2e_test
   SOURCES daemon_e2e_test.cpp daemon_files_test.cpp

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "quatd/client/record.hpp"
+#include "quatd/client/shm_ring.hpp"
 
 namespace quatd::client {
 
@@ -24,6 +26,15 @@ struct WatchOptions {
   std::string body;          ///< "FLU" or "FRD"; empty: the daemon's output.body
   std::uint32_t extras = 0;  ///< Extra bits (extras.hpp) every record should carry
   std::string source;        ///< the daemon's source (IMU) by name; empty: its first
+  /// Records through a shared-memory ring (`"transport":"shm"`, binary frames, Unix socket
+  /// only) instead of the socket: use watch_shm().
+  bool shm = false;
+};
+
+/// A `"transport":"shm"` watch: the daemon's WATCH answer and the ring it passed.
+struct ShmWatch {
+  std::string answer;
+  ShmReader reader;
 };
 
 /// One unit the server sent: a JSON line (without its '\n') or a whole binary frame.
@@ -87,6 +98,15 @@ class Connection {
   /// Sends a watch command and waits for its WATCH answer (returned as sent). Throws
   /// std::runtime_error with the daemon's message when it refuses the settings.
   std::string watch(const WatchOptions& options, int timeout_ms);
+  /// watch() through a shared-memory ring (options.shm is implied): the records are read from
+  /// the returned reader, without system calls; this connection stays open for the
+  /// subscription (closing it ends it) and brings the END line and answers to commands.
+  /// Throws std::runtime_error with the daemon's message when it refuses (e.g. over TCP) or
+  /// when no usable ring came with the answer.
+  ShmWatch watch_shm(WatchOptions options, int timeout_ms);
+  /// The oldest descriptor the daemon passed (SCM_RIGHTS) and nobody has taken yet, now the
+  /// caller's to close; -1 when there is none.
+  int take_fd() noexcept;
   /// The next ORIENTATION or SAMPLE record in either encoding, skipping other lines; nullopt
   /// when none arrived within `timeout_ms` (0: none has arrived yet; no wait; kBuffered: none
   /// is in the buffer, the socket is not read). Throws
@@ -130,7 +150,10 @@ class Connection {
   /// One recv() without waiting into the buffer; false when nothing was there.
   bool receive_once();
 
+  void close_fds() noexcept;
+
   int fd_ = -1;
+  std::deque<int> fds_;  ///< descriptors received, oldest first
   std::string buf_;
   std::size_t pos_ = 0;
   std::uint64_t received_ = 0;

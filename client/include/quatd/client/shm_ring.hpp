@@ -115,8 +115,10 @@ class ShmReader {
  public:
   /// Takes ownership of `memfd` (closed by the destructor, also when this throws); checks that
   /// it is sealed against shrinking and that its header is a ring of this version whose
-  /// geometry fits its size; throws std::runtime_error naming what is wrong.
-  explicit ShmReader(int memfd);
+  /// geometry fits its size; throws std::runtime_error naming what is wrong. The first record
+  /// read is ring index `start` (a WATCH answer's `ring.start`: every record after the answer
+  /// is then read or counted as missed); nullopt: the next record written from now on.
+  explicit ShmReader(int memfd, std::optional<std::uint64_t> start = std::nullopt);
   ShmReader(ShmReader&& other) noexcept;
   ShmReader& operator=(ShmReader&& other) noexcept;
   ShmReader(const ShmReader&) = delete;
@@ -130,8 +132,11 @@ class ShmReader {
   /// next_bytes() decoded (nullopt also for bytes that are no frame, which the daemon never
   /// writes).
   std::optional<Frame> next() noexcept;
-  /// next(), waiting at most `timeout_ms` (FUTEX_WAIT on the header's wake word) when no record
-  /// is there; nullopt on timeout or once the ring has ended.
+  /// Waits at most `timeout_ms` (FUTEX_WAIT on the header's wake word) until a record is there
+  /// to read; false on timeout or once the ring has ended. Reads nothing.
+  bool wait(int timeout_ms);
+  /// next(), after wait() when no record is there; nullopt on timeout or once the ring has
+  /// ended.
   std::optional<Frame> wait_next(int timeout_ms);
 
   /// Records written since this reader attached that it skipped because they were overwritten.

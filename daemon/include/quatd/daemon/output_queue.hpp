@@ -2,7 +2,8 @@
 // OutputQueue: a client's bounded queue of encoded records. When a push goes over a limit,
 // the OLDEST stream records are dropped (never the newest, never a record already partly
 // sent, never a reply to a command) and counted. Stream records are shared, immutable buffers:
-// one encoding of a sample is queued for every client that wants it without a copy each.
+// one encoding of a sample is queued for every client that wants it without a copy each. A reply
+// may carry a file descriptor (SCM_RIGHTS), which travels with its first byte.
 #pragma once
 
 #include <cstddef>
@@ -10,6 +11,8 @@
 #include <deque>
 #include <memory>
 #include <string>
+
+#include "quatd/daemon/event_loop.hpp"
 
 namespace quatd::daemon {
 
@@ -28,8 +31,10 @@ class OutputQueue {
   /// Queues `record`. A stream record (`droppable`) over the limits makes room by dropping
   /// the oldest stream records. Replies to commands are never dropped and never make room;
   /// returns false when more than kMaxReplyBytes of replies are waiting (a client that sends
-  /// commands without reading the answers), and the caller closes that client.
-  bool push(SharedRecord record, bool droppable);
+  /// commands without reading the answers), and the caller closes that client. A valid
+  /// `attached` descriptor is passed to the peer with the record's first byte (then closed
+  /// here); only replies carry one.
+  bool push(SharedRecord record, bool droppable, Fd attached = Fd());
   bool push(std::string record, bool droppable) {
     return push(std::make_shared<const std::string>(std::move(record)), droppable);
   }
@@ -48,7 +53,7 @@ class OutputQueue {
   /// push() then write_to(), except that a record meeting an empty queue goes straight to the
   /// socket and is queued only for what the socket did not take: the common case of a client
   /// that keeps up costs one send() and no queue operation. Same result as write_to().
-  bool send(int fd, SharedRecord record, bool droppable);
+  bool send(int fd, SharedRecord record, bool droppable, Fd attached = Fd());
 
   void set_limits(QueueLimits limits) noexcept { limits_ = limits; }
   [[nodiscard]] const QueueLimits& limits() const noexcept { return limits_; }
@@ -57,6 +62,7 @@ class OutputQueue {
   struct Item {
     SharedRecord data;
     bool droppable;
+    Fd attached;  ///< sent with the first byte (SCM_RIGHTS), then closed
   };
   bool over_limit() const noexcept;
 

@@ -28,6 +28,9 @@ inline constexpr double kMaxWatchRateHz = 1e6;
 
 enum class Format { kQuaternion, kMatrix, kEuler, kRaw };
 enum class Encoding { kJson, kBinary };
+/// How a watch's records travel: on the connection itself, or through a shared-memory ring
+/// whose descriptor comes with the WATCH answer (binary frames, Unix socket only).
+enum class StreamTransport { kSocket, kShm };
 std::string_view to_string(Format f) noexcept;
 std::string_view to_string(Encoding e) noexcept;
 
@@ -40,6 +43,7 @@ struct StreamSettings {
   std::uint32_t extras = 0;  ///< client::Extra bits every record carries (watch "extras")
   BodyFrame body = BodyFrame::kFlu;
   bool triggers = false;  ///< TRIGGER records of the trigger lines too (watch "triggers")
+  StreamTransport transport = StreamTransport::kSocket;  ///< watch "transport"
   friend bool operator==(const StreamSettings&, const StreamSettings&) = default;
 };
 
@@ -56,6 +60,8 @@ struct WatchCommand {
   bool triggers = false;
   /// `"source":"NAME"`: which IMU to stream (and poll, get and control); absent: the first.
   std::optional<std::string> source;
+  /// `"transport":"shm"`: records into a shared-memory ring (`encoding` binary only).
+  StreamTransport transport = StreamTransport::kSocket;
 };
 struct PollCommand {};
 struct StatusCommand {};
@@ -98,6 +104,20 @@ std::string error_line(std::string_view message);
 /// `{"class":"WATCH","enable":true,"format":...,"encoding":...,"rate":...,"frame":...,
 /// "body":...}\n`, with `"source":...` when `source` is not empty (several sources).
 std::string watch_line(bool enable, const StreamSettings& s, std::string_view source = {});
+/// The shape of a watch's shared-memory ring, for its WATCH answer.
+struct RingDescription {
+  std::uint32_t slots = 0;
+  std::uint32_t slot_size = 0;
+  std::uint32_t frame_size = 0;
+  std::uint32_t header_size = 0;
+  std::uint32_t version = 0;
+  std::uint64_t start = 0;  ///< the ring index of the first record after this answer
+};
+/// The WATCH answer of a `"transport":"shm"` watch: watch_line()'s keys plus
+/// `"transport":"shm","ring":{"version":…,"header_size":…,"slots":…,"slot_size":…,
+/// "frame_size":…,"start":…}`.
+std::string watch_line(const StreamSettings& s, std::string_view source,
+                       const RingDescription& ring);
 
 /// How one record is encoded for a client.
 struct EncodeOptions {

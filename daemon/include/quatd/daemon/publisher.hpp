@@ -4,7 +4,10 @@
 // socket accepts data (EPOLLOUT only while the queue is non-empty), so a slow client costs the
 // fusion loop one queue push per record and never a wait. What one peer may take is bounded:
 // connection caps (all, TCP, per peer, slots kept for local clients), a command rate per
-// client, and a time limit on connections that never complete a command line.
+// client, and a time limit on connections that never complete a command line. A local client may
+// instead watch through a shared-memory ring (docs/protocol.md "Shared memory"): one ring per
+// combination of source and stream settings, shared by every client that asks for it and
+// written once per record however many read it.
 #pragma once
 
 #include <cstddef>
@@ -20,6 +23,7 @@
 #include <spdlog/logger.h>
 #include <nlohmann/json_fwd.hpp>
 
+#include "quatd/client/shm_ring.hpp"
 #include "quatd/daemon/control_policy.hpp"
 #include "quatd/daemon/decimator.hpp"
 #include "quatd/daemon/event_loop.hpp"
@@ -89,6 +93,9 @@ class Publisher {
   /// accept() failing for want of descriptors (EMFILE, ENFILE, ENOBUFS, ENOMEM) stops the
   /// listener for at least this long instead of retrying on every turn.
   static constexpr std::int64_t kAcceptPauseNs = 100'000'000;
+  /// Each shared-memory ring's slots take about this many bytes (the largest power of two of
+  /// slots that fits): 8192 quaternion frames, one second at 8 kHz; 4096 matrix or raw ones.
+  static constexpr std::size_t kRingBytes = 512 * 1024;
 
   Publisher(EventLoop& loop, PublisherHost& host, PublisherSettings settings,
             std::shared_ptr<spdlog::logger> log);
@@ -119,6 +126,8 @@ class Publisher {
   void set_settings(const PublisherSettings& settings);
 
   [[nodiscard]] std::size_t clients() const noexcept { return clients_.size(); }
+  /// Shared-memory rings in use (each has at least one watching client).
+  [[nodiscard]] std::size_t rings() const noexcept { return rings_.size(); }
   [[nodiscard]] std::size_t watching() const noexcept;
   /// True when every client's queue is empty (used to drain before exit).
   [[nodiscard]] bool flushed() const noexcept;
@@ -137,6 +146,14 @@ class Publisher {
   void end_streams_of(std::size_t source, std::string_view reason);
 
  private:
+  /// A shared-memory ring and the stream it carries; lives while a client watches through it.
+  struct Ring {
+    std::size_t source = 0;
+    StreamSettings settings;
+    Decimator decimator;
+    client::ShmRingWriter writer;
+    std::size_t readers = 0;  ///< clients watching through it
+  };
   struct Client {
     std::uint64_t id = 0;
     Fd fd;
@@ -148,6 +165,7 @@ class Publisher {
     std::size_t source = 0;  ///< the source its watch chose; poll, get and controls use it too
     StreamSettings settings;
     Decimator decimator;
+    Ring* ring = nullptr;  ///< watching through this shared-memory ring instead of the socket
     bool read_closed = false;
     bool out_armed = false;
     bool dead = false;        ///< a write found the peer gone
@@ -189,7 +207,22 @@ class Publisher {
   /// The deferred continuation of a backlogged client's read_from().
   void resume(std::uint64_t id);
   void handle_line(Client& c, std::string_view line);
-  void send(Client& c, std::string record, bool droppable);
+  /// The watch command's work for an enabled watch through the socket or a ring.
+  void start_watch(Client& c, const WatchCommand& w, std::size_t source);
+  /// `attached`, when valid, is passed to the peer with the record's first byte.
+  void send(Client& c, std::string record, bool droppable, Fd attached = Fd());
+  /// The ring for `source` and `s` (made when none exists yet; throws std::system_error when
+  /// the memfd cannot be made); its readers are the caller's to count.
+  Ring& ring_for(std::size_t source, const StreamSettings& s);
+  /// The client stops watching through its ring, which ends when it was the last reader.
+  void leave_ring(Client& c) noexcept;
+  /// Ends ring `r` and lets it go (its last reader left).
+  void leave_ring_of(Ring& r) noexcept;
+  /// Writes the batch into the rings of source `source` and wakes their readers.
+  void publish_rings(std::span<const Snapshot> batch, std::int64_t publish_ns, std::size_t source);
+  /// Sample `sample` of the current batch encoded as `s` asks, encoded once per batch.
+  SharedRecord encoded_for(std::size_t sample, const Snapshot& snap, const StreamSettings& s,
+                           std::int64_t publish_ns, std::string_view label);
   /// Writes what the socket takes and arms/disarms EPOLLOUT; false when the peer is gone.
   bool flush(Client& c);
   /// Arms EPOLLOUT when bytes are left in the queue after a write.
@@ -203,6 +236,7 @@ class Publisher {
   std::shared_ptr<spdlog::logger> log_;
   std::vector<std::unique_ptr<Listener>> listeners_;
   std::map<std::uint64_t, std::unique_ptr<Client>> clients_;
+  std::vector<std::unique_ptr<Ring>> rings_;
   std::uint64_t next_id_ = 1;
   std::uint64_t dropped_closed_ = 0;   // dropped counts of clients already gone
   std::vector<SharedRecord> encoded_;  // publish()'s encodings, kept for its capacity
@@ -221,7 +255,7 @@ class Publisher {
   [[nodiscard]] EncodeOptions options_for(const Client& c, std::uint16_t extra_flags,
                                           std::int64_t publish_ns) const;
   // Repeated warnings that peers or the system can cause, one line per interval each.
-  LogLimiter accept_log_, refused_log_, overlong_log_, unread_log_, timeout_log_;
+  LogLimiter accept_log_, refused_log_, overlong_log_, unread_log_, timeout_log_, ring_log_;
   std::uint64_t lines_turn_ = 0;  // the loop turn that lines_this_turn_ counts
   std::size_t lines_this_turn_ = 0;
 };
