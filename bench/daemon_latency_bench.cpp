@@ -7,12 +7,17 @@
 // same receiver): the floor that the kernel and the machine set for any publisher. Also the
 // daemon's CPU time per 1000 samples/s and its resident memory. With `--flood N`, N more
 // connections send `status` as fast as the daemon takes them while quatd is measured (the
-// fan-out floor has no flood). Prints a table; not a test.
+// fan-out floor has no flood). With `--shm`, the same number of local clients watch through the
+// shared-memory ring instead ("transport":"shm"), read by one receiving thread that blocks on
+// the ring's futex and then reads every client's mapping (`--shm-threads`: one thread per
+// client, each blocking on its own); these rows give quatd's CPU as % of one core, the records
+// each reader saw and missed, and the ratio of their p99 to the fan-out floor's. Prints a
+// table; not a test.
 //
 //   daemon_latency_bench [--seconds S] [--repeat N] [--rate HZ] [--clients N] [--flood N]
-//                        [--quatd PATH]
-//   (default 3 s per configuration, 1 run, every rate and client count above, no flood, the
-//   quatd of this build)
+//                        [--shm] [--shm-threads] [--quatd PATH]
+//   (default 3 s per configuration, 1 run, every rate and client count above, no flood, no
+//   shm rows, the quatd of this build)
 #include <poll.h>
 #include <signal.h>
 #include <sys/epoll.h>
@@ -25,6 +30,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -37,6 +43,7 @@
 
 #include "quatd/client/binary_frame.hpp"
 #include "quatd/client/connection.hpp"
+#include "quatd/client/shm_ring.hpp"
 
 namespace {
 
@@ -80,6 +87,11 @@ struct Result {
   long rss_kib;
   std::size_t frames;
   std::uint64_t flood_answers = 0;  ///< status answers the flooders received, whole run
+  // shm rows: records each reader saw (fewest, most) and missed (all readers together) over the
+  // whole run, and whether every reader ended at the writer's count (each record written after
+  // its watch was either seen or counted as missed).
+  std::uint64_t seen_min = 0, seen_max = 0, missed = 0;
+  bool accounted = true;
 };
 
 /// Connections whose binary frames carry the time their sample was due; receive() reads them
@@ -137,11 +149,69 @@ Window receive(const std::vector<int>& fds, double seconds, double rate_hz, OnSt
   return w;
 }
 
-/// Receives from `fds` (see receive()) while sampling the CPU time of `pid` over the same
-/// window, then stops `pid` and sums up.
-Result measure(pid_t pid, const std::vector<int>& fds, double seconds, double rate_hz) {
+/// The records of shared-memory readers: after the same warm-up as receive(), the delay from a
+/// frame's time to the moment its reader copied it out of the ring. With `threads`, each reader
+/// has a thread blocking in its own wait_next(); otherwise one thread blocks on the first
+/// reader's ring (the readers share it) and then reads every reader's mapping.
+template <class OnStart>
+Window receive_shm(std::vector<quatd::client::ShmReader>& readers, double seconds, double rate_hz,
+                   bool threads, std::vector<std::uint64_t>& seen, OnStart on_start) {
+  Window w;
+  seen.assign(readers.size(), 0);
+  const auto keep = [](std::vector<double>& lat, std::uint64_t& n, const quatd::client::Frame& f,
+                       bool started) {
+    ++n;
+    if (started) lat.push_back(static_cast<double>(now_ns() - f.t_ns) * 1e-3);
+  };
+  if (!threads) {
+    w.lat_us.reserve(
+        static_cast<std::size_t>(rate_hz * seconds * static_cast<double>(readers.size())) + 1000);
+    const std::int64_t warm_until = now_ns() + 500'000'000;
+    for (;;) {
+      const std::int64_t t = now_ns();
+      if (w.start_ns == 0 && t >= warm_until) {
+        w.start_ns = t;
+        w.end_ns = t + static_cast<std::int64_t>(seconds * 1e9);
+        on_start();
+      }
+      if (w.start_ns != 0 && t >= w.end_ns) break;
+      readers.front().wait(100);
+      for (std::size_t i = 0; i < readers.size(); ++i)
+        while (const auto f = readers[i].next())
+          keep(w.lat_us, seen[i], *f, w.start_ns != 0);
+    }
+  } else {
+    std::atomic<bool> started{false}, stop{false};
+    std::vector<std::vector<double>> lat(readers.size());
+    std::vector<std::thread> pool;
+    for (std::size_t i = 0; i < readers.size(); ++i) {
+      pool.emplace_back([&, i] {
+        while (!stop)
+          if (const auto f = readers[i].wait_next(100)) keep(lat[i], seen[i], *f, started);
+      });
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    w.start_ns = now_ns();
+    started = true;
+    on_start();
+    std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+    w.end_ns = now_ns();
+    started = false;
+    stop = true;
+    for (auto& t : pool)
+      t.join();
+    for (const auto& l : lat)
+      w.lat_us.insert(w.lat_us.end(), l.begin(), l.end());
+  }
+  return w;
+}
+
+/// The CPU time of `pid` over the window that `run` (given the callback that marks its start)
+/// receives in, then stops `pid` and sums up.
+template <class Run>
+Result measure_window(pid_t pid, double rate_hz, Run run) {
   double cpu0 = 0;
-  Window w = receive(fds, seconds, rate_hz, [&] { cpu0 = cpu_seconds(pid); });
+  Window w = run([&] { cpu0 = cpu_seconds(pid); });
   const double cpu_s = cpu_seconds(pid) - cpu0;
   const long rss = rss_kib(pid);
   ::kill(pid, SIGTERM);
@@ -154,6 +224,13 @@ Result measure(pid_t pid, const std::vector<int>& fds, double seconds, double ra
   r.cpu_pct_per_khz = 100.0 * cpu_s / window_s / (rate_hz / 1000.0);
   r.rss_kib = rss;
   return r;
+}
+
+/// Receives from `fds` (see receive()) while sampling the CPU time of `pid` over the same
+/// window, then stops `pid` and sums up.
+Result measure(pid_t pid, const std::vector<int>& fds, double seconds, double rate_hz) {
+  return measure_window(pid, rate_hz,
+                        [&](auto on_start) { return receive(fds, seconds, rate_hz, on_start); });
 }
 
 /// `count` connections that each send `status` lines whenever their socket takes them and
@@ -204,8 +281,7 @@ class StatusFlood {
   std::thread thread_;
 };
 
-Result run_quatd(const std::string& quatd, double rate_hz, int clients, double seconds, int flood) {
-  const std::string sock = fmt::format("/tmp/quatd-bench-{}.sock", ::getpid());
+pid_t start_quatd(const std::string& quatd, const std::string& sock, double rate_hz) {
   const std::string uri = fmt::format("sim:?motion=sine&rate={}&noise=none", rate_hz);
   const pid_t pid = ::fork();
   if (pid == 0) {
@@ -220,25 +296,66 @@ Result run_quatd(const std::string& quatd, double rate_hz, int clients, double s
     ::execv(argv[0], argv.data());
     std::_Exit(127);
   }
+  return pid;
+}
+
+/// A greeted connection to the daemon that has just been started on `sock`.
+quatd::client::Connection connect_when_up(const std::string& sock) {
+  for (int tries = 0;; ++tries) {
+    try {
+      auto c = quatd::client::Connection::connect_unix(sock);
+      c.expect_greeting(5000);
+      return c;
+    } catch (const std::exception&) {
+      if (tries > 500) throw;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+}
+
+Result run_quatd(const std::string& quatd, double rate_hz, int clients, double seconds, int flood) {
+  const std::string sock = fmt::format("/tmp/quatd-bench-{}.sock", ::getpid());
+  const pid_t pid = start_quatd(quatd, sock, rate_hz);
   std::vector<quatd::client::Connection> conns;
   std::vector<int> fds;
   for (int i = 0; i < clients; ++i) {
-    for (int tries = 0;; ++tries) {
-      try {
-        conns.push_back(quatd::client::Connection::connect_unix(sock));
-        break;
-      } catch (const std::exception&) {
-        if (tries > 500) throw;
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-    }
-    conns.back().expect_greeting(5000);
+    conns.push_back(connect_when_up(sock));
     conns.back().request(R"({"cmd":"watch","encoding":"binary"})", "WATCH", 5000);
     fds.push_back(conns.back().fd());
   }
   StatusFlood flooders(sock, flood);
   Result r = measure(pid, fds, seconds, rate_hz);
   r.flood_answers = flooders.answers();
+  return r;
+}
+
+/// quatd with `clients` local clients watching binary quaternions through its shared-memory
+/// ring, read as receive_shm() says.
+Result run_quatd_shm(const std::string& quatd, double rate_hz, int clients, double seconds,
+                     bool threads) {
+  const std::string sock = fmt::format("/tmp/quatd-bench-{}.sock", ::getpid());
+  const pid_t pid = start_quatd(quatd, sock, rate_hz);
+  std::vector<quatd::client::Connection> conns;
+  std::vector<quatd::client::ShmReader> readers;
+  for (int i = 0; i < clients; ++i) {
+    conns.push_back(connect_when_up(sock));
+    readers.push_back(conns.back().watch_shm({}, 5000).reader);
+  }
+  std::vector<std::uint64_t> seen;
+  Result r = measure_window(pid, rate_hz, [&](auto on_start) {
+    return receive_shm(readers, seconds, rate_hz, threads, seen, on_start);
+  });
+  // The daemon is stopped: what is left in the rings is read, and then every reader must stand
+  // at the writer's count.
+  r.seen_min = UINT64_MAX;
+  for (std::size_t i = 0; i < readers.size(); ++i) {
+    while (readers[i].next())
+      ++seen[i];
+    r.seen_min = std::min(r.seen_min, seen[i]);
+    r.seen_max = std::max(r.seen_max, seen[i]);
+    r.missed += readers[i].missed();
+    r.accounted = r.accounted && readers[i].position() == readers[i].written();
+  }
   return r;
 }
 
@@ -329,9 +446,13 @@ int main(int argc, char** argv) {
   std::vector<double> rates = {1000.0, 8000.0};
   std::vector<int> client_counts = {1, 10, 100};
   int flood = 0;
+  bool shm = false, shm_threads = false;
   std::string quatd = QUATD_PATH;
-  for (int i = 1; i + 1 < argc; ++i) {
+  for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "--shm") shm = true;
+    if (a == "--shm-threads") shm = shm_threads = true;
+    if (i + 1 == argc) break;
     if (a == "--seconds") seconds = std::stod(argv[i + 1]);
     if (a == "--repeat") repeat = std::max(1, std::stoi(argv[i + 1]));
     if (a == "--rate") rates = {std::stod(argv[i + 1])};
@@ -352,23 +473,40 @@ int main(int argc, char** argv) {
   if (flood > 0) fmt::print("quatd rows: {} more connections flood `status` meanwhile\n", flood);
   if (repeat > 1)
     fmt::print("each row: the run with the median p99 of {} runs (interleaved)\n", repeat);
-  fmt::print("\n{:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>16} {:>10}", "rate_hz", "clients", "who",
-             "records", "p50_us", "p99_us", "cpu_%_per_kHz", "rss_MiB");
+  if (shm)
+    fmt::print(
+        "quatd-shm: the same clients through the shared-memory ring, read by {}; seen = records "
+        "each reader got (fewest..most), missed = all readers' missed count, accounted = every "
+        "reader ended at the writer's count; p99/fanout = the ratio to the floor's p99\n",
+        shm_threads ? "one thread per reader" : "one thread");
+  fmt::print("\n{:>8} {:>8} {:>9} {:>10} {:>10} {:>10} {:>14} {:>11} {:>8}", "rate_hz", "clients",
+             "who", "records", "p50_us", "p99_us", "cpu_%_per_kHz", "cpu_%_core", "rss_MiB");
   if (flood > 0) fmt::print("{:>12}", "flood_answers");
   fmt::print("\n");
   for (const double rate : rates) {
     for (const int clients : client_counts) {
-      std::vector<Result> floor_runs, quatd_runs;
+      std::vector<Result> floor_runs, quatd_runs, shm_runs;
       for (int k = 0; k < repeat; ++k) {
         floor_runs.push_back(run_fanout(rate, clients, seconds));
         quatd_runs.push_back(run_quatd(quatd, rate, clients, seconds, flood));
+        if (shm) shm_runs.push_back(run_quatd_shm(quatd, rate, clients, seconds, shm_threads));
       }
-      for (const bool floor : {true, false}) {
-        const Result r = median_run(floor ? floor_runs : quatd_runs);
-        fmt::print("{:>8.0f} {:>8} {:>8} {:>10} {:>10.1f} {:>10.1f} {:>16.2f} {:>10.1f}", rate,
-                   clients, floor ? "fanout" : "quatd", r.frames, r.p50_us, r.p99_us,
-                   r.cpu_pct_per_khz, static_cast<double>(r.rss_kib) / 1024.0);
-        if (flood > 0 && !floor) fmt::print("{:>12}", r.flood_answers);
+      const Result floor = median_run(floor_runs);
+      for (const int who : {0, 1, 2}) {
+        if (who == 2 && !shm) continue;
+        const Result r = who == 0 ? floor : median_run(who == 1 ? quatd_runs : shm_runs);
+        fmt::print("{:>8.0f} {:>8} {:>9} {:>10} {:>10.1f} {:>10.1f} {:>14.2f} {:>11.1f} {:>8.1f}",
+                   rate, clients,
+                   who == 0   ? "fanout"
+                   : who == 1 ? "quatd"
+                              : "quatd-shm",
+                   r.frames, r.p50_us, r.p99_us, r.cpu_pct_per_khz,
+                   r.cpu_pct_per_khz * rate / 1000.0, static_cast<double>(r.rss_kib) / 1024.0);
+        if (flood > 0 && who == 1) fmt::print("{:>12}", r.flood_answers);
+        if (who == 2)
+          fmt::print("   seen {}..{} missed {} accounted {} p99/fanout {:.2f}", r.seen_min,
+                     r.seen_max, r.missed, r.accounted ? "yes" : "NO",
+                     floor.p99_us > 0 ? r.p99_us / floor.p99_us : 0.0);
         fmt::print("\n");
       }
     }

@@ -741,6 +741,16 @@ void Publisher::publish(std::span<const Snapshot> batch, std::int64_t publish_ns
   const std::string_view source_label = label(source);
   encoded_.assign(batch.size() * kVariants, nullptr);
   publish_rings(batch, publish_ns, source);
+  // When every connection reads through a ring there is no socket to write: 100 ring readers
+  // must not cost 100 visits per sample.
+  std::size_t ring_readers = 0;
+  for (const auto& r : rings_)
+    ring_readers += r->readers;
+  if (ring_readers == clients_.size()) {
+    encoded_.clear();
+    encoded_extras_.clear();
+    return;
+  }
   std::vector<std::uint64_t> gone;
   // One pass: each client gets its records and its write before the next client is looked
   // at, so the first clients do not wait for every queue to be filled.
