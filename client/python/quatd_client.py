@@ -15,19 +15,31 @@
             if "attitude_valid" in rec["flags"]:
                 print(rec["rate"], rec["lin_acc"])
 
+        ring = c.watch_shm(format="quaternion")    # docs/protocol.md "Shared memory"
+        while not ring.ended:
+            frame = ring.wait_next(1.0)            # a Frame, or None after 1 s without one
+            if frame is not None:
+                print(frame.seq, frame.values, ring.missed)
+
 Records are the JSON objects of docs/protocol.md, as dicts; binary frames (docs/protocol.md
 "Binary frames") are decoded into Frame named tuples. A server ERROR record raises QuatdError.
 Only the standard library is used.
 """
 
 import collections
+import ctypes
+import fcntl
 import json
 import math
+import mmap
+import os
+import platform
 import socket
 import struct
+import time
 
-__all__ = ["Client", "QuatdError", "Frame", "decode_frame", "frame_size", "frame_size_of",
-           "FLAG_NAMES", "FORMATS", "EXTRAS", "DEFAULT_SOCKET", "MAX_LINE"]
+__all__ = ["Client", "QuatdError", "Frame", "ShmReader", "decode_frame", "frame_size",
+           "frame_size_of", "FLAG_NAMES", "FORMATS", "EXTRAS", "DEFAULT_SOCKET", "MAX_LINE"]
 
 DEFAULT_SOCKET = "/run/quatd/quatd.sock"
 MAX_LINE = 4096  # the server closes a connection that sends a longer line
@@ -140,6 +152,201 @@ def decode_frame(data):
     return Frame(name, seq, t_ns, flags, values, extras)
 
 
+# -- the shared-memory ring (docs/protocol.md "Shared memory") ------------------------------
+
+RING_MAGIC = b"QATDRING"
+RING_VERSION = 1
+RING_HEADER = struct.Struct("=8sIIIII")  # magic, version, header size, slot size, slots, frame
+RING_WRITE_SEQ = 64   # uint64: records written so far
+RING_STATE = 72       # uint32: 0 live, 1 ended
+RING_WAKE = 76        # uint32 futex word
+U64 = struct.Struct("=Q")
+U32 = struct.Struct("=I")
+# SYS_futex by machine; elsewhere wait() polls the ring every half millisecond instead.
+_SYS_FUTEX = {"x86_64": 202, "aarch64": 98, "riscv64": 98, "armv7l": 240, "i686": 240}
+_FUTEX_WAIT = 0
+
+
+class _Timespec(ctypes.Structure):
+    _fields_ = [("tv_sec", ctypes.c_long), ("tv_nsec", ctypes.c_long)]
+
+
+class _FutexWaiter:
+    """FUTEX_WAIT on the ring's wake word through libc's syscall(). The word is in a second,
+    one-page read-only mapping made with libc's mmap (a futex of a shared mapping is known by
+    its file and offset, so it is the same futex the daemon wakes); Python's mmap objects of a
+    read-only mapping give no address."""
+
+    def __init__(self, fd):
+        self._libc = ctypes.CDLL(None, use_errno=True)
+        self._libc.mmap.restype = ctypes.c_void_p
+        self._libc.mmap.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int, ctypes.c_int,
+                                    ctypes.c_int, ctypes.c_long]
+        self._libc.munmap.argtypes = [ctypes.c_void_p, ctypes.c_size_t]
+        self._libc.syscall.restype = ctypes.c_long
+        self._nr = _SYS_FUTEX[platform.machine()]
+        self._len = mmap.PAGESIZE
+        addr = self._libc.mmap(None, self._len, mmap.PROT_READ, mmap.MAP_SHARED, fd, 0)
+        if addr in (None, ctypes.c_void_p(-1).value):
+            raise OSError(ctypes.get_errno(), "mmap of the ring's header failed")
+        self._addr = addr
+
+    def wait(self, seen, timeout):
+        ts = _Timespec(int(timeout), int((timeout % 1) * 1e9))
+        self._libc.syscall(ctypes.c_long(self._nr), ctypes.c_void_p(self._addr + RING_WAKE),
+                           ctypes.c_int(_FUTEX_WAIT), ctypes.c_uint(seen), ctypes.byref(ts),
+                           None, ctypes.c_int(0))
+
+    def close(self):
+        if self._addr:
+            self._libc.munmap(ctypes.c_void_p(self._addr), self._len)
+            self._addr = None
+
+
+class ShmReader:
+    """The records of a `"transport":"shm"` watch, read from the ring the daemon passed: binary
+    frames (Frame tuples, as decode_frame gives), in order, from the WATCH answer on; records
+    that were overwritten before this reader got to them are skipped and counted in `missed`,
+    never returned torn. Reading makes no system call; wait() blocks on the ring's futex.
+
+    The slot check is the C++ client's seqlock (client/src/shm_ring.cpp) without its fences:
+    Python has none to give. It is sound where loads are not reordered with other loads
+    (x86-64); on weaker machines a torn copy is very unlikely but not excluded — use the C++
+    client where that matters."""
+
+    def __init__(self, fd, start=None):
+        self._fd = fd
+        self._mm = None
+        self._futex = None
+        try:
+            if not fcntl.fcntl(fd, fcntl.F_GET_SEALS) & fcntl.F_SEAL_SHRINK:
+                raise QuatdError("ring: the descriptor is not a memfd sealed against shrinking")
+            size = os.fstat(fd).st_size
+            if size < 128:
+                raise QuatdError(f"ring: {size} bytes, shorter than its header")
+            self._mm = mmap.mmap(fd, size, flags=mmap.MAP_SHARED, prot=mmap.PROT_READ)
+            magic, version, header, slot_size, slots, frame = RING_HEADER.unpack_from(self._mm)
+            if magic != RING_MAGIC:
+                raise QuatdError("ring: bad magic (not a quatd ring)")
+            if version != RING_VERSION:
+                raise QuatdError(f"ring: version {version} (this client reads version "
+                                 f"{RING_VERSION})")
+            if (header != 128 or frame < FRAME_HEADER.size or frame % 8 or slots < 2
+                    or slots & (slots - 1) or slot_size != (8 + frame + 63) // 64 * 64
+                    or header + slot_size * slots > size):
+                raise QuatdError(f"ring: {slots} slots of {slot_size} bytes for {frame}-byte "
+                                 f"frames do not fit its {size} bytes")
+            self.slots, self.slot_size, self.frame_size = slots, slot_size, frame
+            written = self.written
+            self.position = written if start is None else min(start, written)
+            self.missed = 0
+            try:
+                self._futex = _FutexWaiter(fd)
+            except (KeyError, OSError, AttributeError):
+                self._futex = None  # wait() polls instead
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self):
+        if self._futex is not None:
+            self._futex.close()
+            self._futex = None
+        if self._mm is not None:
+            self._mm.close()
+            self._mm = None
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    @property
+    def written(self):
+        """Records written to the ring so far."""
+        return U64.unpack_from(self._mm, RING_WRITE_SEQ)[0]
+
+    @property
+    def ended(self):
+        """The daemon ended the ring (the watch stopped, its connection closed) and every
+        record has been read or missed."""
+        return U32.unpack_from(self._mm, RING_STATE)[0] != 0 and self.position >= self.written
+
+    def next_bytes(self):
+        """The next record's frame (bytes), or None when no new one has been written."""
+        while True:
+            k = self.position
+            off = 128 + self.slot_size * (k & (self.slots - 1))
+            want = 2 * k + 2
+            s1 = U64.unpack_from(self._mm, off)[0]
+            if s1 < want:
+                return None
+            if s1 == want:
+                data = self._mm[off + 8:off + 8 + self.frame_size]
+                s2 = U64.unpack_from(self._mm, off)[0]
+                if s2 == s1:
+                    self.position = k + 1
+                    return data
+                s1 = s2
+            # Overwritten (or torn): skip as the C++ reader does, counting every record passed.
+            newer = (s1 - 1) // 2 if s1 % 2 else s1 // 2 - 1
+            to = newer + 1 - self.slots
+            w = self.written
+            if w >= self.slots and w - self.slots > to:
+                to = w - self.slots
+            to = max(to, k + 1)
+            self.missed += to - k
+            self.position = to
+
+    def next(self):
+        """The next record as a Frame, or None when no new one has been written."""
+        data = self.next_bytes()
+        return None if data is None else decode_frame(data)
+
+    def wait(self, timeout):
+        """Waits at most `timeout` seconds until a record is there to read; False on timeout
+        or once the ring has ended."""
+        deadline = time.monotonic() + timeout
+        while True:
+            seen = U32.unpack_from(self._mm, RING_WAKE)[0]
+            if self.written > self.position:
+                return True
+            if self.ended:
+                return False
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            if self._futex is not None:
+                self._futex.wait(seen, left)
+            else:
+                time.sleep(min(left, 0.0005))
+
+    def wait_next(self, timeout):
+        """next(), waiting at most `timeout` seconds for a record; None on timeout or once the
+        ring has ended."""
+        deadline = time.monotonic() + timeout
+        while True:
+            frame = self.next()
+            if frame is not None:
+                return frame
+            left = deadline - time.monotonic()
+            if left <= 0 or not self.wait(left):
+                return self.next()
+
+    def __iter__(self):
+        """Every record until the ring ends (blocking between them)."""
+        while True:
+            frame = self.wait_next(1.0)
+            if frame is not None:
+                yield frame
+            elif self.ended:
+                return
+
+
 class Client:
     """One connection to quatd (Unix socket by default, TCP when `tcp=(host, port)`)."""
 
@@ -151,6 +358,7 @@ class Client:
             self._sock.settimeout(timeout)
             self._sock.connect(path)
         self._buf = b""
+        self._fds = []  # descriptors the daemon passed (a ring), oldest first
         self._pending = []  # records read while waiting for a command's answer
         self.end_reason = None  # the reason of the daemon's END record, once the stream ended
         self.version = self._read_record()
@@ -163,6 +371,9 @@ class Client:
 
     def close(self):
         self._sock.close()
+        for fd in self._fds:
+            os.close(fd)
+        self._fds = []
 
     def __enter__(self):
         return self
@@ -178,7 +389,14 @@ class Client:
         self._sock.sendall(line)
 
     def _fill(self):
-        chunk = self._sock.recv(65536)
+        if self._sock.family == socket.AF_UNIX:
+            # recv_fds, not recv: a descriptor the daemon passes (a ring) comes with its bytes.
+            chunk, fds, _, _ = socket.recv_fds(self._sock, 65536, 4)
+            self._fds.extend(fds)
+            while len(self._fds) > 8:  # nobody asked for these: do not let them pile up
+                os.close(self._fds.pop(0))
+        else:
+            chunk = self._sock.recv(65536)
         if not chunk:
             raise QuatdError("connection closed by quatd")
         self._buf += chunk
@@ -258,6 +476,30 @@ class Client:
     def status(self):
         """The STATUS record: source, rates, counters, clients, bias, filter state."""
         return self.request({"cmd": "status"}, "STATUS")
+
+    def watch_shm(self, format="quaternion", rate=0, frame=None, extras=None, body=None,
+                  source=None):
+        """Subscribes through a shared-memory ring (docs/protocol.md "Shared memory"; Unix socket
+        only) and returns its ShmReader: binary frames, read without system calls. Keep this
+        connection open while reading (closing it ends the subscription); the daemon's END line
+        and answers to commands still come over it. The WATCH answer, with the ring's shape, is
+        kept in `self.watch_settings`."""
+        cmd = {"cmd": "watch", "format": format, "encoding": "binary", "transport": "shm"}
+        for key, value in (("frame", frame), ("body", body), ("source", source)):
+            if value is not None:
+                cmd[key] = value
+        if extras:
+            cmd["extras"] = list(extras)
+        if rate:
+            cmd["rate"] = rate
+        for fd in self._fds:  # only the answer's descriptor is the ring
+            os.close(fd)
+        self._fds = []
+        self.watch_settings = self.request(cmd, "WATCH")
+        if not self._fds:
+            raise QuatdError("quatd sent no ring with its WATCH answer")
+        fd = self._fds.pop(0)
+        return ShmReader(fd, self.watch_settings.get("ring", {}).get("start"))
 
     def watch(self, format="quaternion", rate=0, frame=None, count=None, encoding="json",
               extras=None, body=None, source=None):

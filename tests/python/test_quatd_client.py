@@ -10,6 +10,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import unittest
 
@@ -17,7 +18,7 @@ SOURCE_DIR = os.environ["QUATD_SOURCE_DIR"]
 QUATD = os.environ["QUATD_PATH"]
 sys.path.insert(0, os.path.join(SOURCE_DIR, "client", "python"))
 import quatd_client  # noqa: E402
-from quatd_client import Client, Frame, QuatdError, decode_frame  # noqa: E402
+from quatd_client import Client, Frame, QuatdError, ShmReader, decode_frame  # noqa: E402
 
 LOG = os.path.join(SOURCE_DIR, "data", "broad_21_fast_combined_30-60s.csv")
 
@@ -243,6 +244,50 @@ class LiveDaemon(unittest.TestCase):
             self.assertEqual(len(lines), 6, out.stdout)
             self.assertEqual(lines[0].split(), ["seq", "t_s", "yaw", "pitch", "roll", "flags"])
             self.assertEqual([int(line.split()[0]) for line in lines[1:]], [0, 1, 2, 3, 4])
+
+    def test_the_shm_ring_carries_the_sockets_frames_and_counts_what_it_missed(self):
+        # A socket client and a ring reader of the same replay at speed 0: every frame read from
+        # the ring is the socket's frame of that seq, in order, and what the reader did not get
+        # (the daemon runs ahead of it) is counted exactly.
+        with batch_daemon(2) as d, Client(d.socket, timeout=10) as cb, \
+                Client(d.socket, timeout=10) as cs:
+            bs = cb.watch(format="quaternion", encoding="binary")
+            socket_frames = {}
+            reader = threading.Thread(target=lambda: socket_frames.update(
+                (f.seq, f) for f in bs))
+            reader.start()
+            with cs.watch_shm(format="quaternion") as ring:
+                self.assertEqual(cs.watch_settings["transport"], "shm")
+                self.assertEqual(cs.watch_settings["ring"]["frame_size"], 56)
+                self.assertEqual(ring.frame_size, 56)
+                got = list(ring)
+                self.assertTrue(ring.ended)
+                missed = ring.missed
+            reader.join(60)
+            self.assertEqual(len(socket_frames), 8571)
+            self.assertTrue(got)
+            self.assertEqual([f.seq for f in got], sorted({f.seq for f in got}))
+            for f in got:
+                self.assertEqual(f, socket_frames[f.seq])
+            self.assertEqual(len(got) + missed, 8571)
+
+    def test_shm_is_refused_over_tcp_with_the_daemons_reason(self):
+        probe = socket.socket()
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+        probe.close()
+        with Daemon(1, ["--listen", f"127.0.0.1:{port}"]) as d:
+            with Client(tcp=("127.0.0.1", port), timeout=10) as c:
+                with self.assertRaises(QuatdError) as err:
+                    c.watch_shm()
+                self.assertIn("not over TCP", str(err.exception))
+
+    def test_a_descriptor_that_is_no_ring_is_refused_with_a_reason(self):
+        fd = os.memfd_create("not-a-ring")
+        os.ftruncate(fd, 4096)
+        with self.assertRaises(QuatdError) as err:
+            ShmReader(fd)
+        self.assertIn("sealed", str(err.exception))
 
     def test_missing_socket_is_an_os_error_naming_no_such_file(self):
         with tempfile.TemporaryDirectory() as tmp:
