@@ -100,6 +100,26 @@ struct Result {
 struct Window {
   std::vector<double> lat_us;
   std::int64_t start_ns = 0, end_ns = 0;
+
+  /// For a receiving loop: reserves room for `streams` at `rate_hz` for `seconds`, the first
+  /// time starts the 0.5 s warm-up, after it opens the window (calling `on_start`); false once
+  /// the window is over.
+  template <class OnStart>
+  bool go_on(double seconds, double rate_hz, std::size_t streams, OnStart& on_start) {
+    const std::int64_t t = now_ns();
+    if (warm_until_ns == 0) {
+      lat_us.reserve(static_cast<std::size_t>(rate_hz * seconds * static_cast<double>(streams)) +
+                     1000);
+      warm_until_ns = t + 500'000'000;
+    }
+    if (start_ns == 0 && t >= warm_until_ns) {
+      start_ns = t;
+      end_ns = t + static_cast<std::int64_t>(seconds * 1e9);
+      on_start();
+    }
+    return start_ns == 0 || t < end_ns;
+  }
+  std::int64_t warm_until_ns = 0;
 };
 
 template <class OnStart>
@@ -112,18 +132,8 @@ Window receive(const std::vector<int>& fds, double seconds, double rate_hz, OnSt
     ::epoll_ctl(ep, EPOLL_CTL_ADD, fds[i], &ev);
   }
   Window w;
-  w.lat_us.reserve(static_cast<std::size_t>(rate_hz * seconds * static_cast<double>(fds.size())) +
-                   1000);
-  const std::int64_t warm_until = now_ns() + 500'000'000;
   std::vector<std::string> bufs(fds.size());
-  for (;;) {
-    const std::int64_t t = now_ns();
-    if (w.start_ns == 0 && t >= warm_until) {
-      w.start_ns = t;
-      w.end_ns = t + static_cast<std::int64_t>(seconds * 1e9);
-      on_start();
-    }
-    if (w.start_ns != 0 && t >= w.end_ns) break;
+  while (w.go_on(seconds, rate_hz, fds.size(), on_start)) {
     epoll_event evs[128];
     const int n = ::epoll_wait(ep, evs, 128, 100);
     for (int k = 0; k < n; ++k) {
@@ -164,17 +174,7 @@ Window receive_shm(std::vector<quatd::client::ShmReader>& readers, double second
     if (started) lat.push_back(static_cast<double>(now_ns() - f.t_ns) * 1e-3);
   };
   if (!threads) {
-    w.lat_us.reserve(
-        static_cast<std::size_t>(rate_hz * seconds * static_cast<double>(readers.size())) + 1000);
-    const std::int64_t warm_until = now_ns() + 500'000'000;
-    for (;;) {
-      const std::int64_t t = now_ns();
-      if (w.start_ns == 0 && t >= warm_until) {
-        w.start_ns = t;
-        w.end_ns = t + static_cast<std::int64_t>(seconds * 1e9);
-        on_start();
-      }
-      if (w.start_ns != 0 && t >= w.end_ns) break;
+    while (w.go_on(seconds, rate_hz, readers.size(), on_start)) {
       readers.front().wait(100);
       for (std::size_t i = 0; i < readers.size(); ++i)
         while (const auto f = readers[i].next())

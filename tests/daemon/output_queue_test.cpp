@@ -1,10 +1,14 @@
 // SPDX-License-Identifier: MIT
 // The per-client queue: drop-oldest under pressure, replies never dropped, framing kept.
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -156,6 +160,63 @@ TEST(OutputQueueSend, FullSocketQueuesTheWholeRecord) {
   ASSERT_TRUE(q.send(sv[0], record("r\n"), true));
   EXPECT_EQ(q.records(), 1u);
   EXPECT_EQ(q.bytes(), 2u);
+  ::close(sv[0]);
+  ::close(sv[1]);
+}
+
+// What the peer receives: the bytes and the descriptors passed with them.
+struct Received {
+  std::string bytes;
+  std::vector<int> fds;
+};
+Received receive_with_fds(int fd) {
+  Received r;
+  for (;;) {
+    char buf[4096];
+    alignas(cmsghdr) char control[CMSG_SPACE(4 * sizeof(int))];
+    iovec iov{buf, sizeof(buf)};
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof(control);
+    const ssize_t n = ::recvmsg(fd, &msg, MSG_DONTWAIT);
+    if (n <= 0) return r;
+    r.bytes.append(buf, static_cast<std::size_t>(n));
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c; c = CMSG_NXTHDR(&msg, c)) {
+      for (std::size_t i = 0; i < (c->cmsg_len - CMSG_LEN(0)) / sizeof(int); ++i) {
+        int f = -1;
+        std::memcpy(&f, CMSG_DATA(c) + i * sizeof(int), sizeof(int));
+        r.fds.push_back(f);
+      }
+    }
+  }
+}
+
+TEST(OutputQueueSend, AnAttachedDescriptorReachesThePeerWithItsRecord) {
+  int sv[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+  const int memfd = ::memfd_create("attached", MFD_CLOEXEC);
+  ASSERT_GE(memfd, 0);
+  const int passed = ::dup(memfd);
+  OutputQueue q;
+  // Behind a reply still queued: both go, in order, and the descriptor with the second.
+  ASSERT_TRUE(q.push(record("first\n"), false));
+  ASSERT_TRUE(q.send(sv[0], record("with fd\n"), false, Fd(passed)));
+  EXPECT_TRUE(q.empty());
+  // The queue's copy is closed once the peer has its own (looked at before receiving, which
+  // may give the received descriptor the same number).
+  EXPECT_EQ(::fcntl(passed, F_GETFD), -1);
+  const Received r = receive_with_fds(sv[1]);
+  EXPECT_EQ(r.bytes, "first\nwith fd\n");
+  ASSERT_EQ(r.fds.size(), 1u);
+  struct stat a {
+  }, b{};
+  ASSERT_EQ(::fstat(memfd, &a), 0);
+  ASSERT_EQ(::fstat(r.fds[0], &b), 0);
+  EXPECT_EQ(a.st_ino, b.st_ino);  // the same file
+  ::close(r.fds[0]);
+  ::close(memfd);
   ::close(sv[0]);
   ::close(sv[1]);
 }

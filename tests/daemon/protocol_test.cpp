@@ -98,6 +98,8 @@ TEST(CommandParsing, BadCommandsNameWhatIsWrong) {
       {R"({"cmd":7})", "'cmd' must be a string"},
       {R"({"cmd":"fly"})", "unknown cmd 'fly'"},
       {R"({"cmd":"watch","fromat":"raw"})", "unknown key 'fromat'"},
+      {R"({"cmd":"watch","transport":"udp"})", "unknown transport 'udp'"},
+      {R"({"cmd":"watch","transport":"shm","encoding":"json"})", "binary frames only"},
       {R"({"cmd":"watch","format":"quat"})", "unknown format 'quat'"},
       {R"({"cmd":"watch","format":3})", "'format' must be a string"},
       {R"({"cmd":"watch","encoding":"xml"})", "unknown encoding 'xml'"},
@@ -364,6 +366,42 @@ TEST(RecordFormatting, AnFrdBodyTurnsTheOrientationAndTheBodyVectors) {
   const auto raw_frd = json::parse(encode_record(s, o));
   o.body = BodyFrame::kFlu;
   EXPECT_EQ(raw_frd, json::parse(encode_record(s, o)));
+}
+
+TEST(CommandParsing, AShmWatchIsBinaryAndASocketWatchIsTheDefault) {
+  const auto shm = parse_command(R"({"cmd":"watch","transport":"shm"})");
+  ASSERT_TRUE(shm) << shm.error();
+  const auto& w = std::get<WatchCommand>(*shm);
+  EXPECT_EQ(w.transport, StreamTransport::kShm);
+  EXPECT_EQ(w.encoding, Encoding::kBinary);
+  const auto explicit_binary =
+      parse_command(R"({"cmd":"watch","transport":"shm","encoding":"binary"})");
+  ASSERT_TRUE(explicit_binary);
+  EXPECT_EQ(std::get<WatchCommand>(*explicit_binary).transport, StreamTransport::kShm);
+  const auto socket = parse_command(R"({"cmd":"watch","transport":"socket"})");
+  ASSERT_TRUE(socket);
+  EXPECT_EQ(std::get<WatchCommand>(*socket).transport, StreamTransport::kSocket);
+  EXPECT_FALSE(std::get<WatchCommand>(*socket).encoding);
+  EXPECT_EQ(std::get<WatchCommand>(*parse_command(R"({"cmd":"watch"})")).transport,
+            StreamTransport::kSocket);
+}
+
+TEST(RecordFormatting, AShmWatchAnswerDescribesItsRing) {
+  StreamSettings s;
+  s.encoding = Encoding::kBinary;
+  s.transport = StreamTransport::kShm;
+  const auto w = json::parse(watch_line(s, "", RingDescription{8192, 64, 56, 128, 1, 17}));
+  EXPECT_EQ(w["class"], "WATCH");
+  EXPECT_EQ(w["encoding"], "binary");
+  EXPECT_EQ(w["transport"], "shm");
+  EXPECT_EQ(w["ring"], (json{{"version", 1},
+                             {"header_size", 128},
+                             {"slots", 8192},
+                             {"slot_size", 64},
+                             {"frame_size", 56},
+                             {"start", 17}}));
+  // A socket watch's answer is as it always was.
+  EXPECT_FALSE(json::parse(watch_line(true, StreamSettings{})).contains("transport"));
 }
 
 TEST(CommandParsing, WatchNamesItsSource) {
