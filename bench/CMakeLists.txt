@@ -14,6 +14,7 @@ quatd_benchmark(protocol_parse_bench SOURCES protocol_parse_bench.cpp
                  LIBS quatd::drivers quatd::recording)
 quatd_benchmark(sim_bench SOURCES sim_bench.cpp LIBS quatd::sim)
 quatd_benchmark(fusion_bench SOURCES fusion_bench.cpp LIBS quatd::fusion quatd::recording)
+quatd_benchmark(shm_ring_bench SOURCES shm_ring_bench.cpp LIBS quatd::client)
 
 # Not a Google Benchmark: many clients at once for scripts/bench-load.sh and bench-soak.sh.
 add_executable(quatd_load_client load_client.cpp)
