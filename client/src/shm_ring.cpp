@@ -181,6 +181,36 @@ SlotResult read_slot(const std::uint8_t* slot, std::uint64_t index, std::span<st
   return {SlotRead::kOk, 0};
 }
 
+std::uint64_t ring_written(const std::uint8_t* base) noexcept {
+  return word64(base + ring_offset::kWriteSeq).load(std::memory_order_acquire);
+}
+
+std::optional<std::span<const std::uint8_t>> RingCursor::next_bytes(
+    const std::uint8_t* base, const RingGeometry& geometry, std::span<std::uint8_t> buf) noexcept {
+  const std::uint64_t n = geometry.slot_count;
+  for (;;) {
+    const std::uint8_t* slot =
+        base + kRingHeaderSize + std::size_t{geometry.slot_size} * (next & (n - 1));
+    const auto r = read_slot(slot, next, buf);
+    if (r.what == SlotRead::kOk) {
+      ++next;
+      return std::span<const std::uint8_t>(buf);
+    }
+    if (r.what == SlotRead::kNotYet) return std::nullopt;
+    // Lost: the slot holds (or is getting) record r.newer ≥ next + n, so every record up to
+    // r.newer − n is gone; with the writer's count w, records before w − n are gone too. Skip
+    // to the oldest that may still be there (should the writer overwrite it meanwhile, its
+    // seqlock says so and this goes round again). What is skipped is counted exactly: records
+    // are returned in order, each at most once, and every index passed over is counted here.
+    std::uint64_t to = r.newer + 1 - n;
+    const std::uint64_t w = ring_written(base);
+    if (w >= n && w - n > to) to = w - n;
+    if (to <= next) to = next + 1;
+    missed += to - next;
+    next = to;
+  }
+}
+
 }  // namespace detail
 
 ShmReader::ShmReader(int memfd, std::optional<std::uint64_t> start) : fd_(memfd) {
@@ -237,15 +267,14 @@ ShmReader::ShmReader(int memfd, std::optional<std::uint64_t> start) : fd_(memfd)
   }
   buf_.resize(geometry_.frame_size);
   // A start past what is written would wait for records that are not the ones asked for.
-  next_ = start ? std::min(*start, written()) : written();
+  cursor_.next = start ? std::min(*start, written()) : written();
 }
 
 ShmReader::ShmReader(ShmReader&& o) noexcept
     : fd_(o.fd_),
       base_(o.base_),
       geometry_(o.geometry_),
-      next_(o.next_),
-      missed_(o.missed_),
+      cursor_(o.cursor_),
       buf_(std::move(o.buf_)) {
   o.fd_ = -1;
   o.base_ = nullptr;
@@ -257,8 +286,7 @@ ShmReader& ShmReader::operator=(ShmReader&& o) noexcept {
     fd_ = o.fd_;
     base_ = o.base_;
     geometry_ = o.geometry_;
-    next_ = o.next_;
-    missed_ = o.missed_;
+    cursor_ = o.cursor_;
     buf_ = std::move(o.buf_);
     o.fd_ = -1;
     o.base_ = nullptr;
@@ -278,37 +306,16 @@ void ShmReader::release() noexcept {
 }
 
 std::uint64_t ShmReader::written() const noexcept {
-  return word64(base_ + ring_offset::kWriteSeq).load(std::memory_order_acquire);
+  return detail::ring_written(base_);
 }
 
 bool ShmReader::ended() const noexcept {
   return word32(base_ + ring_offset::kState).load(std::memory_order_acquire) != kRingStateLive &&
-         next_ >= written();
+         cursor_.next >= written();
 }
 
 std::optional<std::span<const std::uint8_t>> ShmReader::next_bytes() noexcept {
-  const std::uint64_t n = geometry_.slot_count;
-  for (;;) {
-    const std::uint8_t* slot =
-        base_ + kRingHeaderSize + std::size_t{geometry_.slot_size} * (next_ & (n - 1));
-    const auto r = detail::read_slot(slot, next_, buf_);
-    if (r.what == detail::SlotRead::kOk) {
-      ++next_;
-      return std::span<const std::uint8_t>(buf_);
-    }
-    if (r.what == detail::SlotRead::kNotYet) return std::nullopt;
-    // Lost: the slot holds (or is getting) record r.newer ≥ next_ + n, so every record up to
-    // r.newer − n is gone; with the writer's count w, records before w − n are gone too. Skip
-    // to the oldest that may still be there (should the writer overwrite it meanwhile, its
-    // seqlock says so and this goes round again). What is skipped is counted exactly: records
-    // are returned in order, each at most once, and every index passed over is counted here.
-    std::uint64_t to = r.newer + 1 - n;
-    const std::uint64_t w = written();
-    if (w >= n && w - n > to) to = w - n;
-    if (to <= next_) to = next_ + 1;
-    missed_ += to - next_;
-    next_ = to;
-  }
+  return cursor_.next_bytes(base_, geometry_, buf_);
 }
 
 std::optional<Frame> ShmReader::next() noexcept {
@@ -324,7 +331,7 @@ bool ShmReader::wait(int timeout_ms) {
     // The word is read before the ring is looked at: a record written after the look comes with
     // a wake-up that changes the word, and FUTEX_WAIT on the old value then returns at once.
     const std::uint32_t seen = word32(wake).load(std::memory_order_acquire);
-    if (written() > next_) return true;
+    if (written() > cursor_.next) return true;
     if (ended()) return false;
     const std::int64_t left = deadline - monotonic_ms();
     if (left <= 0) return false;

@@ -13,8 +13,10 @@
 
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -269,9 +271,11 @@ TEST(ShmRing, AWaitingReaderIsWokenByTheWriter) {
 }
 
 // One writer thread and several reader threads on a small ring, so that readers are lapped
-// often: every record a reader keeps is intact, in strictly increasing order, the ring index
-// it was read at is its seq, and what a reader got plus what it missed is every record written
-// after it attached. Clean under the ThreadSanitizer build (-DQUATD_TSAN=ON).
+// often (the last one pauses now and then, so that it surely is, copies included): every record
+// a reader keeps is intact, in strictly increasing order, the ring index it was read at is its
+// seq, and what a reader got plus what it missed is every record written after it attached.
+// Clean under the ThreadSanitizer build (-DQUATD_TSAN=ON), which reports the race if the writer
+// stores the frame's words without atomics.
 TEST(ShmRingStress, OneWriterSeveralReadersNeverSeeATornRecord) {
   constexpr std::uint64_t kRecords = 200'000;
   constexpr int kReaders = 4;
@@ -297,6 +301,8 @@ TEST(ShmRingStress, OneWriterSeveralReadersNeverSeeATornRecord) {
           continue;
         }
         ++t.got;
+        if (i == kReaders - 1 && t.got % 64 == 0)
+          std::this_thread::sleep_for(std::chrono::microseconds(20));
         if (!ring_test_intact(*f)) ++t.bad;
         if (any && f->seq <= last) ++t.out_of_order;
         if (f->seq + 1 != r.position()) ++t.wrong_index;
@@ -320,6 +326,48 @@ TEST(ShmRingStress, OneWriterSeveralReadersNeverSeeATornRecord) {
     EXPECT_EQ(t.wrong_index, 0u) << "reader " << i;
     EXPECT_GT(t.got, 0u) << "reader " << i;
     EXPECT_EQ(t.got + r.missed(), kRecords) << "reader " << i;
+    RecordProperty("missed_by_reader_" + std::to_string(i), std::to_string(r.missed()));
+  }
+}
+
+// The same reading (detail::RingCursor, what ShmReader does) on the writer's own mapping, so
+// that ThreadSanitizer, which knows memory by its address, sees the writer's stores and the
+// readers' loads of the same words: with the frame stored without atomics it reports the race;
+// as written it is clean. Slow readers again, so that copies are overwritten under them.
+TEST(ShmRingStress, ReadersOnTheWritersMappingAreRaceFree) {
+  constexpr std::uint64_t kRecords = 100'000;
+  constexpr int kReaders = 3;
+  ShmRingWriter w(kQuatFrame, 32);
+  const std::uint8_t* base = w.mapping();
+  std::atomic<bool> done{false};
+  std::vector<std::uint64_t> got(kReaders), bad(kReaders), missed(kReaders);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kReaders; ++i) {
+    threads.emplace_back([&, i] {
+      detail::RingCursor cursor;
+      std::vector<std::uint8_t> buf(kQuatFrame);
+      const auto k = static_cast<std::size_t>(i);
+      for (;;) {
+        const bool last_look = done.load();
+        while (const auto bytes = cursor.next_bytes(base, w.geometry(), buf)) {
+          const auto f = decode_frame(*bytes);
+          if (!f || !ring_test_intact(*f) || f->seq + 1 != cursor.next) ++bad[k];
+          if (++got[k] % 32 == 0 && i > 0)
+            std::this_thread::sleep_for(std::chrono::microseconds(10 * i));
+        }
+        if (last_look) break;
+      }
+      missed[k] = cursor.missed;
+    });
+  }
+  for (std::uint64_t s = 0; s < kRecords; ++s)
+    ASSERT_TRUE(w.write(ring_test_frame(s)));
+  done = true;
+  for (auto& t : threads)
+    t.join();
+  for (std::size_t i = 0; i < kReaders; ++i) {
+    EXPECT_EQ(bad[i], 0u) << "reader " << i;
+    EXPECT_EQ(got[i] + missed[i], kRecords) << "reader " << i;
   }
 }
 

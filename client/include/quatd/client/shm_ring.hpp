@@ -82,6 +82,9 @@ class ShmRingWriter {
   [[nodiscard]] const RingGeometry& geometry() const noexcept { return geometry_; }
   /// Records written so far.
   [[nodiscard]] std::uint64_t written() const noexcept { return written_; }
+  /// The writer's own mapping of the ring (tests read it there: ThreadSanitizer knows memory by
+  /// address, and a reader's separate mapping of the same pages would hide every race from it).
+  [[nodiscard]] const std::uint8_t* mapping() const noexcept { return base_; }
 
  private:
   int fd_ = -1;
@@ -107,6 +110,18 @@ struct SlotResult {
 /// into the slot mid-read).
 SlotResult read_slot(const std::uint8_t* slot, std::uint64_t index, std::span<std::uint8_t> out,
                      void (*between)(void*) = nullptr, void* context = nullptr) noexcept;
+/// Records written to the ring mapped at `base`.
+std::uint64_t ring_written(const std::uint8_t* base) noexcept;
+/// A reading position in a ring and the records skipped on the way: ShmReader's reading over
+/// any mapping of the ring.
+struct RingCursor {
+  std::uint64_t next = 0;    ///< ring index of the next record to read
+  std::uint64_t missed = 0;  ///< records overwritten before they were read
+  /// The next record copied into `buf` (geometry.frame_size bytes), or nullopt when none is new.
+  std::optional<std::span<const std::uint8_t>> next_bytes(const std::uint8_t* base,
+                                                          const RingGeometry& geometry,
+                                                          std::span<std::uint8_t> buf) noexcept;
+};
 }  // namespace detail
 
 /// A client's side: maps a ring read-only and reads its records in order from the moment it was
@@ -140,9 +155,9 @@ class ShmReader {
   std::optional<Frame> wait_next(int timeout_ms);
 
   /// Records written since this reader attached that it skipped because they were overwritten.
-  [[nodiscard]] std::uint64_t missed() const noexcept { return missed_; }
+  [[nodiscard]] std::uint64_t missed() const noexcept { return cursor_.missed; }
   /// Ring index of the next record this reader will return.
-  [[nodiscard]] std::uint64_t position() const noexcept { return next_; }
+  [[nodiscard]] std::uint64_t position() const noexcept { return cursor_.next; }
   /// Records written to the ring so far (by the writer, whether read or not).
   [[nodiscard]] std::uint64_t written() const noexcept;
   /// The writer ended the ring and this reader has read (or missed) every record.
@@ -155,8 +170,7 @@ class ShmReader {
   int fd_ = -1;
   const std::uint8_t* base_ = nullptr;
   RingGeometry geometry_;
-  std::uint64_t next_ = 0;
-  std::uint64_t missed_ = 0;
+  detail::RingCursor cursor_;
   std::vector<std::uint8_t> buf_;
 };
 
