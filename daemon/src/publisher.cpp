@@ -603,10 +603,10 @@ void Publisher::start_watch(Client& c, const WatchCommand& w, std::size_t source
     leave_ring(c);
     c.ring = ring;
     const auto& g = ring->writer.geometry();
-    answer = watch_line(
-        s, label(source),
-        RingDescription{g.slot_count, g.slot_size, g.frame_size,
-                        static_cast<std::uint32_t>(client::kRingHeaderSize), client::kRingVersion});
+    answer = watch_line(s, label(source),
+                        RingDescription{g.slot_count, g.slot_size, g.frame_size,
+                                        static_cast<std::uint32_t>(client::kRingHeaderSize),
+                                        client::kRingVersion, ring->writer.written()});
   } else {
     leave_ring(c);
     answer = watch_line(true, s, label(source));

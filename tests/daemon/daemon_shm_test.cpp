@@ -165,13 +165,24 @@ TEST(DaemonShm, WatchersOfOneStreamShareARingThatLivesWhileOneWatches) {
     EXPECT_EQ(f->seq, i);
   }
   EXPECT_FALSE(ra.reader.ended());  // not ended: its ring is still b's
+  // A watcher joining the ring now starts at the record after its answer, not at the ring's
+  // first: the ten already written are neither read nor missed.
+  Connection late = greeted(d);
+  auto rl = late.watch_shm({}, kShmTimeoutMs);
+  EXPECT_EQ(json::parse(rl.answer)["ring"]["start"], 10);
+  EXPECT_FALSE(rl.reader.next());
+  gate = 11;
+  const auto eleventh = rl.reader.wait_next(kShmTimeoutMs);
+  ASSERT_TRUE(eleventh);
+  EXPECT_EQ(eleventh->seq, 10u);
+  EXPECT_EQ(rl.reader.missed(), 0u);
   // The euler watcher turns to the socket: its ring goes, after the records it had.
   e.send_line(R"({"cmd":"watch","encoding":"binary"})");
   EXPECT_EQ(status_of(e)["shm_rings"], 1);
   std::uint64_t euler_records = 0;
   while (re.reader.next())
     ++euler_records;
-  EXPECT_EQ(euler_records, 10u);
+  EXPECT_EQ(euler_records, 11u);
   EXPECT_FALSE(re.reader.wait_next(kShmTimeoutMs));
   EXPECT_TRUE(re.reader.ended());
 }
