@@ -33,7 +33,6 @@ using testing::ScriptedSource;
 using testing::TempDir;
 
 constexpr int kShmTimeoutMs = 5000;
-constexpr const char* kShmWatch = R"({"cmd":"watch","transport":"shm"})";
 
 json next_line(Connection& c) {
   const Message m = c.read_line(kShmTimeoutMs);
