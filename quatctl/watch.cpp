@@ -8,6 +8,7 @@
 #include <string>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "daemon_client.hpp"
@@ -43,6 +44,18 @@ void run_watch(const WatchCliOptions& o) {
   w.source = o.address.source;
   auto conn = connect_to_daemon(o.address);
   conn.watch(w, kAnswerTimeoutMs);
+  // What happens to a redundant output is said on stderr; stdout keeps only records.
+  conn.on_other_lines([](std::string_view text) {
+    const auto j = nlohmann::json::parse(text, nullptr, false);
+    if (!j.is_object() || j.value("class", "") != "REDUNDANCY") return;
+    const std::string event = j.value("event", ""), member = j.value("member", "");
+    std::string what =
+        event == "failover" ? fmt::format("failover from {} to {}", j.value("from", ""), member)
+        : event == "disagreement" ? fmt::format("{} and {} disagree", member, j.value("with", ""))
+                                  : fmt::format("{} {}", member, event);
+    fmt::print(stderr, "quatctl: redundant {}: {} ({})\n", j.value("source", ""), what,
+               j.value("reason", ""));
+  });
 
   const PrintOptions print{o.degrees, w.extras};
   if (!o.json) fmt::print("{}\n", record_header(w.format, print));

@@ -392,6 +392,7 @@ std::optional<Record> Connection::next_record(int timeout_ms, std::string& line)
         if (const auto j = nlohmann::json::parse(m.data, nullptr, false);
             j.is_object() && j.value("class", "") == "END")
           throw StreamEnded(j.value("reason", std::string()));
+        if (other_lines_) other_lines_(m.data);
         break;
     }
   }

@@ -186,6 +186,33 @@ INSTANTIATE_TEST_SUITE_P(Faults, DaemonRedundant,
                          ::testing::Values("gyro_bias_step=0.05,0,0&gyro_bias_step_s=3",
                                            "gyro_stuck=y&gyro_stuck_s=3", "dropout_s=3,4"));
 
+TEST(DaemonRedundant, QuatctlWatchSaysWhatHappensToTheOutputOnStderr) {
+  TempDir dir;
+  const std::string sock = dir.file("q.sock");
+  // Generated samples without a chip, so that the dropout is a real gap in a's stream (an
+  // emulated chip goes on converting and repeats its reading: docs/simulation.md).
+  const std::string sim = "sim:?motion=sine&rate=200&noise=default";
+  // The sources start with the watch, so the dropout 1 s later falls inside it.
+  ChildProcess d(quatd_args(sock, "a=" + sim + "&seed=3&dropout_s=1,2",
+                            {"--source", "b=" + sim + "&seed=4", "--redundant", "body=a,b",
+                             "--wait-clients", "1"}),
+                 child_env(), dir.file("quatd.log"));
+  (void)connect_when_ready(sock);
+  const auto w = run_process(
+      {QUATCTL_PATH, "watch", "--socket", sock, "--source", "body", "--json", "--count", "600"},
+      60);
+  EXPECT_EQ(w.exit_code, 0) << w.err;
+  EXPECT_NE(w.err.find("quatctl: redundant body: a excluded (no sample for"), std::string::npos)
+      << w.err;
+  EXPECT_NE(w.err.find("quatctl: redundant body: failover from a to b"), std::string::npos)
+      << w.err;
+  // stdout holds the records only.
+  EXPECT_EQ(std::count(w.out.begin(), w.out.end(), '\n'), 600);
+  EXPECT_EQ(w.out.find("REDUNDANCY"), std::string::npos);
+  ::kill(d.pid(), SIGTERM);
+  EXPECT_EQ(d.wait(20), 0) << d.log();
+}
+
 TEST(DaemonRedundant, BadRedundantOutputsExitTwoNamingThem) {
   TempDir dir;
   const auto clash = run_process(

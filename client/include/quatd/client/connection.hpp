@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -116,6 +117,11 @@ class Connection {
   /// Like next_record(), and also hands back the JSON line the record came in (empty for a
   /// binary frame), for callers that pass records on as they were received.
   std::optional<Record> next_record(int timeout_ms, std::string& line);
+  /// Called by next_record() with each line of the stream it skips that is neither a record
+  /// nor END (a REDUNDANCY or TRIGGER line), before it reads on; none by default.
+  void on_other_lines(std::function<void(std::string_view line)> handler) {
+    other_lines_ = std::move(handler);
+  }
 
   /// Sends `line` plus '\n' (blocking); throws std::system_error when the peer has gone.
   void send_line(std::string_view line);
@@ -158,6 +164,7 @@ class Connection {
   std::size_t pos_ = 0;
   std::uint64_t received_ = 0;
   bool closed_ = false;
+  std::function<void(std::string_view)> other_lines_;
 };
 
 }  // namespace quatd::client
