@@ -110,6 +110,15 @@ void add_channel_keys(std::vector<std::pair<std::string_view, Setter>>& t) {
   }
 }
 
+/// When a sensor fault starts, s (>= 0).
+Setter fault_time(double SensorFaults::*when) {
+  return [when](SimConfig& c, std::string_view k, std::string_view v) {
+    const double t = number(k, v, v);
+    if (t < 0.0) bad(k, v, "must be >= 0 s");
+    c.sensors.faults.*when = t;
+  };
+}
+
 std::vector<std::pair<std::string_view, Setter>> make_table() {
   std::vector<std::pair<std::string_view, Setter>> t = {
       {"motion",
@@ -192,22 +201,14 @@ std::vector<std::pair<std::string_view, Setter>> make_table() {
          c.sensors.faults.gyro_bias_step = vec3(k, v);
          if (c.sensors.faults.gyro_bias_step_s < 0.0) c.sensors.faults.gyro_bias_step_s = 0.0;
        }},
-      {"gyro_bias_step_s",
-       [](SimConfig& c, std::string_view k, std::string_view v) {
-         c.sensors.faults.gyro_bias_step_s = number(k, v, v);
-         if (c.sensors.faults.gyro_bias_step_s < 0.0) bad(k, v, "must be >= 0 s");
-       }},
+      {"gyro_bias_step_s", fault_time(&SensorFaults::gyro_bias_step_s)},
       {"gyro_stuck",
        [](SimConfig& c, std::string_view k, std::string_view v) {
          if (v != "x" && v != "y" && v != "z") bad(k, v, "expected x, y or z");
          c.sensors.faults.gyro_stuck_axis = v[0] - 'x';
          if (c.sensors.faults.gyro_stuck_s < 0.0) c.sensors.faults.gyro_stuck_s = 0.0;
        }},
-      {"gyro_stuck_s",
-       [](SimConfig& c, std::string_view k, std::string_view v) {
-         c.sensors.faults.gyro_stuck_s = number(k, v, v);
-         if (c.sensors.faults.gyro_stuck_s < 0.0) bad(k, v, "must be >= 0 s");
-       }},
+      {"gyro_stuck_s", fault_time(&SensorFaults::gyro_stuck_s)},
       {"dropout_s",
        [](SimConfig& c, std::string_view k, std::string_view v) {
          const auto w = numbers(k, v, 2);

@@ -38,6 +38,17 @@ SimConfig ideal(Motion m, double duration_s, double rate_hz = 100.0) {
   return c;
 }
 
+/// What apply_sim_options says of `k=v` alone, or "no error".
+std::string sim_option_error(const std::string& k, const std::string& v) {
+  SimConfig c;
+  try {
+    apply_sim_options(c, {{k, v}});
+  } catch (const std::invalid_argument& e) {
+    return std::string(e.what());
+  }
+  return std::string("no error");
+}
+
 std::vector<SimSample> run(const SimConfig& c) {
   Generator g(c);
   std::vector<SimSample> out;
@@ -334,18 +345,9 @@ TEST(SensorFaults, ABiasStepAStuckAxisAndADropoutStartWhenTheySay) {
   EXPECT_TRUE(after_gap_seen);
   // The sine moves y: a stuck reading differs from the truth after a while.
   EXPECT_GT(std::abs(faulty.back().sample.gyro.y - truth.back().sample.gyro.y), 1e-3);
-  const auto error = [](const std::string& k, const std::string& v) {
-    SimConfig cc;
-    try {
-      apply_sim_options(cc, {{k, v}});
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
-  EXPECT_THAT(error("gyro_stuck", "w"), HasSubstr("gyro_stuck"));
-  EXPECT_THAT(error("dropout_s", "2,1"), HasSubstr("dropout_s"));
-  EXPECT_THAT(error("gyro_bias_step_s", "-1"), HasSubstr("gyro_bias_step_s"));
+  EXPECT_THAT(sim_option_error("gyro_stuck", "w"), HasSubstr("gyro_stuck"));
+  EXPECT_THAT(sim_option_error("dropout_s", "2,1"), HasSubstr("dropout_s"));
+  EXPECT_THAT(sim_option_error("gyro_bias_step_s", "-1"), HasSubstr("gyro_bias_step_s"));
 }
 
 TEST(SensorModel, TheSeedFixesEveryNumber) {
@@ -449,21 +451,12 @@ TEST(SimOptions, SetTheConfigAndNameBadKeysAndValues) {
   EXPECT_EQ(c.motion_params.axis, (Vec3{1, 2, 3}));
   ASSERT_EQ(c.field.disturbances.size(), 1u);
   EXPECT_EQ(c.field.disturbances[0].frame, FieldDisturbance::Frame::kSensor);
-  const auto error = [](const std::string& k, const std::string& v) {
-    SimConfig cc;
-    try {
-      apply_sim_options(cc, {{k, v}});
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
-  EXPECT_THAT(error("motion", "wobble"), HasSubstr("motion"));
-  EXPECT_THAT(error("rate", "0"), HasSubstr("rate"));
-  EXPECT_THAT(error("rate", "fast"), HasSubstr("rate"));
-  EXPECT_THAT(error("axis", "1,2"), HasSubstr("axis"));
-  EXPECT_THAT(error("seed", "-3"), HasSubstr("seed"));
-  EXPECT_THAT(error("colour", "red"), HasSubstr("colour"));
+  EXPECT_THAT(sim_option_error("motion", "wobble"), HasSubstr("motion"));
+  EXPECT_THAT(sim_option_error("rate", "0"), HasSubstr("rate"));
+  EXPECT_THAT(sim_option_error("rate", "fast"), HasSubstr("rate"));
+  EXPECT_THAT(sim_option_error("axis", "1,2"), HasSubstr("axis"));
+  EXPECT_THAT(sim_option_error("seed", "-3"), HasSubstr("seed"));
+  EXPECT_THAT(sim_option_error("colour", "red"), HasSubstr("colour"));
   EXPECT_THROW(Generator([] {
                  SimConfig cc;
                  cc.motion = Motion::kVehicle;
