@@ -358,9 +358,28 @@ int free_tcp_port() {
   return ntohs(a.sin_port);
 }
 
+/// Waits (at most 10 s) until something accepts on loopback `port`: quatd opens its TCP
+/// listener after its Unix socket, so the socket being there does not mean the port is.
+bool tcp_port_accepts(int port) {
+  for (int i = 0; i < 1000; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    const bool ok = ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0;
+    ::close(fd);
+    if (ok) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
 TEST(QuatctlClient, WatchOverTcpGetsTheSameStream) {
-  const std::string tcp = "127.0.0.1:" + std::to_string(free_tcp_port());
+  const int port = free_tcp_port();
+  const std::string tcp = "127.0.0.1:" + std::to_string(port);
   LiveDaemon d("0", {"--listen", tcp});
+  ASSERT_TRUE(tcp_port_accepts(port)) << d.process().log();
   const auto r = quatctl({"watch", "--tcp", tcp, "--json", "--count", "5"}, 60);
   ASSERT_EQ(r.exit_code, 0) << r.err << d.process().log();
   const auto lines = lines_of(r.out);
